@@ -1,0 +1,1 @@
+# Google Benchmark binaries (not tests: run them with scripts/bench).

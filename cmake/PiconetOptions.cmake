@@ -1,0 +1,58 @@
+# piconet_target_options(<target>): warnings and sanitizers for our own targets
+# only. Third-party code and CMAKE_CXX_FLAGS are left alone.
+function(piconet_target_options target)
+  target_compile_features(${target} PUBLIC cxx_std_20)
+  set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
+  if(PICONET_WARNINGS)
+    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+    if(PICONET_WERROR)
+      target_compile_options(${target} PRIVATE -Werror)
+    endif()
+  endif()
+  if(PICONET_SANITIZE)
+    target_compile_options(${target} PUBLIC -fsanitize=address,undefined
+                                            -fno-omit-frame-pointer
+                                            -fno-sanitize-recover=undefined)
+    target_link_options(${target} PUBLIC -fsanitize=address,undefined)
+  endif()
+  # The distributed run must reproduce simulate() to the last bit: never let
+  # the compiler contract a*b+c into an FMA in one binary and not another.
+  target_compile_options(${target} PRIVATE -ffp-contract=off)
+endfunction()
+
+# piconet_add_layer(<name> DEPS <targets...>): the library of one top-level
+# folder, piconet_<name> with alias piconet::<name>. Sources are the folder's
+# .cpp files, except files named main*.cpp or *_main.cpp, which belong to
+# executables. Headers are included as "<folder>/<file>.hpp" from the root.
+function(piconet_add_layer name)
+  cmake_parse_arguments(ARG "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+  list(FILTER sources EXCLUDE REGEX "/(main[^/]*|[^/]*_main)\\.cpp$")
+  if(sources)
+    add_library(piconet_${name} STATIC ${sources})
+    target_include_directories(piconet_${name} PUBLIC ${PROJECT_SOURCE_DIR})
+    target_link_libraries(piconet_${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+    piconet_target_options(piconet_${name})
+  else()  # a layer with headers only (so far)
+    add_library(piconet_${name} INTERFACE)
+    target_include_directories(piconet_${name} INTERFACE ${PROJECT_SOURCE_DIR})
+    target_link_libraries(piconet_${name} INTERFACE ${ARG_DEPS})
+    target_compile_features(piconet_${name} INTERFACE cxx_std_20)
+  endif()
+  add_library(piconet::${name} ALIAS piconet_${name})
+endfunction()
+
+# piconet_add_test_folder(<folder> LIBS <targets...>): one GoogleTest binary
+# per *_test.cpp in tests/<folder>, registered with CTest (label = folder).
+function(piconet_add_test_folder folder)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+  foreach(src IN LISTS tests)
+    get_filename_component(stem ${src} NAME_WE)
+    set(target ${folder}_${stem})
+    add_executable(${target} ${src})
+    target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
+    piconet_target_options(${target})
+    gtest_discover_tests(${target} PROPERTIES LABELS ${folder} DISCOVERY_TIMEOUT 60)
+  endforeach()
+endfunction()

@@ -1,0 +1,1 @@
+# libFuzzer targets, built with clang (preset "fuzz"); run with scripts/fuzz.

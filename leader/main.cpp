@@ -1,0 +1,6 @@
+// leader: the piconet master.
+#include <cstdio>
+int main() {
+  std::fputs("leader: not built yet\n", stderr);
+  return 2;
+}

@@ -1,0 +1,5 @@
+include(GoogleTest)
+add_subdirectory(common)
+add_subdirectory(acl)
+add_subdirectory(net)
+add_subdirectory(integration)
