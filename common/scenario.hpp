@@ -1,0 +1,126 @@
+#pragma once
+// The scenario model: what a run is made of. Read from JSON by
+// common/scenario_json.hpp (every field validated, errors name the JSON path).
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "common/feedforward.hpp"
+#include "common/formation/sbc.hpp"
+#include "common/formation/ssc.hpp"
+#include "common/pose.hpp"
+#include "common/posture/dynamic_feedback_posture.hpp"
+#include "common/posture/polar.hpp"
+#include "common/posture/smooth_time_varying.hpp"
+#include "common/tracking/approximate_linearization.hpp"
+#include "common/tracking/cascaded.hpp"
+#include "common/tracking/dynamic_feedback.hpp"
+#include "common/tracking/error_model_linearization.hpp"
+#include "common/trajectory.hpp"
+
+namespace piconet {
+
+/// How time advances (DESIGN.md section 3).
+struct ClockSpec {
+  enum class Mode { kLockstep, kRealtime };
+  Mode mode = Mode::kLockstep;
+  double rate_hz = 50.0;     ///< realtime tick rate [Hz]
+  double stale_after = 0.2;  ///< realtime: a follower brakes after this long without a command [s]
+};
+
+struct TransportSpec {
+  std::string listen = "tcp://127.0.0.1:0";  ///< endpoint URI the leader listens on
+  int max_followers = 7;                      ///< hub limit (RFCOMM: at most 7)
+  double join_timeout = 10.0;                 ///< [s] to wait for every follower to join
+};
+
+/// A tracking controller: which law, with its gains.
+using TrackingController =
+    std::variant<tracking::ApproximateLinearizationGains, tracking::CascadedGains,
+                 tracking::ErrorModelGains, tracking::DynamicFeedbackGains>;
+/// A posture controller: which law, with its gains.
+using PostureController =
+    std::variant<posture::SmoothTimeVaryingGains, posture::PolarGains,
+                 posture::DynamicFeedbackPostureGains>;
+
+struct TrackingTask {
+  Trajectory trajectory;
+  Direction direction = Direction::kForward;
+  TrackingController controller;
+  std::optional<double> xi_0;  ///< dynamic feedback: xi(0) [m/s]; default v_d(0) (Table 1)
+};
+
+struct PostureTask {
+  Pose goal;
+  PostureController controller;
+};
+
+struct LeaderSpec {
+  std::string name = "leader";
+  Pose initial_pose;
+  std::variant<TrackingTask, PostureTask> task;
+};
+
+/// A change of the formation parameters at time t (e.g. the bearing switch of Eq. 48).
+struct ScheduleEntry {
+  double t = 0.0;  ///< [s]; applies for every step with t_k >= t
+  std::optional<double> l_d, phi_d;  ///< SBC
+  std::optional<double> l_1d, l_2d;  ///< SSC
+};
+
+struct SbcLaw {
+  std::string leader;  ///< name of the robot followed
+  formation::SbcTarget target;
+  formation::SbcGains gains;
+};
+
+struct SscLaw {
+  std::string leader_1;  ///< names of the two robots followed
+  std::string leader_2;
+  formation::SscTarget target;
+  formation::SscGains gains;
+  /// Desired bearings from robot 1 and 2 [rad]: not used by the law (Eq. 43
+  /// holds separations only); they pick which of the two points at the
+  /// desired separations is "the" formation point for the formation error.
+  std::optional<double> phi_1d, phi_2d;
+};
+
+struct FollowerSpec {
+  std::string name;
+  Pose initial_pose;
+  std::variant<SbcLaw, SscLaw> law;
+  std::vector<ScheduleEntry> schedule;  ///< sorted by t
+  std::string via;                      ///< local adapter for rfcomm (e.g. "hci1"), optional
+};
+
+struct Scenario {
+  std::string name;
+  std::string description;
+  double duration = 0.0;  ///< [s]
+  double dt = 0.01;       ///< step [s]; inputs are held over a step
+  ClockSpec clock;
+  TransportSpec transport;
+  LeaderSpec leader;
+  std::vector<FollowerSpec> followers;
+
+  /// Number of steps: round(duration / dt).
+  long steps() const;
+  /// t_k = k * dt (never accumulated, for determinism).
+  double time(long k) const { return static_cast<double>(k) * dt; }
+};
+
+/// A scenario field that breaks a rule. what() reads
+/// "followers[1].gains.k_1 = -2: must be > 0".
+class ScenarioError : public std::runtime_error {
+ public:
+  ScenarioError(std::string path, const std::string& message);
+  const std::string& path() const noexcept { return path_; }
+
+ private:
+  std::string path_;
+};
+
+}  // namespace piconet
