@@ -2,6 +2,7 @@
 // The scenario model: what a run is made of. Read from JSON by
 // common/scenario_json.hpp (every field validated, errors name the JSON path).
 
+#include <cstddef>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -56,6 +57,9 @@ struct TrackingTask {
 struct PostureTask {
   Pose goal;
   PostureController controller;
+  /// dynamic feedback: xi(0) [m/s]; default 0 (the robot starts at rest, the
+  /// law's xi_min guard handles the singularity)
+  std::optional<double> xi_0;
 };
 
 struct LeaderSpec {
@@ -112,8 +116,24 @@ struct Scenario {
   double time(long k) const { return static_cast<double>(k) * dt; }
 };
 
+/// Names of the robots a follower follows, in the order its law takes them
+/// (SBC: the leader; SSC: robot 1, robot 2).
+std::vector<std::string> leaders_of(const FollowerSpec& follower);
+
+/// Indices into `scenario.followers` in an evaluation order of the formation
+/// graph: every follower comes after the robots it follows; among robots whose
+/// leaders are all placed, the lower index comes first (deterministic). The
+/// graph must be acyclic and every leader name known (scenario_from_json checks).
+std::vector<std::size_t> formation_order(const Scenario& scenario);
+
+/// The controller's name as in the scenario file ("dynamic_feedback", "sbc", ...).
+std::string controller_name(const LeaderSpec& leader);
+std::string controller_name(const FollowerSpec& follower);
+
 /// A scenario field that breaks a rule. what() reads
 /// "followers[1].gains.k_1 = -2: must be > 0".
+/// `message` is the text that follows the path: " = -2: must be > 0" or
+/// ": formation graph has a cycle ..."; what() is path + message.
 class ScenarioError : public std::runtime_error {
  public:
   ScenarioError(std::string path, const std::string& message);

@@ -1,0 +1,827 @@
+#include "common/scenario_json.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <numbers>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+namespace piconet {
+namespace {
+
+using nlohmann::json;
+
+// ---------------------------------------------------------------------------
+// Errors
+
+/// The value as it appears in a message: its JSON text, shortened if long.
+std::string show(const json& value) {
+  std::string text = value.dump();
+  if (text.size() > 60) text = text.substr(0, 57) + "...";
+  return text;
+}
+
+[[noreturn]] void fail(const std::string& path, const json& value, const std::string& rule) {
+  throw ScenarioError(path, " = " + show(value) + ": " + rule);
+}
+
+[[noreturn]] void fail(const std::string& path, const std::string& rule) {
+  throw ScenarioError(path, ": " + rule);
+}
+
+std::string join_path(const std::string& parent, std::string_view key) {
+  return parent.empty() ? std::string(key) : parent + "." + std::string(key);
+}
+
+std::string index_path(const std::string& parent, std::size_t i) {
+  return parent + "[" + std::to_string(i) + "]";
+}
+
+std::string quoted_list(const std::vector<std::string>& names) {
+  std::string out;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (i > 0) out += ", ";
+    out += '"' + names[i] + '"';
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------
+// Values
+
+/// A real number: a JSON number, or a string holding an expression ("pi/3").
+double real_value(const json& value, const std::string& path) {
+  double x = 0.0;
+  if (value.is_number()) {
+    x = value.get<double>();
+  } else if (value.is_string()) {
+    try {
+      x = parse_real_expression(value.get<std::string>());
+    } catch (const std::invalid_argument& e) {
+      fail(path, value, e.what());
+    }
+  } else {
+    fail(path, value, "must be a number or an expression string such as \"pi/3\"");
+  }
+  if (!std::isfinite(x)) fail(path, value, "must be finite");
+  return x;
+}
+
+/// A real with a rule: `ok(x)` or the message `rule`.
+double checked(const json& value, const std::string& path, const std::function<bool(double)>& ok,
+               const std::string& rule) {
+  const double x = real_value(value, path);
+  if (!ok(x)) fail(path, value, rule);
+  return x;
+}
+
+double positive(const json& value, const std::string& path) {
+  return checked(value, path, [](double x) { return x > 0.0; }, "must be > 0");
+}
+
+/// An object whose fields are read one by one; finish() rejects the rest.
+class Object {
+ public:
+  Object(const json& j, std::string path) : j_(j), path_(std::move(path)) {
+    if (!j_.is_object()) fail(path_.empty() ? "scenario" : path_, j_, "must be an object");
+  }
+
+  const std::string& path() const { return path_; }
+  std::string path(std::string_view key) const { return join_path(path_, key); }
+  bool has(const std::string& key) const { return j_.contains(key); }
+
+  /// The field, or nullptr when absent. Marks the field as known.
+  const json* find(const std::string& key) {
+    known_.insert(key);
+    const auto it = j_.find(key);
+    return it == j_.end() ? nullptr : &*it;
+  }
+
+  const json& required(const std::string& key) {
+    const json* value = find(key);
+    if (value == nullptr) fail(path(key), "required field missing");
+    return *value;
+  }
+
+  /// A real field with a default.
+  double real(const std::string& key, double fallback) {
+    const json* value = find(key);
+    return value == nullptr ? fallback : real_value(*value, path(key));
+  }
+
+  std::string string(const std::string& key, const std::string& fallback) {
+    const json* value = find(key);
+    if (value == nullptr) return fallback;
+    if (!value->is_string()) fail(path(key), *value, "must be a string");
+    return value->get<std::string>();
+  }
+
+  std::string required_string(const std::string& key) {
+    const json& value = required(key);
+    if (!value.is_string()) fail(path(key), value, "must be a string");
+    return value.get<std::string>();
+  }
+
+  /// A field present here that this object's schema does not know is an error.
+  void finish() const {
+    for (const auto& [key, value] : j_.items()) {
+      if (known_.count(key) == 0) {
+        std::vector<std::string> names(known_.begin(), known_.end());
+        fail(path(key), value, "unknown field (known here: " + quoted_list(names) + ")");
+      }
+    }
+  }
+
+ private:
+  const json& j_;
+  std::string path_;
+  std::set<std::string> known_;
+};
+
+/// One of `choices`, as a string.
+std::string choice(const json& value, const std::string& path,
+                   const std::vector<std::string>& choices) {
+  if (value.is_string()) {
+    const auto text = value.get<std::string>();
+    if (std::find(choices.begin(), choices.end(), text) != choices.end()) return text;
+  }
+  fail(path, value, "must be one of " + quoted_list(choices));
+}
+
+/// A robot name: used in file names and agent names.
+std::string robot_name(const json& value, const std::string& path) {
+  if (!value.is_string()) fail(path, value, "must be a string");
+  const auto name = value.get<std::string>();
+  const bool ok =
+      !name.empty() && name.size() <= 32 && std::isalpha(static_cast<unsigned char>(name[0])) &&
+      std::all_of(name.begin(), name.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+      });
+  if (!ok) {
+    fail(path, value, "must be 1 to 32 characters of A-Z a-z 0-9 _ -, starting with a letter");
+  }
+  return name;
+}
+
+Point read_point(const json& j, const std::string& path) {
+  Object o(j, path);
+  Point p;
+  p.x = real_value(o.required("x"), o.path("x"));
+  p.y = real_value(o.required("y"), o.path("y"));
+  o.finish();
+  return p;
+}
+
+Pose read_pose(const json& j, const std::string& path) {
+  Object o(j, path);
+  Pose p;
+  p.x = real_value(o.required("x"), o.path("x"));
+  p.y = real_value(o.required("y"), o.path("y"));
+  p.theta = o.real("theta", 0.0);
+  o.finish();
+  return p;
+}
+
+// ---------------------------------------------------------------------------
+// Gains: read the named fields, then the struct's own validate().
+
+template <class Gains>
+using GainFields = std::vector<std::pair<std::string, double Gains::*>>;
+
+/// Turns a gains struct's validate() message ("k_p1 = -1: must be > 0") into a
+/// ScenarioError with the full path. A message that does not start with one of
+/// the field names is kept whole after the gains' path.
+[[noreturn]] void rethrow_gains_error(const std::string& path, const std::string& message,
+                                      const std::vector<std::string>& fields) {
+  for (const auto& field : fields) {
+    if (message.size() > field.size() && message.compare(0, field.size(), field) == 0) {
+      const char next = message[field.size()];
+      if (next == ' ' || next == ':' || next == '=') {
+        std::string rest = message.substr(field.size());
+        if (next == ' ' && rest.rfind(" =", 0) != 0 && rest.rfind(" :", 0) != 0) rest = ":" + rest;
+        throw ScenarioError(join_path(path, field), rest);
+      }
+    }
+  }
+  throw ScenarioError(path, ": " + message);
+}
+
+template <class Gains>
+Gains read_gains(const json* j, const std::string& path, const GainFields<Gains>& fields) {
+  Gains gains;
+  if (j != nullptr) {
+    Object o(*j, path);
+    for (const auto& [name, member] : fields) gains.*member = o.real(name, gains.*member);
+    o.finish();
+  }
+  try {
+    gains.validate();
+  } catch (const std::invalid_argument& e) {
+    std::vector<std::string> names;
+    for (const auto& field : fields) names.push_back(field.first);
+    rethrow_gains_error(path, e.what(), names);
+  }
+  return gains;
+}
+
+// ---------------------------------------------------------------------------
+// Leader
+
+HarmonicAxis read_axis(const json& j, const std::string& path) {
+  Object o(j, path);
+  HarmonicAxis a;
+  a.offset = o.real("offset", 0.0);
+  a.rate = o.real("rate", 0.0);
+  a.amplitude = o.real("amplitude", 0.0);
+  a.frequency = o.real("frequency", 0.0);
+  a.phase = o.real("phase", 0.0);
+  o.finish();
+  return a;
+}
+
+const std::vector<std::string> kTrajectoryTypes = {"eight",  "sine",      "circle_paper", "circle",
+                                                   "line",   "lissajous", "harmonic"};
+
+Trajectory read_trajectory(Object& o, Direction& direction) {
+  const std::string type = choice(o.required("type"), o.path("type"), kTrajectoryTypes);
+  if (const json* dir = o.find("direction")) {
+    direction = choice(*dir, o.path("direction"), {"forward", "backward"}) == "forward"
+                    ? Direction::kForward
+                    : Direction::kBackward;
+  }
+  Trajectory t;
+  if (type == "eight") {
+    t = eight_trajectory();
+  } else if (type == "sine") {
+    t = sine_trajectory();
+  } else if (type == "circle_paper") {
+    t = paper_circle_trajectory();
+  } else if (type == "circle") {
+    const Point center = read_point(o.required("center"), o.path("center"));
+    const double radius = positive(o.required("radius"), o.path("radius"));
+    const double rate =
+        checked(o.required("rate"), o.path("rate"), [](double x) { return x != 0.0; },
+                "must not be 0");
+    const double phase = o.real("phase", 0.0);
+    t = circle_trajectory(center, radius, rate, phase);
+  } else if (type == "line") {
+    const Point start = read_point(o.required("start"), o.path("start"));
+    const json& vj = o.required("velocity");
+    const Point velocity = read_point(vj, o.path("velocity"));
+    if (velocity.x == 0.0 && velocity.y == 0.0) fail(o.path("velocity"), vj, "must not be zero");
+    t = line_trajectory(start, velocity);
+  } else if (type == "lissajous") {
+    const Point center = read_point(o.required("center"), o.path("center"));
+    const Point amplitude = read_point(o.required("amplitude"), o.path("amplitude"));
+    const Point frequency = read_point(o.required("frequency"), o.path("frequency"));
+    const json* pj = o.find("phase");
+    const Point phase = pj == nullptr ? Point{} : read_point(*pj, o.path("phase"));
+    t = lissajous_trajectory(center, amplitude, frequency, phase);
+  } else {  // harmonic
+    t.x = read_axis(o.required("x"), o.path("x"));
+    t.y = read_axis(o.required("y"), o.path("y"));
+  }
+  o.finish();
+  return t;
+}
+
+const std::vector<std::string> kTrackingControllers = {
+    "approximate_linearization", "cascaded", "error_model", "dynamic_feedback"};
+const std::vector<std::string> kPostureControllers = {"smooth_time_varying", "polar",
+                                                      "dynamic_feedback"};
+
+/// The optional initial compensator state xi(0) [m/s] of a dynamic-feedback controller.
+std::optional<double> read_xi_0(Object& c, const std::string& type) {
+  const json* xi = c.find("xi_0");
+  if (xi == nullptr) return std::nullopt;
+  if (type != "dynamic_feedback") fail(c.path("xi_0"), *xi, "applies to \"dynamic_feedback\" only");
+  return real_value(*xi, c.path("xi_0"));
+}
+
+TrackingController read_tracking_controller(Object& c, std::optional<double>& xi_0) {
+  const std::string type = choice(c.required("type"), c.path("type"), kTrackingControllers);
+  const json* gains = c.find("gains");
+  const std::string gpath = c.path("gains");
+  if (const json* variant = c.find("variant"); variant != nullptr && type != "cascaded") {
+    fail(c.path("variant"), *variant, "applies to \"cascaded\" only");
+  }
+  xi_0 = read_xi_0(c, type);
+  TrackingController controller;
+  if (type == "approximate_linearization") {
+    using G = tracking::ApproximateLinearizationGains;
+    controller = read_gains<G>(gains, gpath, {{"zeta", &G::zeta}, {"b", &G::b}});
+  } else if (type == "cascaded") {
+    using G = tracking::CascadedGains;
+    auto g = read_gains<G>(gains, gpath, {{"c_1", &G::c_1}, {"c_2", &G::c_2}, {"c_3", &G::c_3}});
+    if (const json* variant = c.find("variant")) {
+      g.use_sin_e3 = choice(*variant, c.path("variant"), {"eq22", "eq23"}) == "eq23";
+    }
+    controller = g;
+  } else if (type == "error_model") {
+    using G = tracking::ErrorModelGains;
+    controller = read_gains<G>(gains, gpath,
+                               {{"K_x", &G::K_x}, {"K_y", &G::K_y}, {"K_theta", &G::K_theta}});
+  } else {
+    using G = tracking::DynamicFeedbackGains;
+    controller = read_gains<G>(gains, gpath,
+                               {{"k_p1", &G::k_p1},
+                                {"k_p2", &G::k_p2},
+                                {"k_d1", &G::k_d1},
+                                {"k_d2", &G::k_d2},
+                                {"xi_min", &G::xi_min}});
+  }
+  c.finish();
+  return controller;
+}
+
+PostureController read_posture_controller(Object& c, std::optional<double>& xi_0) {
+  const std::string type = choice(c.required("type"), c.path("type"), kPostureControllers);
+  const json* gains = c.find("gains");
+  const std::string gpath = c.path("gains");
+  if (const json* variant = c.find("variant")) {
+    fail(c.path("variant"), *variant, "applies to \"cascaded\" only");
+  }
+  xi_0 = read_xi_0(c, type);
+  PostureController controller;
+  if (type == "smooth_time_varying") {
+    using G = posture::SmoothTimeVaryingGains;
+    controller = read_gains<G>(gains, gpath,
+                               {{"k_1", &G::k_1},
+                                {"k_3", &G::k_3},
+                                {"k_4", &G::k_4},
+                                {"k_5", &G::k_5},
+                                {"k_6", &G::k_6}});
+  } else if (type == "polar") {
+    using G = posture::PolarGains;
+    controller = read_gains<G>(gains, gpath, {{"k_1", &G::k_1}, {"k_2", &G::k_2}, {"k_3", &G::k_3}});
+  } else {
+    using G = posture::DynamicFeedbackPostureGains;
+    controller = read_gains<G>(gains, gpath,
+                               {{"k_p1", &G::k_p1},
+                                {"k_d1", &G::k_d1},
+                                {"k_p2", &G::k_p2},
+                                {"k_d2", &G::k_d2},
+                                {"xi_min", &G::xi_min}});
+  }
+  c.finish();
+  return controller;
+}
+
+LeaderSpec read_leader(const json& j, const std::string& path) {
+  Object o(j, path);
+  LeaderSpec leader;
+  if (const json* name = o.find("name")) leader.name = robot_name(*name, o.path("name"));
+  leader.initial_pose = read_pose(o.required("initial_pose"), o.path("initial_pose"));
+  const json* trajectory = o.find("trajectory");
+  const json* goal = o.find("goal");
+  if (trajectory != nullptr && goal != nullptr) {
+    fail(path, "give either \"trajectory\" (tracking) or \"goal\" (posture stabilization), not both");
+  }
+  if (trajectory == nullptr && goal == nullptr) {
+    fail(path, "needs \"trajectory\" (tracking) or \"goal\" (posture stabilization)");
+  }
+  Object controller(o.required("controller"), o.path("controller"));
+  if (trajectory != nullptr) {
+    TrackingTask task;
+    Object t(*trajectory, o.path("trajectory"));
+    task.trajectory = read_trajectory(t, task.direction);
+    task.controller = read_tracking_controller(controller, task.xi_0);
+    leader.task = task;
+  } else {
+    PostureTask task;
+    task.goal = read_pose(*goal, o.path("goal"));
+    task.controller = read_posture_controller(controller, task.xi_0);
+    leader.task = task;
+  }
+  o.finish();
+  return leader;
+}
+
+// ---------------------------------------------------------------------------
+// Followers
+
+/// The collision rule of paper section 2: a separation must exceed 2 d. The
+/// paper's own Eq. (47) and (49) ask for l = 2 d exactly, so a desired
+/// separation may equal 2 d (the formation then just touches the limit).
+double separation(const json& value, const std::string& path, double d) {
+  std::ostringstream rule;
+  rule << "must be >= 2 d = " << 2.0 * d << " (collision limit of paper section 2)";
+  return checked(value, path, [d](double l) { return l >= 2.0 * d; }, rule.str());
+}
+
+SbcLaw read_sbc(Object& c) {
+  SbcLaw law;
+  law.leader = robot_name(c.required("leader"), c.path("leader"));
+  if (const json* tj = c.find("target")) {
+    Object t(*tj, c.path("target"));
+    if (const json* d = t.find("d")) law.target.d = positive(*d, t.path("d"));
+    if (const json* l = t.find("l_d")) law.target.l_d = separation(*l, t.path("l_d"), law.target.d);
+    law.target.phi_d = t.real("phi_d", law.target.phi_d);
+    t.finish();
+  }
+  if (law.target.l_d < 2.0 * law.target.d) {
+    fail(c.path("target.l_d"), law.target.l_d, "must be >= 2 d (default l_d with this d)");
+  }
+  using G = formation::SbcGains;
+  law.gains = read_gains<G>(c.find("gains"), c.path("gains"), {{"k_1", &G::k_1}, {"k_2", &G::k_2}});
+  return law;
+}
+
+SscLaw read_ssc(Object& c) {
+  SscLaw law;
+  law.leader_1 = robot_name(c.required("leader_1"), c.path("leader_1"));
+  law.leader_2 = robot_name(c.required("leader_2"), c.path("leader_2"));
+  if (law.leader_1 == law.leader_2) {
+    fail(c.path("leader_2"), json(law.leader_2), "must differ from leader_1");
+  }
+  if (const json* tj = c.find("target")) {
+    Object t(*tj, c.path("target"));
+    if (const json* d = t.find("d")) law.target.d = positive(*d, t.path("d"));
+    const double d = law.target.d;
+    if (const json* l = t.find("l_1d")) law.target.l_1d = separation(*l, t.path("l_1d"), d);
+    if (const json* l = t.find("l_2d")) law.target.l_2d = separation(*l, t.path("l_2d"), d);
+    if (const json* m = t.find("min_sin")) {
+      law.target.min_sin = checked(*m, t.path("min_sin"),
+                                   [](double x) { return x > 0.0 && x < 1.0; },
+                                   "must be > 0 and < 1");
+    }
+    if (const json* p = t.find("phi_1d")) law.phi_1d = real_value(*p, t.path("phi_1d"));
+    if (const json* p = t.find("phi_2d")) law.phi_2d = real_value(*p, t.path("phi_2d"));
+    t.finish();
+  }
+  if (law.target.l_1d < 2.0 * law.target.d) {
+    fail(c.path("target.l_1d"), law.target.l_1d, "must be >= 2 d (default l_1d with this d)");
+  }
+  if (law.target.l_2d < 2.0 * law.target.d) {
+    fail(c.path("target.l_2d"), law.target.l_2d, "must be >= 2 d (default l_2d with this d)");
+  }
+  using G = formation::SscGains;
+  law.gains = read_gains<G>(c.find("gains"), c.path("gains"), {{"k_1", &G::k_1}, {"k_2", &G::k_2}});
+  return law;
+}
+
+std::vector<ScheduleEntry> read_schedule(const json& j, const std::string& path,
+                                         const FollowerSpec& follower) {
+  if (!j.is_array()) fail(path, j, "must be an array");
+  const bool is_sbc = std::holds_alternative<SbcLaw>(follower.law);
+  const double d = is_sbc ? std::get<SbcLaw>(follower.law).target.d
+                          : std::get<SscLaw>(follower.law).target.d;
+  std::vector<ScheduleEntry> schedule;
+  for (std::size_t i = 0; i < j.size(); ++i) {
+    Object o(j[i], index_path(path, i));
+    ScheduleEntry e;
+    const json& tj = o.required("t");
+    e.t = checked(tj, o.path("t"), [](double t) { return t >= 0.0; }, "must be >= 0");
+    if (!schedule.empty() && e.t <= schedule.back().t) {
+      fail(o.path("t"), tj, "must be later than the previous entry's t");
+    }
+    const std::vector<std::string> sbc_fields = {"l_d", "phi_d"};
+    const std::vector<std::string> ssc_fields = {"l_1d", "l_2d"};
+    for (const auto& field : is_sbc ? ssc_fields : sbc_fields) {
+      if (const json* v = o.find(field)) {
+        fail(o.path(field), *v, is_sbc ? "applies to \"ssc\" followers only"
+                                       : "applies to \"sbc\" followers only");
+      }
+    }
+    if (is_sbc) {
+      if (const json* v = o.find("l_d")) e.l_d = separation(*v, o.path("l_d"), d);
+      if (const json* v = o.find("phi_d")) e.phi_d = real_value(*v, o.path("phi_d"));
+      if (!e.l_d && !e.phi_d) fail(o.path(), "must change \"l_d\" or \"phi_d\"");
+    } else {
+      if (const json* v = o.find("l_1d")) e.l_1d = separation(*v, o.path("l_1d"), d);
+      if (const json* v = o.find("l_2d")) e.l_2d = separation(*v, o.path("l_2d"), d);
+      if (!e.l_1d && !e.l_2d) fail(o.path(), "must change \"l_1d\" or \"l_2d\"");
+    }
+    o.finish();
+    schedule.push_back(e);
+  }
+  return schedule;
+}
+
+
+// ---------------------------------------------------------------------------
+// The formation graph
+
+void check_graph(const Scenario& s) {
+  std::map<std::string, std::string> where;  // robot name -> path of its name
+  where[s.leader.name] = "leader.name";
+  for (std::size_t i = 0; i < s.followers.size(); ++i) {
+    const std::string path = index_path("followers", i) + ".name";
+    const auto [it, inserted] = where.emplace(s.followers[i].name, path);
+    if (!inserted) fail(path, json(s.followers[i].name), "duplicate robot name (also " + it->second + ")");
+  }
+  std::map<std::string, std::size_t> index;
+  for (std::size_t i = 0; i < s.followers.size(); ++i) index[s.followers[i].name] = i;
+
+  for (std::size_t i = 0; i < s.followers.size(); ++i) {
+    const auto& f = s.followers[i];
+    const bool is_sbc = std::holds_alternative<SbcLaw>(f.law);
+    const auto leaders = leaders_of(f);
+    for (std::size_t n = 0; n < leaders.size(); ++n) {
+      const std::string field = is_sbc ? "leader" : (n == 0 ? "leader_1" : "leader_2");
+      const std::string path = index_path("followers", i) + ".controller." + field;
+      if (leaders[n] == f.name) fail(path, json(leaders[n]), "a robot cannot follow itself");
+      if (where.count(leaders[n]) == 0) fail(path, json(leaders[n]), "no such robot");
+    }
+  }
+
+  // Depth-first search for a cycle among followers (the leader follows no one).
+  enum class Mark { kNew, kOnPath, kDone };
+  std::vector<Mark> mark(s.followers.size(), Mark::kNew);
+  std::vector<std::size_t> stack;
+  std::function<void(std::size_t)> visit = [&](std::size_t i) {
+    mark[i] = Mark::kOnPath;
+    stack.push_back(i);
+    for (const auto& name : leaders_of(s.followers[i])) {
+      const auto it = index.find(name);
+      if (it == index.end()) continue;  // the leader
+      const std::size_t j = it->second;
+      if (mark[j] == Mark::kOnPath) {
+        std::string cycle;
+        const auto from = std::find(stack.begin(), stack.end(), j);
+        for (auto k = from; k != stack.end(); ++k) cycle += s.followers[*k].name + " -> ";
+        cycle += s.followers[j].name;
+        fail(index_path("followers", i), "formation graph has a cycle " + cycle);
+      }
+      if (mark[j] == Mark::kNew) visit(j);
+    }
+    stack.pop_back();
+    mark[i] = Mark::kDone;
+  };
+  for (std::size_t i = 0; i < s.followers.size(); ++i) {
+    if (mark[i] == Mark::kNew) visit(i);
+  }
+}
+
+FollowerSpec read_follower(const json& j, const std::string& path) {
+  Object o(j, path);
+  FollowerSpec f;
+  f.name = robot_name(o.required("name"), o.path("name"));
+  f.initial_pose = read_pose(o.required("initial_pose"), o.path("initial_pose"));
+  {
+    Object c(o.required("controller"), o.path("controller"));
+    const std::string type = choice(c.required("type"), c.path("type"), {"sbc", "ssc"});
+    if (type == "sbc") {
+      f.law = read_sbc(c);
+    } else {
+      f.law = read_ssc(c);
+    }
+    c.finish();
+  }
+  if (const json* schedule = o.find("schedule")) {
+    f.schedule = read_schedule(*schedule, o.path("schedule"), f);
+  }
+  if (const json* via = o.find("via")) {
+    if (!via->is_string() || via->get<std::string>().empty()) {
+      fail(o.path("via"), *via, "must be a non-empty string (a local adapter such as \"hci1\")");
+    }
+    f.via = via->get<std::string>();
+  }
+  o.finish();
+  return f;
+}
+
+ClockSpec read_clock(const json& j, const std::string& path) {
+  Object o(j, path);
+  ClockSpec c;
+  if (const json* mode = o.find("mode")) {
+    c.mode = choice(*mode, o.path("mode"), {"lockstep", "realtime"}) == "lockstep"
+                 ? ClockSpec::Mode::kLockstep
+                 : ClockSpec::Mode::kRealtime;
+  }
+  if (const json* v = o.find("rate_hz")) c.rate_hz = positive(*v, o.path("rate_hz"));
+  if (const json* v = o.find("stale_after")) c.stale_after = positive(*v, o.path("stale_after"));
+  o.finish();
+  return c;
+}
+
+TransportSpec read_transport(const json& j, const std::string& path) {
+  Object o(j, path);
+  TransportSpec t;
+  if (const json* v = o.find("listen")) {
+    const std::string listen = v->is_string() ? v->get<std::string>() : "";
+    if (listen.rfind("tcp://", 0) != 0 && listen.rfind("rfcomm://", 0) != 0) {
+      fail(o.path("listen"), *v, "must be an endpoint URI tcp://HOST:PORT or rfcomm://ADAPTER/CHANNEL");
+    }
+    t.listen = listen;
+  }
+  if (const json* v = o.find("max_followers")) {
+    if (!v->is_number_integer() || v->get<long long>() < 1 || v->get<long long>() > 100000) {
+      fail(o.path("max_followers"), *v, "must be an integer >= 1");
+    }
+    t.max_followers = static_cast<int>(v->get<long long>());
+    if (t.listen.rfind("rfcomm://", 0) == 0 && t.max_followers > 7) {
+      fail(o.path("max_followers"), *v, "must be <= 7 with rfcomm (a piconet has 7 active slaves)");
+    }
+  }
+  if (const json* v = o.find("join_timeout")) t.join_timeout = positive(*v, o.path("join_timeout"));
+  o.finish();
+  return t;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+// The expression reader
+
+namespace {
+
+class ExpressionReader {
+ public:
+  explicit ExpressionReader(std::string_view text) : s_(text) {}
+
+  double parse() {
+    const double value = sum();
+    skip_space();
+    if (i_ != s_.size()) error("an operator or the end");
+    return value;
+  }
+
+ private:
+  [[noreturn]] void error(const std::string& expected) const {
+    std::string found = i_ < s_.size() ? std::string("'") + s_[i_] + "'" : "the end";
+    throw std::invalid_argument("bad expression: expected " + expected + " at offset " +
+                                std::to_string(i_) + ", found " + found);
+  }
+
+  void skip_space() {
+    while (i_ < s_.size() && (s_[i_] == ' ' || s_[i_] == '\t')) ++i_;
+  }
+
+  bool accept(char c) {
+    skip_space();
+    if (i_ < s_.size() && s_[i_] == c) {
+      ++i_;
+      return true;
+    }
+    return false;
+  }
+
+  double sum() {
+    double value = product();
+    for (;;) {
+      if (accept('+')) {
+        value += product();
+      } else if (accept('-')) {
+        value -= product();
+      } else {
+        return value;
+      }
+    }
+  }
+
+  double product() {
+    double value = unary();
+    for (;;) {
+      if (accept('*')) {
+        value *= unary();
+      } else if (accept('/')) {
+        skip_space();
+        const std::size_t at = i_;
+        const double divisor = unary();
+        if (divisor == 0.0) {
+          throw std::invalid_argument("bad expression: division by zero at offset " +
+                                      std::to_string(at));
+        }
+        value /= divisor;
+      } else {
+        return value;
+      }
+    }
+  }
+
+  double unary() {
+    if (accept('-')) return -unary();
+    if (accept('+')) return unary();
+    return primary();
+  }
+
+  double primary() {
+    skip_space();
+    if (accept('(')) {
+      const double value = sum();
+      if (!accept(')')) error("')'");
+      return value;
+    }
+    if (s_.substr(i_, 2) == "pi") {
+      const std::size_t end = i_ + 2;
+      if (end == s_.size() || !std::isalnum(static_cast<unsigned char>(s_[end]))) {
+        i_ = end;
+        return std::numbers::pi;
+      }
+    }
+    if (i_ < s_.size() && (std::isdigit(static_cast<unsigned char>(s_[i_])) || s_[i_] == '.')) {
+      double value = 0.0;
+      const auto [end, ec] = std::from_chars(s_.data() + i_, s_.data() + s_.size(), value);
+      if (ec != std::errc()) error("a number");
+      i_ = static_cast<std::size_t>(end - s_.data());
+      return value;
+    }
+    error("a number, pi or '('");
+  }
+
+  std::string_view s_;
+  std::size_t i_ = 0;
+};
+
+}  // namespace
+
+double parse_real_expression(std::string_view text) {
+  const double value = ExpressionReader(text).parse();
+  if (!std::isfinite(value)) throw std::invalid_argument("bad expression: result is not finite");
+  return value;
+}
+
+// ---------------------------------------------------------------------------
+// Public entry points
+
+Scenario scenario_from_json(const json& j) {
+  Object o(j, "");
+  Scenario s;
+  s.name = o.string("name", "scenario");
+  s.description = o.string("description", "");
+  s.duration = positive(o.required("duration"), "duration");
+  if (const json* dt = o.find("dt")) {
+    s.dt = positive(*dt, "dt");
+    if (s.dt > s.duration) fail("dt", *dt, "must be <= duration");
+  }
+  if (s.dt > s.duration) fail("dt", s.dt, "must be <= duration");
+  if (const json* c = o.find("clock")) s.clock = read_clock(*c, "clock");
+  if (const json* t = o.find("transport")) s.transport = read_transport(*t, "transport");
+  s.leader = read_leader(o.required("leader"), "leader");
+  if (const json* followers = o.find("followers")) {
+    if (!followers->is_array()) fail("followers", *followers, "must be an array");
+    for (std::size_t i = 0; i < followers->size(); ++i) {
+      s.followers.push_back(read_follower((*followers)[i], index_path("followers", i)));
+    }
+  }
+  o.finish();
+  check_graph(s);
+  return s;
+}
+
+Scenario load_scenario(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw ScenarioError(file.string(), ": cannot be read");
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw ScenarioError(file.string(), std::string(": not valid JSON: ") + e.what());
+  }
+  if (j.is_object() && !j.contains("name")) j["name"] = file.stem().string();
+  return scenario_from_json(j);
+}
+
+FollowerSpec follower_from_json(const json& j, const std::string& path) {
+  return read_follower(j, path);
+}
+
+json to_json(const FollowerSpec& f) {
+  json out;
+  out["name"] = f.name;
+  out["initial_pose"] = {{"x", f.initial_pose.x}, {"y", f.initial_pose.y}, {"theta", f.initial_pose.theta}};
+  json c;
+  if (const auto* sbc = std::get_if<SbcLaw>(&f.law)) {
+    c["type"] = "sbc";
+    c["leader"] = sbc->leader;
+    c["target"] = {{"l_d", sbc->target.l_d}, {"phi_d", sbc->target.phi_d}, {"d", sbc->target.d}};
+    c["gains"] = {{"k_1", sbc->gains.k_1}, {"k_2", sbc->gains.k_2}};
+  } else {
+    const auto& ssc = std::get<SscLaw>(f.law);
+    c["type"] = "ssc";
+    c["leader_1"] = ssc.leader_1;
+    c["leader_2"] = ssc.leader_2;
+    json t = {{"l_1d", ssc.target.l_1d},
+              {"l_2d", ssc.target.l_2d},
+              {"d", ssc.target.d},
+              {"min_sin", ssc.target.min_sin}};
+    if (ssc.phi_1d) t["phi_1d"] = *ssc.phi_1d;
+    if (ssc.phi_2d) t["phi_2d"] = *ssc.phi_2d;
+    c["target"] = t;
+    c["gains"] = {{"k_1", ssc.gains.k_1}, {"k_2", ssc.gains.k_2}};
+  }
+  out["controller"] = c;
+  if (!f.schedule.empty()) {
+    json schedule = json::array();
+    for (const auto& e : f.schedule) {
+      json entry = {{"t", e.t}};
+      if (e.l_d) entry["l_d"] = *e.l_d;
+      if (e.phi_d) entry["phi_d"] = *e.phi_d;
+      if (e.l_1d) entry["l_1d"] = *e.l_1d;
+      if (e.l_2d) entry["l_2d"] = *e.l_2d;
+      schedule.push_back(entry);
+    }
+    out["schedule"] = schedule;
+  }
+  if (!f.via.empty()) out["via"] = f.via;
+  return out;
+}
+
+}  // namespace piconet

@@ -1,0 +1,41 @@
+#pragma once
+// Reading a Scenario from JSON. Every field is validated; an unknown field is
+// an error; every error is a ScenarioError naming the JSON path, the value and
+// the rule ("leader.controller.gains.k_p1 = -1: must be > 0"). The schema is
+// documented field by field in scenarios/README.md.
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+#include "common/scenario.hpp"
+
+namespace piconet {
+
+/// Reads and validates a whole scenario: every field, then the formation graph
+/// (unique names, known leaders, no cycle). Throws ScenarioError.
+Scenario scenario_from_json(const nlohmann::json& j);
+
+/// Reads a scenario file. A file that cannot be read or is not JSON is a
+/// ScenarioError whose path is the file name; the scenario's name defaults to
+/// the file's stem when the file has no "name".
+Scenario load_scenario(const std::filesystem::path& file);
+
+/// One follower alone (as the leader's `agree` carries it): validates the
+/// follower's own fields; the names of its leaders are checked only for form.
+/// `path` prefixes error messages. Throws ScenarioError.
+FollowerSpec follower_from_json(const nlohmann::json& j, const std::string& path = "follower");
+
+/// The JSON form of a follower, as read by follower_from_json (every field
+/// written, numbers as doubles, so that a round trip gives the same doubles).
+nlohmann::json to_json(const FollowerSpec& follower);
+
+/// The tiny expression reader for real-valued fields written as strings:
+/// numbers, `pi`, unary +/-, + - * / and parentheses, e.g. "pi/3", "-pi/2",
+/// "4*pi/3", "pi + pi/3". Throws std::invalid_argument naming the byte offset
+/// and what was expected there.
+double parse_real_expression(std::string_view text);
+
+}  // namespace piconet
