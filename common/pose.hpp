@@ -33,4 +33,15 @@ struct Point {
 /// everywhere an angle difference enters a control law.
 double wrap_angle(double angle);
 
+/// `pose` expressed in the frame of `frame`: position R(frame.theta)^T
+/// (pose - frame) [m] and heading wrap(pose.theta - frame.theta) [rad]. The
+/// posture laws work in the goal's frame, where the goal is (0, 0, 0).
+Pose relative_pose(const Pose& frame, const Pose& pose);
+
+/// sin(x)/x, with the value 1 at x = 0: below |x| < 1e-4 the Taylor series
+/// 1 - x^2/6 + x^4/120 is used (its error is below 1e-20 there), so laws that
+/// divide by an angle (sin(e_3)/e_3, sin(mu)cos(mu)/mu, the arc of a step)
+/// stay finite and smooth through 0.
+double sinc(double x);
+
 }  // namespace piconet
