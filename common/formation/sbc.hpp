@@ -1,5 +1,58 @@
 #pragma once
 // Separation-bearing controller (l-phi), paper Eq. (7), (37)-(42), corrected.
+//
+// Symbols (SI units): leader pose p_l = (x_l, y_l, theta_l) [m, m, rad] and
+// input u_l = (v_l [m/s], omega_l [rad/s]); follower pose p_f and input
+// u_f = (v_f, omega_f); d [m] castor offset; l [m] separation and phi [rad]
+// bearing of the follower's castor point from the leader (Eq. 6, see
+// common/formation/relative.hpp); gamma = theta_l + phi - theta_f [rad].
+//
+// Relative kinematics, Eq. (7), derived from P - p_l = l e(theta_l + phi),
+// e(a) = (cos a, sin a), P = p_f + d e(theta_f), and the unicycle Eq. (3):
+// project P' - p_l' = v_f e(theta_f) + d omega_f e'(theta_f) - v_l e(theta_l)
+// on e(theta_l + phi) and on its normal:
+//
+//   l'     = v_f cos(gamma) + d omega_f sin(gamma) - v_l cos(phi)
+//   phi'   = (v_l sin(phi) - v_f sin(gamma) + d omega_f cos(gamma)) / l - omega_l
+//   theta_f' = omega_f
+//
+// Eq. (7) as printed is correct. In the compact form of Eq. (37),
+// z' = G u_f + F u_l with z = (l, phi):
+//
+//   G = [ cos(gamma)        d sin(gamma)     ]    F = [ -cos(phi)      0 ]
+//       [ -sin(gamma) / l   d cos(gamma) / l ]        [ sin(phi) / l  -1 ]
+//
+// det G = d / l, as the paper's text says.
+//   Paper typo, Eq. (38): G is printed as a 3x2 matrix with a third row
+//   "l_lf l_lf"; the l belongs in the denominators of the second row as above.
+//
+// Control law, Eq. (40)-(41): u_f = G^-1 (p - F u_l) with
+// p = (k_1 (l_d - l), k_2 wrap(phi_d - phi)). Writing
+//
+//   A = k_1 (l_d - l) + v_l cos(phi)
+//   B = l k_2 wrap(phi_d - phi) - v_l sin(phi) + l omega_l
+//
+// the equations read v_f cos(gamma) + d omega_f sin(gamma) = A and
+// -v_f sin(gamma) + d omega_f cos(gamma) = B, a rotation of (v_f, d omega_f)
+// by gamma, whose exact inverse is
+//
+//   v_f     = A cos(gamma) - B sin(gamma)
+//   omega_f = (A sin(gamma) + B cos(gamma)) / d
+//
+// The closed loop then gives (l_d - l)' = -k_1 (l_d - l) and
+// (phi_d - phi)' = -k_2 wrap(phi_d - phi) for constant targets.
+//   Paper typos, Eq. (42): (a) it writes k_b and k_d for the gains k_1 and k_2
+//   of Eq. (41) (k_b on the separation, k_d on the bearing) and l_1f, phi_1f
+//   for l_lf, phi_lf; (b) it computes rho = A / cos(gamma),
+//   v_f = rho - d omega_f tan(gamma),
+//   omega_f = (cos(gamma) / d) (B + rho sin(gamma)). This is algebraically the
+//   same law, but divides by cos(gamma), which vanishes whenever the leader
+//   is seen at 90 degrees from the follower's heading; the form above has no
+//   singularity (G is invertible for every gamma since det G = d / l > 0 and
+//   neither v_f nor omega_f divides by l).
+// The bearing error is wrapped to (-pi, pi] (the paper uses phi_d - phi);
+// this makes the bearing switch of Eq. (48), phi_d: pi/3 -> pi + pi/3, take
+// the short way round instead of a full turn.
 
 #include "common/pose.hpp"
 
@@ -14,16 +67,34 @@ struct RobotState {
 struct SbcGains {
   double k_1 = 1.0;  ///< separation gain > 0 [1/s] (Eq. 47)
   double k_2 = 1.0;  ///< bearing gain > 0 [1/s]
+  /// Throws std::invalid_argument, e.g. "k_1 = -1: must be > 0".
   void validate() const;
 };
 
 struct SbcTarget {
-  double l_d = 2.0;                                ///< desired separation [m], > 2d
-  double phi_d = 1.0471975511965976;               ///< desired bearing [rad]
-  double d = 1.0;                                  ///< castor offset [m], > 0
+  double l_d = 2.0;                   ///< desired separation [m], > 2d
+  double phi_d = 1.0471975511965976;  ///< desired bearing [rad]
+  double d = 1.0;                     ///< castor offset [m], > 0
+  /// Throws std::invalid_argument: "d = 0: must be > 0",
+  /// "l_d = 1.5: must be > 2d = 2" (the collision condition of section 2.1),
+  /// "phi_d = nan: must be finite".
+  void validate() const;
 };
 
+/// The law above: (v_f [m/s], omega_f [rad/s]) for the follower at `follower`
+/// given its leader's pose and held input.
 Twist sbc(const RobotState& leader, const Pose& follower, const SbcTarget& target,
           const SbcGains& gains);
+
+/// Time derivatives of the SBC outputs (l' [m/s], phi' [rad/s]), Eq. (7).
+struct SeparationBearingRate {
+  double l_dot = 0.0;
+  double phi_dot = 0.0;
+};
+
+/// Eq. (7) at the current poses, with inputs u_l (in `leader`) and u_f.
+/// Requires l > 0 (phi' divides by l).
+SeparationBearingRate sbc_relative_dynamics(const RobotState& leader, const Pose& follower,
+                                            const Twist& u_f, double d);
 
 }  // namespace piconet::formation
