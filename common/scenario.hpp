@@ -57,9 +57,6 @@ struct TrackingTask {
 struct PostureTask {
   Pose goal;
   PostureController controller;
-  /// dynamic feedback: xi(0) [m/s]; default 0 (the robot starts at rest, the
-  /// law's xi_min guard handles the singularity)
-  std::optional<double> xi_0;
 };
 
 struct LeaderSpec {

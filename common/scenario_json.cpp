@@ -340,14 +340,13 @@ TrackingController read_tracking_controller(Object& c, std::optional<double>& xi
   return controller;
 }
 
-PostureController read_posture_controller(Object& c, std::optional<double>& xi_0) {
+PostureController read_posture_controller(Object& c) {
   const std::string type = choice(c.required("type"), c.path("type"), kPostureControllers);
   const json* gains = c.find("gains");
   const std::string gpath = c.path("gains");
   if (const json* variant = c.find("variant")) {
     fail(c.path("variant"), *variant, "applies to \"cascaded\" only");
   }
-  xi_0 = read_xi_0(c, type);
   PostureController controller;
   if (type == "smooth_time_varying") {
     using G = posture::SmoothTimeVaryingGains;
@@ -367,7 +366,8 @@ PostureController read_posture_controller(Object& c, std::optional<double>& xi_0
                                 {"k_d1", &G::k_d1},
                                 {"k_p2", &G::k_p2},
                                 {"k_d2", &G::k_d2},
-                                {"xi_min", &G::xi_min}});
+                                {"xi_min", &G::xi_min},
+                                {"xi_0", &G::xi_0}});
   }
   c.finish();
   return controller;
@@ -396,7 +396,7 @@ LeaderSpec read_leader(const json& j, const std::string& path) {
   } else {
     PostureTask task;
     task.goal = read_pose(*goal, o.path("goal"));
-    task.controller = read_posture_controller(controller, task.xi_0);
+    task.controller = read_posture_controller(controller);
     leader.task = task;
   }
   o.finish();

@@ -1,0 +1,185 @@
+#include "common/trace.hpp"
+
+#include <array>
+#include <charconv>
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+#include <system_error>
+
+namespace piconet {
+namespace {
+
+void append(std::string& line, double value) {
+  std::array<char, 32> buffer{};
+  const auto [end, ec] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
+  line.append(buffer.data(), end);
+  (void)ec;  // 32 characters always suffice for a double
+}
+
+void append(std::string& line, const std::optional<double>& value) {
+  line += ',';
+  if (value) append(line, *value);
+}
+
+nlohmann::json stats_json(const ErrorSummary& s) {
+  return {{"mean", s.mean}, {"std", s.std}, {"var", s.var}, {"max", s.max}, {"final", s.final}};
+}
+
+}  // namespace
+
+void CollisionLog::add(long k, double t, const std::string& robot_a, const std::string& robot_b,
+                       double l, double limit) {
+  for (auto it = records_.rbegin(); it != records_.rend(); ++it) {
+    if (it->robot_a != robot_a || it->robot_b != robot_b) continue;
+    if (it->last_k != k - 1) break;
+    it->last_k = k;
+    it->to = t;
+    ++it->steps;
+    if (limit - l > it->by) {
+      it->k = k;
+      it->t = t;
+      it->l = l;
+      it->by = limit - l;
+    }
+    return;
+  }
+  records_.push_back({k, t, robot_a, robot_b, l, limit, limit - l, t, t, 1, k});
+}
+
+long CollisionLog::steps() const {
+  long n = 0;
+  for (const auto& r : records_) n += r.steps;
+  return n;
+}
+
+std::string format_number(double value) {
+  std::string out;
+  append(out, value);
+  return out;
+}
+
+const std::string& trace_header() {
+  static const std::string header =
+      "k,t,x,y,theta,v,omega,xi,ref_x,ref_y,position_error,formation_error,sep_1,bearing_1,sep_2,"
+      "bearing_2";
+  return header;
+}
+
+std::string format_trace_row(const TraceRow& row) {
+  std::string line = std::to_string(row.k);
+  for (const double v : {row.t, row.pose.x, row.pose.y, row.pose.theta, row.twist.v,
+                         row.twist.omega}) {
+    line += ',';
+    append(line, v);
+  }
+  append(line, row.xi);
+  append(line, row.ref ? std::optional<double>(row.ref->x) : std::nullopt);
+  append(line, row.ref ? std::optional<double>(row.ref->y) : std::nullopt);
+  append(line, row.position_error);
+  append(line, row.formation_error);
+  append(line, row.sep_1);
+  append(line, row.bearing_1);
+  append(line, row.sep_2);
+  append(line, row.bearing_2);
+  return line;
+}
+
+void write_trace(std::ostream& out, std::span<const TraceRow> rows) {
+  out << trace_header() << '\n';
+  for (const auto& row : rows) out << format_trace_row(row) << '\n';
+}
+
+RobotSummary summarize_robot(const std::string& name, const std::string& controller,
+                             std::span<const TraceRow> rows) {
+  RunningErrorStats position;
+  RunningErrorStats formation;
+  for (const auto& row : rows) {
+    if (row.position_error) position.add(*row.position_error);
+    if (row.formation_error) formation.add(*row.formation_error);
+  }
+  RobotSummary s{name, controller, position.summary(), std::nullopt};
+  if (formation.count() > 0) s.formation_error = formation.summary();
+  return s;
+}
+
+nlohmann::json summary_to_json(const RunSummary& summary) {
+  nlohmann::json robots = nlohmann::json::object();
+  for (const auto& r : summary.robots) {
+    nlohmann::json robot = {{"controller", r.controller}};
+    if (r.formation_error) robot["formation_error"] = stats_json(*r.formation_error);
+    robot["position_error"] = stats_json(r.position_error);
+    robots[r.name] = robot;
+  }
+  nlohmann::json collisions = nlohmann::json::array();
+  for (const auto& c : summary.collisions) {
+    collisions.push_back({{"t", c.t},
+                          {"robots", {c.robot_a, c.robot_b}},
+                          {"l", c.l},
+                          {"limit", c.limit},
+                          {"by", c.by},
+                          {"from", c.from},
+                          {"to", c.to},
+                          {"steps", c.steps}});
+  }
+  nlohmann::json out = {{"scenario", summary.scenario},
+                        {"dt", summary.dt},
+                        {"duration", summary.duration},
+                        {"steps", summary.steps},
+                        {"clock", summary.clock},
+                        {"robots", robots},
+                        {"collisions", collisions},
+                        {"collision_count", summary.collisions.size()}};
+  long steps = 0;
+  for (const auto& c : summary.collisions) steps += c.steps;
+  out["collision_steps"] = steps;
+  for (const auto& [key, value] : summary.extra.items()) out[key] = value;
+  return out;
+}
+
+std::string error_table(const RunSummary& summary) {
+  std::string out;
+  std::array<char, 256> line{};
+  std::snprintf(line.data(), line.size(), "%-10s %-26s %-10s %11s %11s %11s %11s %11s\n", "robot",
+                "controller", "error", "mean [m]", "std [m]", "var [m^2]", "max [m]", "final [m]");
+  out += line.data();
+  const auto add = [&](const RobotSummary& r, const char* kind, const ErrorSummary& s) {
+    std::snprintf(line.data(), line.size(), "%-10s %-26s %-10s %11.4g %11.4g %11.4g %11.4g %11.4g\n",
+                  r.name.c_str(), r.controller.c_str(), kind, s.mean, s.std, s.var, s.max,
+                  s.final);
+    out += line.data();
+  };
+  for (const auto& r : summary.robots) {
+    if (r.formation_error) add(r, "formation", *r.formation_error);
+    add(r, "position", r.position_error);
+  }
+  if (!summary.collisions.empty()) {
+    long steps = 0;
+    for (const auto& c : summary.collisions) steps += c.steps;
+    std::snprintf(line.data(), line.size(), "collisions: %zu episodes, %ld steps with l < 2d\n",
+                  summary.collisions.size(), steps);
+    out += line.data();
+  }
+  return out;
+}
+
+void write_run_directory(const std::filesystem::path& dir, std::span<const RobotTrace> traces,
+                         const RunSummary& summary) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(dir.string() + ": cannot create directory: " + ec.message());
+  for (const auto& trace : traces) {
+    const auto file = dir / ("trace_" + trace.name + ".csv");
+    std::ofstream out(file);
+    write_trace(out, trace.rows);
+    out.flush();
+    if (!out) throw std::runtime_error(file.string() + ": cannot be written");
+  }
+  const auto file = dir / "summary.json";
+  std::ofstream out(file);
+  out << summary_to_json(summary).dump(2) << '\n';
+  out.flush();
+  if (!out) throw std::runtime_error(file.string() + ": cannot be written");
+}
+
+}  // namespace piconet

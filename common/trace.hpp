@@ -1,0 +1,120 @@
+#pragma once
+// Trace rows (one CSV per robot) and the run summary (summary.json), in the
+// fixed formats the plotting scripts read:
+//
+//   k,t,x,y,theta,v,omega,xi,ref_x,ref_y,position_error,formation_error,sep_1,bearing_1,sep_2,bearing_2
+//
+// A field that does not apply to a robot is left empty. Numbers are written
+// in shortest round-trip form (std::to_chars), so two traces of one run are
+// equal byte for byte and a trace read back with std::from_chars gives the
+// same doubles.
+
+#include <filesystem>
+#include <optional>
+#include <ostream>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "common/error_stats.hpp"
+#include "common/pose.hpp"
+
+namespace piconet {
+
+/// One robot at step k: the pose at t_k and the input held over [t_k, t_k+1).
+struct TraceRow {
+  long k = 0;
+  double t = 0.0;  ///< t_k = k dt [s]
+  Pose pose;
+  Twist twist;
+  std::optional<double> xi;               ///< compensator state (xi [m/s] or x_d [m])
+  std::optional<Point> ref;               ///< leader: desired position; follower: formation point
+  std::optional<double> position_error;   ///< [m]
+  std::optional<double> formation_error;  ///< followers [m]
+  std::optional<double> sep_1, bearing_1, sep_2, bearing_2;  ///< followers [m], [rad]
+  friend bool operator==(const TraceRow&, const TraceRow&) = default;
+};
+
+/// The CSV header line (without the newline).
+const std::string& trace_header();
+/// One CSV line (without the newline).
+std::string format_trace_row(const TraceRow& row);
+/// Shortest round-trip text of a double (std::to_chars).
+std::string format_number(double value);
+
+/// Writes the header and every row, each line ending in '\n'.
+void write_trace(std::ostream& out, std::span<const TraceRow> rows);
+
+/// A broken collision condition l > 2d: one episode, the consecutive steps
+/// from..to at which one link broke it, reported at its deepest step.
+struct CollisionRecord {
+  long k = 0;            ///< the deepest step
+  double t = 0.0;        ///< its time [s]
+  std::string robot_a;   ///< the robot followed
+  std::string robot_b;   ///< the follower
+  double l = 0.0;        ///< separation at the deepest step [m]
+  double limit = 0.0;    ///< 2d [m]
+  double by = 0.0;       ///< limit - l at the deepest step [m]
+  double from = 0.0;     ///< first violating step's time [s]
+  double to = 0.0;       ///< last violating step's time [s]
+  long steps = 0;        ///< number of violating steps
+  long last_k = 0;       ///< last violating step
+};
+
+/// Collects violations step by step into episodes (a link that stays below
+/// 2d for many steps is one record, not thousands).
+class CollisionLog {
+ public:
+  void add(long k, double t, const std::string& robot_a, const std::string& robot_b, double l,
+           double limit);
+  const std::vector<CollisionRecord>& records() const { return records_; }
+  /// Violating steps over all episodes.
+  long steps() const;
+
+ private:
+  std::vector<CollisionRecord> records_;
+};
+
+/// What summary.json says about one robot.
+struct RobotSummary {
+  std::string name;
+  std::string controller;
+  ErrorSummary position_error;
+  std::optional<ErrorSummary> formation_error;  ///< followers only
+};
+
+struct RunSummary {
+  std::string scenario;
+  double dt = 0.0;
+  double duration = 0.0;
+  long steps = 0;
+  std::string clock = "lockstep";
+  std::vector<RobotSummary> robots;  ///< the leader first
+  std::vector<CollisionRecord> collisions;  ///< episodes
+  nlohmann::json extra = nlohmann::json::object();  ///< further keys (network runs)
+};
+
+/// Error statistics of one robot's rows: position_error and, where the rows
+/// have it, formation_error. A row without the value is skipped.
+RobotSummary summarize_robot(const std::string& name, const std::string& controller,
+                             std::span<const TraceRow> rows);
+
+/// summary.json as documented in scenarios/README.md.
+nlohmann::json summary_to_json(const RunSummary& summary);
+
+/// The error table printed by `leader`: one line per robot and error kind
+/// (robot, controller, error, mean, std, var, max, final).
+std::string error_table(const RunSummary& summary);
+
+/// Writes `dir`/trace_<name>.csv for each robot and `dir`/summary.json,
+/// creating `dir`. Throws std::runtime_error naming the file on failure.
+struct RobotTrace {
+  std::string name;
+  std::span<const TraceRow> rows;
+};
+void write_run_directory(const std::filesystem::path& dir, std::span<const RobotTrace> traces,
+                         const RunSummary& summary);
+
+}  // namespace piconet

@@ -1,0 +1,16 @@
+#pragma once
+// `leader --local`: the whole formation in this process (common/simulate),
+// then the run directory (traces, summary.json) and the error table.
+
+#include <filesystem>
+#include <ostream>
+
+#include "common/scenario.hpp"
+
+namespace piconet::leader {
+
+/// Simulates `scenario`, writes `out_dir` and prints the error table to
+/// `table`. Throws std::runtime_error when the directory cannot be written.
+void run_local(const Scenario& scenario, const std::filesystem::path& out_dir, std::ostream& table);
+
+}  // namespace piconet::leader
