@@ -23,8 +23,8 @@
 #include "common/formation/ssc.hpp"
 #include "common/posture/smooth_time_varying.hpp"
 #include "common/scenario.hpp"
-#include "common/tracking/dynamic_feedback.hpp"
 #include "common/trace.hpp"
+#include "common/tracking/dynamic_feedback.hpp"
 
 namespace piconet {
 

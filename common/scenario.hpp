@@ -34,8 +34,8 @@ struct ClockSpec {
 
 struct TransportSpec {
   std::string listen = "tcp://127.0.0.1:0";  ///< endpoint URI the leader listens on
-  int max_followers = 7;                      ///< hub limit (RFCOMM: at most 7)
-  double join_timeout = 10.0;                 ///< [s] to wait for every follower to join
+  int max_followers = 7;                     ///< hub limit (RFCOMM: at most 7)
+  double join_timeout = 10.0;                ///< [s] to wait for every follower to join
 };
 
 /// A tracking controller: which law, with its gains.
@@ -43,9 +43,8 @@ using TrackingController =
     std::variant<tracking::ApproximateLinearizationGains, tracking::CascadedGains,
                  tracking::ErrorModelGains, tracking::DynamicFeedbackGains>;
 /// A posture controller: which law, with its gains.
-using PostureController =
-    std::variant<posture::SmoothTimeVaryingGains, posture::PolarGains,
-                 posture::DynamicFeedbackPostureGains>;
+using PostureController = std::variant<posture::SmoothTimeVaryingGains, posture::PolarGains,
+                                       posture::DynamicFeedbackPostureGains>;
 
 struct TrackingTask {
   Trajectory trajectory;
@@ -67,7 +66,7 @@ struct LeaderSpec {
 
 /// A change of the formation parameters at time t (e.g. the bearing switch of Eq. 48).
 struct ScheduleEntry {
-  double t = 0.0;  ///< [s]; applies for every step with t_k >= t
+  double t = 0.0;                    ///< [s]; applies for every step with t_k >= t
   std::optional<double> l_d, phi_d;  ///< SBC
   std::optional<double> l_1d, l_2d;  ///< SSC
 };

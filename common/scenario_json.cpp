@@ -82,7 +82,8 @@ double checked(const json& value, const std::string& path, const std::function<b
 }
 
 double positive(const json& value, const std::string& path) {
-  return checked(value, path, [](double x) { return x > 0.0; }, "must be > 0");
+  return checked(
+      value, path, [](double x) { return x > 0.0; }, "must be > 0");
 }
 
 /// An object whose fields are read one by one; finish() rejects the rest.
@@ -158,11 +159,11 @@ std::string choice(const json& value, const std::string& path,
 std::string robot_name(const json& value, const std::string& path) {
   if (!value.is_string()) fail(path, value, "must be a string");
   const auto name = value.get<std::string>();
-  const bool ok =
-      !name.empty() && name.size() <= 32 && std::isalpha(static_cast<unsigned char>(name[0])) &&
-      std::all_of(name.begin(), name.end(), [](char c) {
-        return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
-      });
+  const bool ok = !name.empty() && name.size() <= 32 &&
+                  std::isalpha(static_cast<unsigned char>(name[0])) &&
+                  std::all_of(name.begin(), name.end(), [](char c) {
+                    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+                  });
   if (!ok) {
     fail(path, value, "must be 1 to 32 characters of A-Z a-z 0-9 _ -, starting with a letter");
   }
@@ -245,8 +246,8 @@ HarmonicAxis read_axis(const json& j, const std::string& path) {
   return a;
 }
 
-const std::vector<std::string> kTrajectoryTypes = {"eight",  "sine",      "circle_paper", "circle",
-                                                   "line",   "lissajous", "harmonic"};
+const std::vector<std::string> kTrajectoryTypes = {"eight", "sine",      "circle_paper", "circle",
+                                                   "line",  "lissajous", "harmonic"};
 
 Trajectory read_trajectory(Object& o, Direction& direction) {
   const std::string type = choice(o.required("type"), o.path("type"), kTrajectoryTypes);
@@ -265,9 +266,8 @@ Trajectory read_trajectory(Object& o, Direction& direction) {
   } else if (type == "circle") {
     const Point center = read_point(o.required("center"), o.path("center"));
     const double radius = positive(o.required("radius"), o.path("radius"));
-    const double rate =
-        checked(o.required("rate"), o.path("rate"), [](double x) { return x != 0.0; },
-                "must not be 0");
+    const double rate = checked(
+        o.required("rate"), o.path("rate"), [](double x) { return x != 0.0; }, "must not be 0");
     const double phase = o.real("phase", 0.0);
     t = circle_trajectory(center, radius, rate, phase);
   } else if (type == "line") {
@@ -291,8 +291,8 @@ Trajectory read_trajectory(Object& o, Direction& direction) {
   return t;
 }
 
-const std::vector<std::string> kTrackingControllers = {
-    "approximate_linearization", "cascaded", "error_model", "dynamic_feedback"};
+const std::vector<std::string> kTrackingControllers = {"approximate_linearization", "cascaded",
+                                                       "error_model", "dynamic_feedback"};
 const std::vector<std::string> kPostureControllers = {"smooth_time_varying", "polar",
                                                       "dynamic_feedback"};
 
@@ -325,8 +325,8 @@ TrackingController read_tracking_controller(Object& c, std::optional<double>& xi
     controller = g;
   } else if (type == "error_model") {
     using G = tracking::ErrorModelGains;
-    controller = read_gains<G>(gains, gpath,
-                               {{"K_x", &G::K_x}, {"K_y", &G::K_y}, {"K_theta", &G::K_theta}});
+    controller =
+        read_gains<G>(gains, gpath, {{"K_x", &G::K_x}, {"K_y", &G::K_y}, {"K_theta", &G::K_theta}});
   } else {
     using G = tracking::DynamicFeedbackGains;
     controller = read_gains<G>(gains, gpath,
@@ -350,15 +350,13 @@ PostureController read_posture_controller(Object& c) {
   PostureController controller;
   if (type == "smooth_time_varying") {
     using G = posture::SmoothTimeVaryingGains;
-    controller = read_gains<G>(gains, gpath,
-                               {{"k_1", &G::k_1},
-                                {"k_3", &G::k_3},
-                                {"k_4", &G::k_4},
-                                {"k_5", &G::k_5},
-                                {"k_6", &G::k_6}});
+    controller = read_gains<G>(
+        gains, gpath,
+        {{"k_1", &G::k_1}, {"k_3", &G::k_3}, {"k_4", &G::k_4}, {"k_5", &G::k_5}, {"k_6", &G::k_6}});
   } else if (type == "polar") {
     using G = posture::PolarGains;
-    controller = read_gains<G>(gains, gpath, {{"k_1", &G::k_1}, {"k_2", &G::k_2}, {"k_3", &G::k_3}});
+    controller =
+        read_gains<G>(gains, gpath, {{"k_1", &G::k_1}, {"k_2", &G::k_2}, {"k_3", &G::k_3}});
   } else {
     using G = posture::DynamicFeedbackPostureGains;
     controller = read_gains<G>(gains, gpath,
@@ -381,7 +379,8 @@ LeaderSpec read_leader(const json& j, const std::string& path) {
   const json* trajectory = o.find("trajectory");
   const json* goal = o.find("goal");
   if (trajectory != nullptr && goal != nullptr) {
-    fail(path, "give either \"trajectory\" (tracking) or \"goal\" (posture stabilization), not both");
+    fail(path,
+         "give either \"trajectory\" (tracking) or \"goal\" (posture stabilization), not both");
   }
   if (trajectory == nullptr && goal == nullptr) {
     fail(path, "needs \"trajectory\" (tracking) or \"goal\" (posture stabilization)");
@@ -412,7 +411,8 @@ LeaderSpec read_leader(const json& j, const std::string& path) {
 double separation(const json& value, const std::string& path, double d) {
   std::ostringstream rule;
   rule << "must be >= 2 d = " << 2.0 * d << " (collision limit of paper section 2)";
-  return checked(value, path, [d](double l) { return l >= 2.0 * d; }, rule.str());
+  return checked(
+      value, path, [d](double l) { return l >= 2.0 * d; }, rule.str());
 }
 
 SbcLaw read_sbc(Object& c) {
@@ -447,9 +447,9 @@ SscLaw read_ssc(Object& c) {
     if (const json* l = t.find("l_1d")) law.target.l_1d = separation(*l, t.path("l_1d"), d);
     if (const json* l = t.find("l_2d")) law.target.l_2d = separation(*l, t.path("l_2d"), d);
     if (const json* m = t.find("min_sin")) {
-      law.target.min_sin = checked(*m, t.path("min_sin"),
-                                   [](double x) { return x > 0.0 && x < 1.0; },
-                                   "must be > 0 and < 1");
+      law.target.min_sin = checked(
+          *m, t.path("min_sin"), [](double x) { return x > 0.0 && x < 1.0; },
+          "must be > 0 and < 1");
     }
     if (const json* p = t.find("phi_1d")) law.phi_1d = real_value(*p, t.path("phi_1d"));
     if (const json* p = t.find("phi_2d")) law.phi_2d = real_value(*p, t.path("phi_2d"));
@@ -470,14 +470,15 @@ std::vector<ScheduleEntry> read_schedule(const json& j, const std::string& path,
                                          const FollowerSpec& follower) {
   if (!j.is_array()) fail(path, j, "must be an array");
   const bool is_sbc = std::holds_alternative<SbcLaw>(follower.law);
-  const double d = is_sbc ? std::get<SbcLaw>(follower.law).target.d
-                          : std::get<SscLaw>(follower.law).target.d;
+  const double d =
+      is_sbc ? std::get<SbcLaw>(follower.law).target.d : std::get<SscLaw>(follower.law).target.d;
   std::vector<ScheduleEntry> schedule;
   for (std::size_t i = 0; i < j.size(); ++i) {
     Object o(j[i], index_path(path, i));
     ScheduleEntry e;
     const json& tj = o.required("t");
-    e.t = checked(tj, o.path("t"), [](double t) { return t >= 0.0; }, "must be >= 0");
+    e.t = checked(
+        tj, o.path("t"), [](double t) { return t >= 0.0; }, "must be >= 0");
     if (!schedule.empty() && e.t <= schedule.back().t) {
       fail(o.path("t"), tj, "must be later than the previous entry's t");
     }
@@ -485,8 +486,8 @@ std::vector<ScheduleEntry> read_schedule(const json& j, const std::string& path,
     const std::vector<std::string> ssc_fields = {"l_1d", "l_2d"};
     for (const auto& field : is_sbc ? ssc_fields : sbc_fields) {
       if (const json* v = o.find(field)) {
-        fail(o.path(field), *v, is_sbc ? "applies to \"ssc\" followers only"
-                                       : "applies to \"sbc\" followers only");
+        fail(o.path(field), *v,
+             is_sbc ? "applies to \"ssc\" followers only" : "applies to \"sbc\" followers only");
       }
     }
     if (is_sbc) {
@@ -504,7 +505,6 @@ std::vector<ScheduleEntry> read_schedule(const json& j, const std::string& path,
   return schedule;
 }
 
-
 // ---------------------------------------------------------------------------
 // The formation graph
 
@@ -514,7 +514,8 @@ void check_graph(const Scenario& s) {
   for (std::size_t i = 0; i < s.followers.size(); ++i) {
     const std::string path = index_path("followers", i) + ".name";
     const auto [it, inserted] = where.emplace(s.followers[i].name, path);
-    if (!inserted) fail(path, json(s.followers[i].name), "duplicate robot name (also " + it->second + ")");
+    if (!inserted)
+      fail(path, json(s.followers[i].name), "duplicate robot name (also " + it->second + ")");
   }
   std::map<std::string, std::size_t> index;
   for (std::size_t i = 0; i < s.followers.size(); ++i) index[s.followers[i].name] = i;
@@ -607,7 +608,8 @@ TransportSpec read_transport(const json& j, const std::string& path) {
   if (const json* v = o.find("listen")) {
     const std::string listen = v->is_string() ? v->get<std::string>() : "";
     if (listen.rfind("tcp://", 0) != 0 && listen.rfind("rfcomm://", 0) != 0) {
-      fail(o.path("listen"), *v, "must be an endpoint URI tcp://HOST:PORT or rfcomm://ADAPTER/CHANNEL");
+      fail(o.path("listen"), *v,
+           "must be an endpoint URI tcp://HOST:PORT or rfcomm://ADAPTER/CHANNEL");
     }
     t.listen = listen;
   }
@@ -786,7 +788,8 @@ FollowerSpec follower_from_json(const json& j, const std::string& path) {
 json to_json(const FollowerSpec& f) {
   json out;
   out["name"] = f.name;
-  out["initial_pose"] = {{"x", f.initial_pose.x}, {"y", f.initial_pose.y}, {"theta", f.initial_pose.theta}};
+  out["initial_pose"] = {
+      {"x", f.initial_pose.x}, {"y", f.initial_pose.y}, {"theta", f.initial_pose.theta}};
   json c;
   if (const auto* sbc = std::get_if<SbcLaw>(&f.law)) {
     c["type"] = "sbc";

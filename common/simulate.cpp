@@ -67,10 +67,11 @@ SimulationResult simulate(const Scenario& scenario) {
     const double t = scenario.time(k);
     for (std::size_t i = 0; i < followers.size(); ++i) {
       for (const std::size_t j : inputs[i]) {
-        const auto v = formation::check_collision(result.robots[j].name, state[j].pose,
-                                                  followers[i].name(), state[1 + i].pose,
-                                                  followers[i].d());
-        if (v && v->by > kCollisionTolerance) collisions.add(k, t, v->robot_a, v->robot_b, v->l, v->limit);
+        const auto v =
+            formation::check_collision(result.robots[j].name, state[j].pose, followers[i].name(),
+                                       state[1 + i].pose, followers[i].d());
+        if (v && v->by > kCollisionTolerance)
+          collisions.add(k, t, v->robot_a, v->robot_b, v->l, v->limit);
       }
     }
     if (k < n) {
@@ -86,7 +87,8 @@ SimulationResult simulate(const Scenario& scenario) {
   s.duration = scenario.duration;
   s.steps = n;
   s.clock = "lockstep";  // one process: every robot steps together
-  for (const auto& r : result.robots) s.robots.push_back(summarize_robot(r.name, r.controller, r.rows));
+  for (const auto& r : result.robots)
+    s.robots.push_back(summarize_robot(r.name, r.controller, r.rows));
   return result;
 }
 

@@ -68,8 +68,8 @@ const std::string& trace_header() {
 
 std::string format_trace_row(const TraceRow& row) {
   std::string line = std::to_string(row.k);
-  for (const double v : {row.t, row.pose.x, row.pose.y, row.pose.theta, row.twist.v,
-                         row.twist.omega}) {
+  for (const double v :
+       {row.t, row.pose.x, row.pose.y, row.pose.theta, row.twist.v, row.twist.omega}) {
     line += ',';
     append(line, v);
   }
@@ -122,14 +122,11 @@ nlohmann::json summary_to_json(const RunSummary& summary) {
                           {"to", c.to},
                           {"steps", c.steps}});
   }
-  nlohmann::json out = {{"scenario", summary.scenario},
-                        {"dt", summary.dt},
-                        {"duration", summary.duration},
-                        {"steps", summary.steps},
-                        {"clock", summary.clock},
-                        {"robots", robots},
-                        {"collisions", collisions},
-                        {"collision_count", summary.collisions.size()}};
+  nlohmann::json out = {
+      {"scenario", summary.scenario}, {"dt", summary.dt},
+      {"duration", summary.duration}, {"steps", summary.steps},
+      {"clock", summary.clock},       {"robots", robots},
+      {"collisions", collisions},     {"collision_count", summary.collisions.size()}};
   long steps = 0;
   for (const auto& c : summary.collisions) steps += c.steps;
   out["collision_steps"] = steps;
@@ -144,9 +141,9 @@ std::string error_table(const RunSummary& summary) {
                 "controller", "error", "mean [m]", "std [m]", "var [m^2]", "max [m]", "final [m]");
   out += line.data();
   const auto add = [&](const RobotSummary& r, const char* kind, const ErrorSummary& s) {
-    std::snprintf(line.data(), line.size(), "%-10s %-26s %-10s %11.4g %11.4g %11.4g %11.4g %11.4g\n",
-                  r.name.c_str(), r.controller.c_str(), kind, s.mean, s.std, s.var, s.max,
-                  s.final);
+    std::snprintf(line.data(), line.size(),
+                  "%-10s %-26s %-10s %11.4g %11.4g %11.4g %11.4g %11.4g\n", r.name.c_str(),
+                  r.controller.c_str(), kind, s.mean, s.std, s.var, s.max, s.final);
     out += line.data();
   };
   for (const auto& r : summary.robots) {

@@ -50,17 +50,17 @@ void write_trace(std::ostream& out, std::span<const TraceRow> rows);
 /// A broken collision condition l > 2d: one episode, the consecutive steps
 /// from..to at which one link broke it, reported at its deepest step.
 struct CollisionRecord {
-  long k = 0;            ///< the deepest step
-  double t = 0.0;        ///< its time [s]
-  std::string robot_a;   ///< the robot followed
-  std::string robot_b;   ///< the follower
-  double l = 0.0;        ///< separation at the deepest step [m]
-  double limit = 0.0;    ///< 2d [m]
-  double by = 0.0;       ///< limit - l at the deepest step [m]
-  double from = 0.0;     ///< first violating step's time [s]
-  double to = 0.0;       ///< last violating step's time [s]
-  long steps = 0;        ///< number of violating steps
-  long last_k = 0;       ///< last violating step
+  long k = 0;           ///< the deepest step
+  double t = 0.0;       ///< its time [s]
+  std::string robot_a;  ///< the robot followed
+  std::string robot_b;  ///< the follower
+  double l = 0.0;       ///< separation at the deepest step [m]
+  double limit = 0.0;   ///< 2d [m]
+  double by = 0.0;      ///< limit - l at the deepest step [m]
+  double from = 0.0;    ///< first violating step's time [s]
+  double to = 0.0;      ///< last violating step's time [s]
+  long steps = 0;       ///< number of violating steps
+  long last_k = 0;      ///< last violating step
 };
 
 /// Collects violations step by step into episodes (a link that stays below
@@ -91,8 +91,8 @@ struct RunSummary {
   double duration = 0.0;
   long steps = 0;
   std::string clock = "lockstep";
-  std::vector<RobotSummary> robots;  ///< the leader first
-  std::vector<CollisionRecord> collisions;  ///< episodes
+  std::vector<RobotSummary> robots;                 ///< the leader first
+  std::vector<CollisionRecord> collisions;          ///< episodes
   nlohmann::json extra = nlohmann::json::object();  ///< further keys (network runs)
 };
 

@@ -9,7 +9,8 @@
 
 namespace piconet::leader {
 
-void run_local(const Scenario& scenario, const std::filesystem::path& out_dir, std::ostream& table) {
+void run_local(const Scenario& scenario, const std::filesystem::path& out_dir,
+               std::ostream& table) {
   spdlog::info("scenario {}: {} robots, {} steps of dt = {} s", scenario.name,
                1 + scenario.followers.size(), scenario.steps(), scenario.dt);
   const auto start = std::chrono::steady_clock::now();
@@ -30,8 +31,8 @@ void run_local(const Scenario& scenario, const std::filesystem::path& out_dir, s
     spdlog::warn("{} episodes broke the collision condition l > 2d (listed in summary.json)",
                  result.summary.collisions.size());
   }
-  table << "scenario " << scenario.name << " (" << result.summary.steps << " steps, dt = "
-        << format_number(scenario.dt) << " s)\n"
+  table << "scenario " << scenario.name << " (" << result.summary.steps
+        << " steps, dt = " << format_number(scenario.dt) << " s)\n"
         << error_table(result.summary);
 }
 

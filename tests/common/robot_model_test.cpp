@@ -1,0 +1,182 @@
+#include "common/robot_model.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/feedforward.hpp"
+#include "common/formation/relative.hpp"
+#include "common/unicycle.hpp"
+
+namespace piconet {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+LeaderSpec line_leader(const TrackingController& controller) {
+  LeaderSpec spec;
+  spec.initial_pose = {0.0, 0.0, 0.0};
+  spec.task = TrackingTask{line_trajectory({0.0, 0.0}, {1.0, 0.0}), Direction::kForward, controller,
+                           std::nullopt};
+  return spec;
+}
+
+FollowerSpec sbc_follower(Pose start, double phi_d) {
+  FollowerSpec spec;
+  spec.name = "f1";
+  spec.initial_pose = start;
+  SbcLaw law;
+  law.leader = "leader";
+  law.target = {2.0, phi_d, 1.0};
+  spec.law = law;
+  return spec;
+}
+
+TEST(LeaderModel, StaysOnAReferenceItStartsOn) {
+  // A leader starting on a straight reference with the reference's heading
+  // and speed has zero error for every law: the feedback terms vanish.
+  for (const TrackingController& c : {TrackingController{tracking::ApproximateLinearizationGains{}},
+                                      TrackingController{tracking::CascadedGains{}},
+                                      TrackingController{tracking::ErrorModelGains{}},
+                                      TrackingController{tracking::DynamicFeedbackGains{}}}) {
+    LeaderModel leader(line_leader(c), 0.005);
+    for (long k = 0; k < 200; ++k) {
+      leader.compute(k);
+      EXPECT_NEAR(leader.position_error(), 0.0, 1e-12);
+      EXPECT_NEAR(leader.twist().v, 1.0, 1e-12);
+      EXPECT_NEAR(leader.twist().omega, 0.0, 1e-12);
+      leader.advance();
+    }
+  }
+}
+
+TEST(LeaderModel, RowHoldsTheReferenceAndTheRecomputedError) {
+  LeaderSpec spec;
+  spec.initial_pose = {0.5, -0.2, 0.1};
+  spec.task = TrackingTask{eight_trajectory(), Direction::kForward,
+                           tracking::DynamicFeedbackGains{}, std::nullopt};
+  const double dt = 0.01;
+  LeaderModel leader(spec, dt);
+  // xi(0) = v_d(0) (Table 1): |p'(0)| of Eq. (44) = sqrt(0.5^2 + 0.25^2).
+  EXPECT_NEAR(*leader.xi(), std::hypot(0.5, 0.25), 1e-15);
+  Pose expected = spec.initial_pose;
+  for (long k = 0; k < 50; ++k) {
+    leader.compute(k);
+    const TraceRow row = leader.row();
+    EXPECT_EQ(row.k, k);
+    EXPECT_EQ(row.t, static_cast<double>(k) * dt);  // t_k = k dt, never accumulated
+    const FlatOutput flat = eight_trajectory().at(row.t);
+    ASSERT_TRUE(row.ref.has_value());
+    EXPECT_NEAR(row.ref->x, flat.p.x, 1e-15);
+    EXPECT_NEAR(row.ref->y, flat.p.y, 1e-15);
+    EXPECT_NEAR(*row.position_error, std::hypot(row.pose.x - flat.p.x, row.pose.y - flat.p.y),
+                1e-15);
+    EXPECT_EQ(row.pose, expected);  // the pose integrated with the held input
+    EXPECT_FALSE(row.formation_error.has_value());
+    expected = integrate(expected, row.twist, dt);
+    leader.advance();
+  }
+}
+
+TEST(LeaderModel, StaticLawsHaveNoCompensatorState) {
+  LeaderModel leader(line_leader(tracking::CascadedGains{}), 0.01);
+  EXPECT_FALSE(leader.xi().has_value());
+  LeaderSpec posture;
+  posture.initial_pose = {-10.0, -10.0, 0.0};
+  posture.task = PostureTask{Pose{}, posture::SmoothTimeVaryingGains{}};
+  LeaderModel stv(posture, 0.01);
+  // x_d(0) is the robot's x in the goal frame (posture::initial_state).
+  EXPECT_NEAR(*stv.xi(), -10.0, 1e-12);
+  stv.compute(0);
+  EXPECT_EQ(stv.desired_pose(), Pose{});
+  EXPECT_NEAR(stv.position_error(), std::hypot(10.0, 10.0), 1e-12);
+}
+
+TEST(FollowerModel, ScheduleSwitchesTheBearingAtItsTime) {
+  FollowerSpec spec = sbc_follower({0, 2.5, 0}, kPi / 3);
+  spec.schedule = {ScheduleEntry{100.0, std::nullopt, kPi + kPi / 3, std::nullopt, std::nullopt},
+                   ScheduleEntry{150.0, 3.0, std::nullopt, std::nullopt, std::nullopt}};
+  const FollowerModel f(spec, 0.01);
+  EXPECT_NEAR(f.sbc_target_at(99.99).phi_d, kPi / 3, 0.0);
+  EXPECT_NEAR(f.sbc_target_at(100.0).phi_d, kPi + kPi / 3, 0.0);  // Eq. (48): t >= 100
+  EXPECT_NEAR(f.sbc_target_at(120.0).l_d, 2.0, 0.0);
+  EXPECT_NEAR(f.sbc_target_at(150.0).l_d, 3.0, 0.0);
+  EXPECT_NEAR(f.sbc_target_at(150.0).phi_d, kPi + kPi / 3, 0.0);  // earlier changes persist
+}
+
+TEST(FollowerModel, RowValuesRecomputedIndependently) {
+  const Pose leader{1.0, 2.0, 0.3};
+  const Pose start{0.0, 4.0, -0.2};
+  FollowerModel f(sbc_follower(start, kPi / 3), 0.01);
+  const std::vector<formation::RobotState> given = {{leader, {1.0, 0.1}}};
+  f.compute(0, given);
+  const Pose ideal_leader{1.5, 2.0, 0.0};
+  const std::vector<Pose> ideal = {ideal_leader};
+  const TraceRow row = f.row(ideal);
+  // Formation point: p_l + l_d (cos(theta_l + phi_d), sin(theta_l + phi_d)).
+  const double fx = leader.x + 2.0 * std::cos(leader.theta + kPi / 3);
+  const double fy = leader.y + 2.0 * std::sin(leader.theta + kPi / 3);
+  EXPECT_NEAR(row.ref->x, fx, 1e-15);
+  EXPECT_NEAR(row.ref->y, fy, 1e-15);
+  const double cx = start.x + std::cos(start.theta);  // castor point, d = 1
+  const double cy = start.y + std::sin(start.theta);
+  EXPECT_NEAR(*row.formation_error, std::hypot(cx - fx, cy - fy), 1e-15);
+  const double ix = ideal_leader.x + 2.0 * std::cos(kPi / 3);
+  const double iy = ideal_leader.y + 2.0 * std::sin(kPi / 3);
+  EXPECT_NEAR(*row.position_error, std::hypot(cx - ix, cy - iy), 1e-15);
+  EXPECT_NEAR(*row.sep_1, std::hypot(cx - leader.x, cy - leader.y), 1e-15);
+  EXPECT_NEAR(*row.bearing_1, wrap_angle(std::atan2(cy - leader.y, cx - leader.x) - leader.theta),
+              1e-15);
+  EXPECT_FALSE(row.sep_2.has_value());
+  EXPECT_FALSE(row.xi.has_value());
+  // The ideal pose puts the castor point on the ideal formation point.
+  const Point c = formation::castor_point(f.ideal_pose(ideal), 1.0);
+  EXPECT_NEAR(c.x, ix, 1e-15);
+  EXPECT_NEAR(c.y, iy, 1e-15);
+}
+
+TEST(FollowerModel, HoldsAFormationItStartsIn) {
+  // The leader drives straight at 1 m/s; the follower starts with its castor
+  // point on the formation point and the leader's heading: the formation
+  // error stays at rounding level (the law's output error obeys z' = -K z).
+  const double dt = 0.01;
+  Pose leader{0.0, 0.0, 0.0};
+  const Twist u_l{1.0, 0.0};
+  const Point p = formation::desired_castor_point(leader, 2.0, 2 * kPi / 3);
+  FollowerModel f(sbc_follower({p.x - 1.0, p.y, 0.0}, 2 * kPi / 3), dt);
+  for (long k = 0; k < 500; ++k) {
+    const std::vector<formation::RobotState> given = {{leader, u_l}};
+    f.compute(k, given);
+    const std::vector<Pose> ideal = {leader};
+    EXPECT_NEAR(*f.row(ideal).formation_error, 0.0, 1e-9);
+    f.advance();
+    leader = integrate(leader, u_l, dt);
+  }
+}
+
+TEST(FollowerModel, SscFormationPointIsAtBothSeparations) {
+  FollowerSpec spec;
+  spec.name = "f2";
+  spec.initial_pose = {-3.0, 0.5, 0.0};
+  spec.law = SscLaw{"leader", "f1", {2.0, 2.5, 1.0, 1e-3}, {}, 4 * kPi / 3, std::nullopt};
+  FollowerModel f(spec, 0.01);
+  EXPECT_EQ(f.leaders(), (std::vector<std::string>{"leader", "f1"}));
+  const Pose r1{0.0, 0.0, 0.0};
+  const Pose r2{0.0, 1.732, 0.0};
+  const std::vector<formation::RobotState> given = {{r1, {1, 0}}, {r2, {1, 0}}};
+  f.compute(0, given);
+  const std::vector<Pose> poses = {r1, r2};
+  const Point p = f.formation_point(poses);
+  EXPECT_NEAR(std::hypot(p.x - r1.x, p.y - r1.y), 2.0, 1e-12);
+  EXPECT_NEAR(std::hypot(p.x - r2.x, p.y - r2.y), 2.5, 1e-12);
+  EXPECT_LT(p.x, 0.0);  // the intersection on the side of phi_1d = 240 deg
+  const TraceRow row = f.row(poses);
+  EXPECT_TRUE(row.sep_2.has_value());
+  EXPECT_TRUE(row.bearing_2.has_value());
+  EXPECT_NEAR(*row.position_error, *row.formation_error, 0.0);  // leaders on their ideal
+}
+
+}  // namespace
+}  // namespace piconet
