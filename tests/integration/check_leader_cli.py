@@ -1,0 +1,66 @@
+#!/usr/bin/env python3
+"""The `leader` command line as a user meets it: --help lists every option, a
+bad scenario exits 2 with the JSON path on stderr, a good one exits 0 and
+writes one trace per robot and summary.json.
+
+Usage: check_leader_cli.py LEADER EXAMPLE_SCENARIO
+"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+
+def main():
+    leader, example = sys.argv[1], sys.argv[2]
+    failures = []
+
+    def check(ok, what):
+        if not ok:
+            failures.append(what)
+            print("FAIL: " + what)
+
+    help_run = subprocess.run([leader, "--help"], capture_output=True, text=True)
+    check(help_run.returncode == 0, "--help exits 0")
+    for option in ("--scenario", "--out", "--local", "--log-level"):
+        check(option in help_run.stdout, f"--help lists {option}")
+
+    with tempfile.TemporaryDirectory() as tmp:
+        bad = json.load(open(example))
+        bad["followers"][1]["controller"]["leader"] = "f9"
+        bad_file = os.path.join(tmp, "bad.json")
+        json.dump(bad, open(bad_file, "w"))
+        run = subprocess.run([leader, "--scenario", bad_file, "--out", os.path.join(tmp, "x"),
+                              "--local"], capture_output=True, text=True)
+        check(run.returncode == 2, f"bad scenario exits 2 (got {run.returncode})")
+        check('followers[1].controller.leader = "f9": no such robot' in run.stderr,
+              "bad scenario message names the path: " + run.stderr.strip())
+
+        bad["followers"][1]["controller"]["leader"] = "leader"
+        bad["dt"] = 0
+        json.dump(bad, open(bad_file, "w"))
+        run = subprocess.run([leader, "--scenario", bad_file, "--local"], capture_output=True,
+                             text=True)
+        check(run.returncode == 2 and "dt = 0: must be > 0" in run.stderr, "dt = 0 exits 2")
+
+        out = os.path.join(tmp, "run")
+        run = subprocess.run([leader, "--scenario", example, "--out", out, "--local",
+                              "--log-level", "warn"], capture_output=True, text=True)
+        check(run.returncode == 0, f"example exits 0: {run.stderr.strip()}")
+        summary = json.load(open(os.path.join(out, "summary.json")))
+        for robot in ("leader", "f1", "f2", "f3"):
+            check(os.path.exists(os.path.join(out, f"trace_{robot}.csv")), f"trace_{robot}.csv")
+            check(robot in summary["robots"], f"summary has {robot}")
+            check(robot in run.stdout, f"error table lists {robot}")
+        for key in ("scenario", "dt", "duration", "steps", "clock", "robots", "collisions",
+                    "collision_count"):
+            check(key in summary, f"summary has {key}")
+    if failures:
+        return 1
+    print("leader command line ok")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
