@@ -1,0 +1,143 @@
+#include "common/tracking/approximate_linearization.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "common/tracking/tracking_error.hpp"
+#include "common/unicycle.hpp"
+
+namespace piconet::tracking {
+namespace {
+
+// The pose whose tracking error of Eq. (13) against `ref` is e.
+Pose pose_with_error(const Reference& ref, const Eigen::Vector3d& e) {
+  const double theta = ref.theta_d - e(2);
+  return Pose{ref.x_d - e(0) * std::cos(theta) + e(1) * std::sin(theta),
+              ref.y_d - e(0) * std::sin(theta) - e(1) * std::cos(theta), theta};
+}
+
+// Error kinematics of a unicycle tracking a reference moving with (v_d, omega_d):
+// e_1' = omega e_2 - v + v_d cos e_3, e_2' = -omega e_1 + v_d sin e_3, e_3' = omega_d - omega.
+Eigen::Vector3d error_rate(const Reference& ref, const Eigen::Vector3d& e,
+                           const ApproximateLinearizationGains& gains) {
+  const Twist u = approximate_linearization(pose_with_error(ref, e), ref, gains);
+  return Eigen::Vector3d{u.omega * e(1) - u.v + ref.v_d * std::cos(e(2)),
+                         -u.omega * e(0) + ref.v_d * std::sin(e(2)), ref.omega_d - u.omega};
+}
+
+std::vector<std::complex<double>> sorted(std::vector<std::complex<double>> v) {
+  std::sort(v.begin(), v.end(), [](auto a, auto b) {
+    return a.real() != b.real() ? a.real() < b.real() : a.imag() < b.imag();
+  });
+  return v;
+}
+
+Reference constant_reference(double v_d, double omega_d) {
+  Reference ref;
+  ref.x_d = 1.0;
+  ref.y_d = -2.0;
+  ref.theta_d = 0.6;
+  ref.v_d = v_d;
+  ref.omega_d = omega_d;
+  return ref;
+}
+
+TEST(ApproximateLinearization, ZeroErrorGivesTheFeedforward) {
+  const Reference ref = constant_reference(0.7, -0.3);
+  const Twist u = approximate_linearization(Pose{ref.x_d, ref.y_d, ref.theta_d}, ref, {});
+  EXPECT_NEAR(u.v, 0.7, 1e-15);
+  EXPECT_NEAR(u.omega, -0.3, 1e-15);
+}
+
+TEST(ApproximateLinearization, RecomputedFromTheErrorAndTheGainsOfEq15) {
+  const Reference ref = constant_reference(-0.9, 0.4);
+  const ApproximateLinearizationGains gains{.zeta = 0.7, .b = 3.0};
+  const Pose robot{0.5, -1.2, 1.4};
+  const TrackingError e = tracking_error(robot, ref);
+  const double a = std::sqrt(0.4 * 0.4 + 3.0 * 0.81);
+  const double k = 2.0 * 0.7 * a;
+  const double k_2 = 3.0 * 0.9;  // b |v_d|
+  const Twist u = approximate_linearization(robot, ref, gains);
+  EXPECT_NEAR(u.v, -0.9 * std::cos(e.e_3) + k * e.e_1, 1e-12);
+  EXPECT_NEAR(u.omega, 0.4 - k_2 * e.e_2 + k * e.e_3, 1e-12);  // k_2 sign(v_d) = -k_2
+}
+
+// About e = 0 with constant (v_d, omega_d) the closed loop is linear and time
+// invariant; its eigenvalues are the roots of
+// (lambda + 2 zeta a)(lambda^2 + 2 zeta a lambda + a^2).
+void expect_designed_eigenvalues(double v_d, double omega_d) {
+  const ApproximateLinearizationGains gains{.zeta = 0.5, .b = 2.0};
+  const Reference ref = constant_reference(v_d, omega_d);
+  Eigen::Matrix3d jacobian;
+  const double h = 1e-6;
+  for (int j = 0; j < 3; ++j) {
+    Eigen::Vector3d dp = Eigen::Vector3d::Zero();
+    dp(j) = h;
+    jacobian.col(j) = (error_rate(ref, dp, gains) - error_rate(ref, -dp, gains)) / (2 * h);
+  }
+  Eigen::EigenSolver<Eigen::Matrix3d> solver(jacobian);
+  std::vector<std::complex<double>> got;
+  for (int i = 0; i < 3; ++i) got.push_back(solver.eigenvalues()(i));
+  const double a = std::sqrt(omega_d * omega_d + gains.b * v_d * v_d);
+  const double z = gains.zeta;
+  const std::vector<std::complex<double>> want = sorted(
+      {{-2 * z * a, 0.0}, {-z * a, a * std::sqrt(1 - z * z)}, {-z * a, -a * std::sqrt(1 - z * z)}});
+  got = sorted(got);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(got[i].real(), want[i].real(), 1e-7) << "v_d " << v_d << " omega_d " << omega_d;
+    EXPECT_NEAR(got[i].imag(), want[i].imag(), 1e-7) << "v_d " << v_d << " omega_d " << omega_d;
+  }
+}
+
+TEST(ApproximateLinearization, LinearizedEigenvaluesOnAStraightLineAreTheDesignedRoots) {
+  expect_designed_eigenvalues(0.8, 0.0);
+  expect_designed_eigenvalues(-1.5, 0.0);  // backward
+}
+
+TEST(ApproximateLinearization, LinearizedEigenvaluesOnACircleAreTheDesignedRoots) {
+  expect_designed_eigenvalues(0.5, 0.05);
+  expect_designed_eigenvalues(1.0, -2.0);
+}
+
+TEST(ApproximateLinearization, ClosedLoopErrorDecaysOnTheEight) {
+  const Trajectory tr = eight_trajectory();
+  const double dt = 0.01;
+  Reference ref = feedforward(0.0, tr, Direction::kForward);
+  Pose p{ref.x_d - 0.5, ref.y_d + 0.5, ref.theta_d + 0.4};
+  const double initial = std::hypot(0.5, 0.5);
+  double error_at_20 = 0.0;
+  double error = 0.0;
+  for (long k = 0; k <= 6000; ++k) {
+    ref = feedforward(static_cast<double>(k) * dt, tr, Direction::kForward, ref.theta_d);
+    error = std::hypot(p.x - ref.x_d, p.y - ref.y_d);
+    if (k == 2000) error_at_20 = error;
+    p = integrate(p, approximate_linearization(p, ref, {}), dt);
+  }
+  EXPECT_LT(error_at_20, 0.05 * initial);
+  EXPECT_LT(error, 1e-3);
+}
+
+std::string message_of(const ApproximateLinearizationGains& g) {
+  try {
+    g.validate();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "valid";
+}
+
+TEST(ApproximateLinearizationGains, ValidateNamesTheField) {
+  EXPECT_EQ(message_of({}), "valid");
+  EXPECT_EQ(message_of({.zeta = 0.0}), "zeta = 0: must be > 0");
+  EXPECT_EQ(message_of({.b = -2.0}), "b = -2: must be > 0");
+}
+
+}  // namespace
+}  // namespace piconet::tracking

@@ -1,0 +1,109 @@
+#include "common/posture/dynamic_feedback_posture.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include "common/unicycle.hpp"
+
+namespace piconet::posture {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+double run_to_goal(Pose p, const Pose& goal, double duration) {
+  const DynamicFeedbackPostureGains gains{};
+  const double dt = 0.01;
+  tracking::DynamicFeedbackState state = initial_state(p, goal, gains);
+  const long steps = std::lround(duration / dt);
+  for (long k = 0; k < steps; ++k) {
+    const tracking::DynamicFeedbackOutput out = dynamic_feedback_posture(p, goal, state, gains);
+    p = integrate(p, out.twist, dt);
+    state = tracking::step(state, out, dt);
+  }
+  return std::hypot(p.x - goal.x, p.y - goal.y);
+}
+
+TEST(DynamicFeedbackPosture, ReachesTheOriginFromMinusTenMinusTen) {
+  EXPECT_LT(run_to_goal(Pose{-10, -10, 0}, Pose{0, 0, 0}, 15.0), 1e-2);
+}
+
+TEST(DynamicFeedbackPosture, ReachesMinusTenTenFromMinusTenMinusTen) {
+  EXPECT_LT(run_to_goal(Pose{-10, -10, 0}, Pose{-10, 10, 0}, 15.0), 1e-2);
+}
+
+TEST(DynamicFeedbackPosture, ReachesAGoalBehindTheRobot) {
+  EXPECT_LT(run_to_goal(Pose{3, 1, 0.3}, Pose{-2, 0, 1.0}, 15.0), 1e-2);
+}
+
+TEST(DynamicFeedbackPosture, InitialStatePointsTowardsTheGoal) {
+  const DynamicFeedbackPostureGains gains{};
+  EXPECT_NEAR(initial_state(Pose{-10, -10, 0}, Pose{0, 0, 0}, gains).xi, gains.xi_0, 0.0);
+  EXPECT_NEAR(initial_state(Pose{-10, -10, kPi}, Pose{0, 0, 0}, gains).xi, -gains.xi_0, 0.0);
+  // Goal frame rotated by pi: what is ahead stays ahead.
+  EXPECT_NEAR(initial_state(Pose{-10, 0, 0}, Pose{0, 0, kPi}, gains).xi, gains.xi_0, 0.0);
+}
+
+// In goal coordinates x'' + k_d1 x' + k_p1 x = 0 and y'' + k_d2 y' + k_p2 y = 0
+// (Eq. 20 with Eq. 32-34). Start with xi = 1 along x, so x'(0) = 1, y'(0) = 0.
+TEST(DynamicFeedbackPosture, GoalCoordinatesObeyTheDesignedSecondOrderEquations) {
+  const DynamicFeedbackPostureGains gains{};  // roots -1, -2 and -3, -4
+  const Pose goal{1.0, 2.0, kPi / 2};         // goal x axis = world y axis
+  const double dt = 1e-4;
+  // Goal-frame start (x, y) = (-2, 0.5), heading 0 in the goal frame.
+  Pose p{goal.x - 0.5, goal.y - 2.0, kPi / 2};
+  tracking::DynamicFeedbackState state{1.0};
+  // Overdamped roots l1, l2: z(t) = A e^{l1 t} + B e^{l2 t}.
+  auto analytic = [](double l1, double l2, double z0, double dz0, double t) {
+    const double a = (dz0 - l2 * z0) / (l1 - l2);
+    const double b = z0 - a;
+    return a * std::exp(l1 * t) + b * std::exp(l2 * t);
+  };
+  for (long k = 0; k <= 15000; ++k) {
+    const double t = static_cast<double>(k) * dt;
+    if (k % 5000 == 0) {
+      const Pose local = relative_pose(goal, p);
+      EXPECT_NEAR(local.x, analytic(-1.0, -2.0, -2.0, 1.0, t), 5e-4) << t;
+      EXPECT_NEAR(local.y, analytic(-3.0, -4.0, 0.5, 0.0, t), 5e-4) << t;
+    }
+    const tracking::DynamicFeedbackOutput out = dynamic_feedback_posture(p, goal, state, gains);
+    p = integrate(p, out.twist, dt);
+    state = tracking::step(state, out, dt);
+  }
+}
+
+TEST(DynamicFeedbackPosture, AtRestTheGuardGivesFiniteInputs) {
+  const DynamicFeedbackPostureGains gains{};
+  const tracking::DynamicFeedbackOutput out =
+      dynamic_feedback_posture(Pose{-10, -10, 0}, Pose{0, 0, 0}, {0.0}, gains);
+  EXPECT_NEAR(out.twist.v, gains.xi_min, 0.0);
+  EXPECT_TRUE(std::isfinite(out.twist.omega));
+  // r = (-k_p1 x - k_d1 xi_min, -k_p2 y): a = r_1, omega = r_2 / xi_min.
+  EXPECT_NEAR(out.a, 2.0 * 10 - 3.0 * gains.xi_min, 1e-12);
+  EXPECT_NEAR(out.twist.omega, 12.0 * 10 / gains.xi_min, 1e-6);
+}
+
+std::string message_of(const DynamicFeedbackPostureGains& g) {
+  try {
+    g.validate();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "valid";
+}
+
+TEST(DynamicFeedbackPostureGains, ValidateNamesTheField) {
+  EXPECT_EQ(message_of({}), "valid");
+  EXPECT_EQ(message_of({.k_p1 = -1.0}), "k_p1 = -1: must be > 0");
+  EXPECT_EQ(message_of({.k_d1 = 0.0}), "k_d1 = 0: must be > 0");
+  EXPECT_EQ(message_of({.k_p2 = -12.0}), "k_p2 = -12: must be > 0");
+  EXPECT_EQ(message_of({.k_d2 = -7.0}), "k_d2 = -7: must be > 0");
+  EXPECT_EQ(message_of({.xi_min = -1e-3}), "xi_min = -0.001: must be > 0");
+  EXPECT_EQ(message_of({.xi_0 = 0.0}), "xi_0 = 0: must be > 0");
+}
+
+}  // namespace
+}  // namespace piconet::posture

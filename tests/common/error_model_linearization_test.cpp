@@ -1,0 +1,120 @@
+#include "common/tracking/error_model_linearization.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "common/tracking/tracking_error.hpp"
+#include "common/unicycle.hpp"
+
+namespace piconet::tracking {
+namespace {
+
+Pose pose_with_error(const Reference& ref, const Eigen::Vector3d& e) {
+  const double theta = ref.theta_d - e(2);
+  return Pose{ref.x_d - e(0) * std::cos(theta) + e(1) * std::sin(theta),
+              ref.y_d - e(0) * std::sin(theta) - e(1) * std::cos(theta), theta};
+}
+
+Eigen::Vector3d error_rate(const Reference& ref, const Eigen::Vector3d& e,
+                           const ErrorModelGains& gains) {
+  const Twist u = error_model_linearization(pose_with_error(ref, e), ref, gains);
+  return Eigen::Vector3d{u.omega * e(1) - u.v + ref.v_d * std::cos(e(2)),
+                         -u.omega * e(0) + ref.v_d * std::sin(e(2)), ref.omega_d - u.omega};
+}
+
+TEST(ErrorModelLinearization, ZeroErrorGivesTheFeedforward) {
+  Reference ref;
+  ref.x_d = 2.0;
+  ref.theta_d = 1.0;
+  ref.v_d = 0.4;
+  ref.omega_d = 0.2;
+  const Twist u = error_model_linearization(Pose{2.0, 0.0, 1.0}, ref, {});
+  EXPECT_NEAR(u.v, 0.4, 1e-15);
+  EXPECT_NEAR(u.omega, 0.2, 1e-15);
+}
+
+TEST(ErrorModelLinearization, RecomputedFromEq24) {
+  Reference ref;
+  ref.x_d = 1.0;
+  ref.y_d = 1.0;
+  ref.theta_d = 0.3;
+  ref.v_d = 0.9;
+  ref.omega_d = -0.1;
+  const Pose robot{0.2, 1.5, -0.4};
+  const TrackingError e = tracking_error(robot, ref);
+  const ErrorModelGains g{};
+  const Twist u = error_model_linearization(robot, ref, g);
+  EXPECT_NEAR(u.v, 0.9 * std::cos(e.e_3) + 10.0 * e.e_1, 1e-12);
+  EXPECT_NEAR(u.omega, -0.1 + 0.9 * (0.0064 * e.e_2 + 0.16 * std::sin(e.e_3)), 1e-12);
+}
+
+// On a straight line about e = 0: e_1' = -K_x e_1 and
+// e_2'' + v_d K_theta e_2' + v_d^2 K_y e_2 = 0 (Kanayama's characteristic equation).
+TEST(ErrorModelLinearization, LinearizedEigenvaluesOnAStraightLine) {
+  const ErrorModelGains gains{.K_x = 2.0, .K_y = 0.5, .K_theta = 0.6};
+  Reference ref;
+  ref.theta_d = 0.7;
+  ref.v_d = 1.5;
+  Eigen::Matrix3d jacobian;
+  const double h = 1e-6;
+  for (int j = 0; j < 3; ++j) {
+    Eigen::Vector3d dp = Eigen::Vector3d::Zero();
+    dp(j) = h;
+    jacobian.col(j) = (error_rate(ref, dp, gains) - error_rate(ref, -dp, gains)) / (2 * h);
+  }
+  Eigen::EigenSolver<Eigen::Matrix3d> solver(jacobian);
+  std::vector<std::complex<double>> got;
+  for (int i = 0; i < 3; ++i) got.push_back(solver.eigenvalues()(i));
+  std::sort(got.begin(), got.end(), [](auto a, auto b) {
+    return a.real() != b.real() ? a.real() < b.real() : a.imag() < b.imag();
+  });
+  const double p = ref.v_d * gains.K_theta;        // 0.9
+  const double q = ref.v_d * ref.v_d * gains.K_y;  // 1.125
+  const double im = std::sqrt(q - p * p / 4);      // complex pair
+  EXPECT_NEAR(got[0].real(), -gains.K_x, 1e-7);
+  EXPECT_NEAR(got[1].real(), -p / 2, 1e-7);
+  EXPECT_NEAR(got[1].imag(), -im, 1e-7);
+  EXPECT_NEAR(got[2].real(), -p / 2, 1e-7);
+  EXPECT_NEAR(got[2].imag(), im, 1e-7);
+}
+
+TEST(ErrorModelLinearization, ClosedLoopErrorDecaysOnALine) {
+  // Table 1 gains, v_d = 2 m/s: the lateral mode has natural frequency
+  // v_d sqrt(K_y) = 0.16 rad/s and is critically damped.
+  const Trajectory tr = line_trajectory(Point{0, 0}, Point{2.0, 0.0});
+  const double dt = 0.01;
+  Pose p{0.2, 0.5, 0.3};
+  double error = 0.0;
+  for (long k = 0; k <= 8000; ++k) {
+    const Reference ref = feedforward(static_cast<double>(k) * dt, tr, Direction::kForward);
+    error = std::hypot(p.x - ref.x_d, p.y - ref.y_d);
+    p = integrate(p, error_model_linearization(p, ref, {}), dt);
+  }
+  EXPECT_LT(error, 1e-3);
+}
+
+std::string message_of(const ErrorModelGains& g) {
+  try {
+    g.validate();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "valid";
+}
+
+TEST(ErrorModelGains, ValidateNamesTheField) {
+  EXPECT_EQ(message_of({}), "valid");
+  EXPECT_EQ(message_of({.K_x = -10.0}), "K_x = -10: must be > 0");
+  EXPECT_EQ(message_of({.K_y = 0.0}), "K_y = 0: must be > 0");
+  EXPECT_EQ(message_of({.K_theta = -0.16}), "K_theta = -0.16: must be > 0");
+}
+
+}  // namespace
+}  // namespace piconet::tracking

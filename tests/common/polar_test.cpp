@@ -1,0 +1,112 @@
+#include "common/posture/polar.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include "common/unicycle.hpp"
+
+namespace piconet::posture {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+double run_to_goal(Pose p, const Pose& goal, double duration) {
+  const double dt = 0.01;
+  const long steps = std::lround(duration / dt);
+  for (long k = 0; k < steps; ++k) p = integrate(p, polar(p, goal, {}), dt);
+  return std::hypot(p.x - goal.x, p.y - goal.y);
+}
+
+TEST(Polar, ReachesTheOriginFromMinusTenMinusTen) {
+  EXPECT_LT(run_to_goal(Pose{-10, -10, 0}, Pose{0, 0, 0}, 20.0), 1e-2);
+}
+
+TEST(Polar, ReachesMinusTenTenFromMinusTenMinusTen) {
+  EXPECT_LT(run_to_goal(Pose{-10, -10, 0}, Pose{-10, 10, 0}, 20.0), 1e-2);
+}
+
+TEST(Polar, ReachesAGoalWithAHeadingAlsoInThatHeading) {
+  const double dt = 0.01;
+  const Pose goal{2.0, -1.0, 2.5};
+  Pose p{-3.0, 4.0, -1.0};
+  for (long k = 0; k < 3000; ++k) p = integrate(p, polar(p, goal, {}), dt);
+  EXPECT_LT(std::hypot(p.x - goal.x, p.y - goal.y), 1e-2);
+  EXPECT_NEAR(wrap_angle(p.theta - goal.theta), 0.0, 1e-2);
+}
+
+TEST(Polar, CoordinatesOfEq17) {
+  // Goal at (1, 1) heading pi/2; the robot 2 m to the goal's right, heading
+  // along the goal's x axis: the goal lies on its left (mu = pi/2).
+  const Pose goal{1.0, 1.0, kPi / 2};
+  const Pose robot{3.0, 1.0, kPi / 2};
+  const PolarCoordinates c = polar_coordinates(robot, goal);
+  EXPECT_NEAR(c.psi, 2.0, 1e-12);
+  EXPECT_NEAR(c.phi, kPi / 2, 1e-12);
+  EXPECT_NEAR(c.mu, kPi / 2, 1e-12);
+}
+
+// The polar kinematics of Eq. (18), checked by finite differences along a
+// short exact motion, and V = (mu^2 + k_3 phi^2)/2 decreasing as -k_2 mu^2.
+TEST(Polar, KinematicsOfEq18AndLyapunovRate) {
+  const PolarGains g{};
+  const Pose goal{0.5, -0.5, 0.3};
+  const Pose robot{-2.0, 1.0, -0.8};
+  const Twist u = polar(robot, goal, g);
+  const double h = 1e-6;
+  const PolarCoordinates c = polar_coordinates(robot, goal);
+  const PolarCoordinates cp = polar_coordinates(integrate(robot, u, h), goal);
+  const PolarCoordinates cm = polar_coordinates(integrate(robot, u, -h), goal);
+  const double psi_dot = (cp.psi - cm.psi) / (2 * h);
+  const double mu_dot = wrap_angle(cp.mu - cm.mu) / (2 * h);
+  const double phi_dot = wrap_angle(cp.phi - cm.phi) / (2 * h);
+  EXPECT_NEAR(psi_dot, -u.v * std::cos(c.mu), 1e-6);
+  EXPECT_NEAR(mu_dot, u.v * std::sin(c.mu) / c.psi - u.omega, 1e-6);
+  EXPECT_NEAR(phi_dot, u.v * std::sin(c.mu) / c.psi, 1e-6);
+  EXPECT_NEAR(c.mu * mu_dot + g.k_3 * c.phi * phi_dot, -g.k_2 * c.mu * c.mu, 1e-6);
+}
+
+TEST(Polar, MuZeroGuardGivesTheLimitValue) {
+  // Robot on the goal's x axis heading at the goal: mu = 0 exactly.
+  const PolarGains g{};
+  const Twist at_zero = polar(Pose{-4.0, 0.0, 0.0}, Pose{0, 0, 0}, g);
+  EXPECT_NEAR(at_zero.v, 4.0, 1e-12);
+  EXPECT_NEAR(at_zero.omega, 0.0, 1e-12);  // mu = phi = 0
+  // mu -> 0 with phi != 0: omega -> k_1 k_3 phi.
+  const Pose goal{0, 0, 0.25};
+  const Pose robot{-4.0 * std::cos(0.25), -4.0 * std::sin(0.25), 0.25};
+  const Twist near_zero = polar(robot, goal, g);
+  const PolarCoordinates c = polar_coordinates(robot, goal);
+  EXPECT_NEAR(c.mu, 0.0, 1e-12);
+  EXPECT_TRUE(std::isfinite(near_zero.omega));
+  EXPECT_NEAR(near_zero.omega, g.k_1 * g.k_3 * c.phi, 1e-9);
+}
+
+TEST(Polar, AtTheGoalPositionTurnsInPlaceToTheGoalHeading) {
+  const Twist u = polar(Pose{1.0, 2.0, 0.5}, Pose{1.0, 2.0, 0.0}, {});
+  EXPECT_NEAR(u.v, 0.0, 0.0);
+  EXPECT_TRUE(std::isfinite(u.omega));
+  EXPECT_LT(u.omega, 0.0);  // towards heading 0
+}
+
+std::string message_of(const PolarGains& g) {
+  try {
+    g.validate();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "valid";
+}
+
+TEST(PolarGains, ValidateNamesTheField) {
+  EXPECT_EQ(message_of({}), "valid");
+  EXPECT_EQ(message_of({.k_1 = 0.0}), "k_1 = 0: must be > 0");
+  EXPECT_EQ(message_of({.k_2 = -3.0}), "k_2 = -3: must be > 0");
+  EXPECT_EQ(message_of({.k_3 = -2.0}), "k_3 = -2: must be > 0");
+}
+
+}  // namespace
+}  // namespace piconet::posture
