@@ -12,7 +12,7 @@ std::optional<CollisionViolation> check_collision(const std::string& leader_name
                                                   const Pose& follower, double d) {
   const double l = distance(Point{leader.x, leader.y}, castor_point(follower, d));
   const double limit = 2.0 * d;
-  if (l > limit) return std::nullopt;
+  if (!(l < limit)) return std::nullopt;
   return CollisionViolation{leader_name, follower_name, l, limit, limit - l};
 }
 

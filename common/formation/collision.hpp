@@ -9,6 +9,11 @@
 // robots with no link between them (e.g. two followers of one leader) are
 // not checked unless the caller passes a link for them. The check is
 // one-sided by construction (l is measured to the follower's castor point).
+//
+// A violation is l < 2d. The paper asks l > 2d but its own experiments put
+// the desired formation exactly on l = 2d (Eq. 47 and 49: l_d = 2, d = 1), so
+// touching (l = 2d) is not reported; note that a follower holding l_d = 2d
+// with a small steady error can cross the limit by that error.
 
 #include <cstddef>
 #include <optional>
@@ -21,7 +26,7 @@
 namespace piconet::formation {
 
 /// One broken condition: robot_a is the robot followed, robot_b the
-/// follower; l [m] their separation, limit = 2d [m], by = limit - l >= 0 [m].
+/// follower; l [m] their separation, limit = 2d [m], by = limit - l > 0 [m].
 struct CollisionViolation {
   std::string robot_a;
   std::string robot_b;
@@ -30,7 +35,7 @@ struct CollisionViolation {
   double by = 0.0;
 };
 
-/// A violation if l <= 2d (the condition is strict: l = 2d violates it by 0).
+/// A violation if l < 2d [m], d the follower's castor offset.
 std::optional<CollisionViolation> check_collision(const std::string& leader_name,
                                                   const Pose& leader,
                                                   const std::string& follower_name,

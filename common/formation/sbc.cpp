@@ -14,7 +14,7 @@ void SbcGains::validate() const {
 
 void SbcTarget::validate() const {
   detail::require_positive("d", d);
-  detail::require_above_two_d("l_d", l_d, d);
+  detail::require_at_least_two_d("l_d", l_d, d);
   detail::require_finite("phi_d", phi_d);
 }
 

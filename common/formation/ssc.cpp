@@ -14,8 +14,8 @@ void SscGains::validate() const {
 
 void SscTarget::validate() const {
   detail::require_positive("d", d);
-  detail::require_above_two_d("l_1d", l_1d, d);
-  detail::require_above_two_d("l_2d", l_2d, d);
+  detail::require_at_least_two_d("l_1d", l_1d, d);
+  detail::require_at_least_two_d("l_2d", l_2d, d);
   detail::require_positive("min_sin", min_sin);
   if (!(min_sin <= 1.0)) detail::fail("min_sin", min_sin, "must be <= 1");
 }

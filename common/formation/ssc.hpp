@@ -60,12 +60,12 @@ struct SscGains {
 };
 
 struct SscTarget {
-  double l_1d = 2.0;      ///< desired separation from robot 1 [m]
-  double l_2d = 2.0;      ///< desired separation from robot 2 [m]
+  double l_1d = 2.0;      ///< desired separation from robot 1 [m], >= 2d
+  double l_2d = 2.0;      ///< desired separation from robot 2 [m], >= 2d
   double d = 1.0;         ///< castor offset [m]
   double min_sin = 1e-3;  ///< guard on |sin(gamma_1 - gamma_2)|
   /// Throws std::invalid_argument: "d = 0: must be > 0",
-  /// "l_1d = 1.5: must be > 2d = 2", "min_sin = 0: must be > 0",
+  /// "l_1d = 1.5: must be >= 2d = 2", "min_sin = 0: must be > 0",
   /// "min_sin = 2: must be <= 1".
   void validate() const;
 };

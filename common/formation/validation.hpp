@@ -32,9 +32,11 @@ inline void require_finite(std::string_view name, double value) {
   if (!std::isfinite(value)) fail(name, value, "must be finite");
 }
 
-/// value > 2d: the collision condition l > 2d of paper section 2.1.
-inline void require_above_two_d(std::string_view name, double value, double d) {
-  if (!(value > 2.0 * d)) fail(name, value, "must be > 2d = " + format_number(2.0 * d));
+/// value >= 2d: the collision condition l > 2d of paper sections 2.1-2.2,
+/// relaxed to equality because the paper's own experiments sit on it
+/// (Eq. 47 and 49: l_d = 2, d = 1).
+inline void require_at_least_two_d(std::string_view name, double value, double d) {
+  if (!(value >= 2.0 * d)) fail(name, value, "must be >= 2d = " + format_number(2.0 * d));
   if (!std::isfinite(value)) fail(name, value, "must be finite");
 }
 
