@@ -127,8 +127,8 @@ ClosedLoopResult run_closed_loop(std::uint64_t seed, double dt, double T, const 
 
 // With the leader at v_l > 0 and bounded omega_l, the errors decay as
 // e(T) = e(0) exp(-k T). The inputs are held over each step, so the decay is
-// exact only as dt -> 0: the deviation is O(dt) (checked below), about
-// 1e-3 * |e(0)| at dt = 1e-3, T = 1 s; the tolerance is 5e-3 (|e(0)| + 0.1).
+// exact only as dt -> 0: the deviation is O(dt) (checked below), up to about
+// 3e-3 (|e(0)| + 0.1) at dt = 1e-3, T = 1 s; the tolerance is 5e-3 (|e(0)| + 0.1).
 TEST(Sbc, ClosedLoopErrorsDecayExponentially) {
   std::mt19937_64 rng(13);
   std::uniform_real_distribution<double> k(0.5, 2.0);
