@@ -27,14 +27,25 @@ class ParseError : public std::runtime_error {
   std::size_t offset_;
 };
 
+/// A value that has no string representation (a word that is not a Word, a
+/// number that is not a Number, ...); thrown by the encoders, names the value.
+class EncodeError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
 /// Parses exactly one message; nothing but whitespace may follow it.
 /// Throws ParseError.
 Message parse_message(std::string_view text, const ParseLimits& limits = {});
 
-/// Parses one expression (used for :content in the SL spirit). Throws ParseError.
+/// Parses exactly one expression (used for :content in the SL spirit); nothing
+/// but whitespace may follow it. Throws ParseError.
 Expression parse_expression(std::string_view text, const ParseLimits& limits = {});
 
-/// Canonical encoding: parse_message(encode_message(m)) == m.
+/// Canonical encoding: parse_message(encode_message(m)) == m. One line, single
+/// spaces, lower-case keywords, parameters in SC00061 order then the user
+/// parameters in order; strings quoted unless needs_byte_length_encoding() or
+/// they arrived byte-length encoded. Throws EncodeError.
 std::string encode_message(const Message& m);
 void encode_message(const Message& m, std::string& out);  ///< appends to out
 
