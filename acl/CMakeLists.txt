@@ -4,3 +4,7 @@ piconet_add_layer(acl DEPS piconet::common)
 add_executable(piconet-acl tool/acl_main.cpp)
 target_link_libraries(piconet-acl PRIVATE piconet::acl nlohmann_json::nlohmann_json CLI11::CLI11)
 piconet_target_options(piconet-acl)
+# `piconet-acl frames` needs the frame decoder (acl/frame.cpp).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/frame.cpp)
+  target_compile_definitions(piconet-acl PRIVATE PICONET_ACL_HAVE_FRAMES=1)
+endif()

@@ -1,6 +1,450 @@
-// piconet-acl: decode, encode and inspect FIPA-ACL messages.
+// piconet-acl: decode, encode and inspect FIPA-ACL messages (SC00070 string form).
+//
+//   piconet-acl decode FILE       one raw message -> one JSON object on stdout
+//   piconet-acl encode FILE.json  that JSON object -> the canonical message
+//   piconet-acl frames            framed messages on stdin -> one JSON object a line
+//
+// FILE may be "-" for stdin. Exit status: 0 ok, 1 invalid input (the error,
+// with its byte offset or JSON path, on stderr, nothing on stdout), 2 usage.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
 #include <cstdio>
-int main() {
-  std::fputs("piconet-acl: not built yet\n", stderr);
+#include <exception>
+#include <fstream>
+#include <iterator>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "acl/codec.hpp"
+#include "acl/expression.hpp"
+#include "acl/message.hpp"
+#ifdef PICONET_ACL_HAVE_FRAMES
+#include "acl/frame.hpp"
+#endif
+
+namespace {
+
+using Json = nlohmann::ordered_json;
+using namespace piconet::acl;
+
+/// A JSON document that does not describe a message; names the JSON path.
+class JsonError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// ------------------------------------------------------------------ base64
+
+constexpr char kBase64[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+
+std::string base64_encode(std::string_view in) {
+  std::string out;
+  out.reserve((in.size() + 2) / 3 * 4);
+  std::size_t i = 0;
+  for (; i + 3 <= in.size(); i += 3) {
+    const unsigned v = static_cast<unsigned char>(in[i]) << 16 |
+                       static_cast<unsigned char>(in[i + 1]) << 8 |
+                       static_cast<unsigned char>(in[i + 2]);
+    out += kBase64[(v >> 18) & 63];
+    out += kBase64[(v >> 12) & 63];
+    out += kBase64[(v >> 6) & 63];
+    out += kBase64[v & 63];
+  }
+  if (const std::size_t rest = in.size() - i; rest > 0) {
+    unsigned v = static_cast<unsigned char>(in[i]) << 16;
+    if (rest == 2) v |= static_cast<unsigned char>(in[i + 1]) << 8;
+    out += kBase64[(v >> 18) & 63];
+    out += kBase64[(v >> 12) & 63];
+    out += rest == 2 ? kBase64[(v >> 6) & 63] : '=';
+    out += '=';
+  }
+  return out;
+}
+
+std::string base64_decode(std::string_view in, const std::string& path) {
+  if (in.size() % 4 != 0) throw JsonError(path + ": base64 length must be a multiple of 4");
+  std::string out;
+  out.reserve(in.size() / 4 * 3);
+  auto value = [&](char c, std::size_t at) -> unsigned {
+    if (c >= 'A' && c <= 'Z') return static_cast<unsigned>(c - 'A');
+    if (c >= 'a' && c <= 'z') return static_cast<unsigned>(c - 'a' + 26);
+    if (c >= '0' && c <= '9') return static_cast<unsigned>(c - '0' + 52);
+    if (c == '+') return 62;
+    if (c == '/') return 63;
+    throw JsonError(path + ": invalid base64 character at position " + std::to_string(at));
+  };
+  for (std::size_t i = 0; i < in.size(); i += 4) {
+    const bool last = i + 4 == in.size();
+    const std::size_t pad = last ? (in[i + 3] == '=') + (in[i + 2] == '=' && in[i + 3] == '=') : 0;
+    unsigned v = value(in[i], i) << 18 | value(in[i + 1], i + 1) << 12;
+    if (pad < 2) v |= value(in[i + 2], i + 2) << 6;
+    if (pad < 1) v |= value(in[i + 3], i + 3);
+    out += static_cast<char>((v >> 16) & 0xff);
+    if (pad < 2) out += static_cast<char>((v >> 8) & 0xff);
+    if (pad < 1) out += static_cast<char>(v & 0xff);
+  }
+  return out;
+}
+
+// ------------------------------------------------------- message -> JSON
+
+Json expression_to_json(const Expression& e) {
+  if (e.kind != Expression::Kind::kList) return e.text;
+  Json items = Json::array();
+  for (const auto& item : e.items) items.push_back(expression_to_json(item));
+  return items;
+}
+
+Json user_params_to_json(const std::vector<UserParameter>& params) {
+  Json out = Json::object();
+  for (const auto& [name, value] : params) out[name] = expression_to_json(value);
+  return out;
+}
+
+Json aid_to_json(const AgentIdentifier& aid) {
+  Json resolvers = Json::array();
+  for (const auto& r : aid.resolvers) resolvers.push_back(aid_to_json(r));
+  return Json{{"name", aid.name},
+              {"addresses", aid.addresses},
+              {"resolvers", std::move(resolvers)},
+              {"user_params", user_params_to_json(aid.user_params)}};
+}
+
+Json names(const std::vector<AgentIdentifier>& aids) {
+  Json out = Json::array();
+  for (const auto& a : aids) out.push_back(a.name);
+  return out;
+}
+
+Json aids_to_json(const std::vector<AgentIdentifier>& aids) {
+  Json out = Json::array();
+  for (const auto& a : aids) out.push_back(aid_to_json(a));
+  return out;
+}
+
+Json message_to_json(const Message& m) {
+  Json j;
+  j["performative"] = std::string(to_string(m.performative));
+  j["sender"] = m.sender ? Json(m.sender->name) : Json(nullptr);
+  j["receivers"] = names(m.receivers);
+  if (m.content && !is_valid_utf8(*m.content)) {
+    j["content_b64"] = base64_encode(*m.content);
+  } else {
+    j["content"] = m.content ? Json(*m.content) : Json(nullptr);
+  }
+  Json params = Json::object();
+  if (!m.reply_to.empty()) params["reply-to"] = names(m.reply_to);
+  const std::pair<const char*, const std::optional<Expression>*> standard[] = {
+      {"language", &m.language},
+      {"encoding", &m.encoding},
+      {"ontology", &m.ontology},
+      {"protocol", &m.protocol},
+      {"conversation-id", &m.conversation_id},
+      {"reply-with", &m.reply_with},
+      {"in-reply-to", &m.in_reply_to},
+      {"reply-by", &m.reply_by},
+  };
+  for (const auto& [name, value] : standard) {
+    if (*value) params[name] = expression_to_json(**value);
+  }
+  j["params"] = std::move(params);
+  j["user_params"] = user_params_to_json(m.user_params);
+  j["sender_aid"] = m.sender ? aid_to_json(*m.sender) : Json(nullptr);
+  j["receiver_aids"] = aids_to_json(m.receivers);
+  j["reply_to_aids"] = aids_to_json(m.reply_to);
+  return j;
+}
+
+// ------------------------------------------------------- JSON -> message
+
+const Json& require(const Json& j, const char* type_name, bool ok, const std::string& path) {
+  if (!ok) throw JsonError(path + " = " + j.dump() + ": must be " + type_name);
+  return j;
+}
+
+std::string json_string(const Json& j, const std::string& path) {
+  return require(j, "a string", j.is_string(), path).get<std::string>();
+}
+
+/// A JSON value as an expression: arrays are lists; a string is a number,
+/// DateTime or word when it reads as one, else a string; a JSON number is a
+/// number token as JSON wrote it.
+Expression json_to_expression(const Json& j, const std::string& path) {
+  if (j.is_array()) {
+    std::vector<Expression> items;
+    items.reserve(j.size());
+    for (std::size_t i = 0; i < j.size(); ++i) {
+      items.push_back(json_to_expression(j[i], path + "[" + std::to_string(i) + "]"));
+    }
+    return Expression::list(std::move(items));
+  }
+  if (j.is_number()) return Expression::number(j.dump());
+  const std::string s = json_string(j, path);
+  switch (classify_atom(s)) {
+    case AtomKind::kNumber:
+      return Expression::number(s);
+    case AtomKind::kDateTime:
+      return Expression::date_time(s);
+    case AtomKind::kWord:
+      return Expression::word(s);
+    case AtomKind::kInvalid:
+      break;
+  }
+  return Expression::string(s);
+}
+
+std::vector<UserParameter> json_to_user_params(const Json& j, const std::string& path) {
+  require(j, "an object", j.is_object(), path);
+  std::vector<UserParameter> out;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    out.emplace_back(it.key(), json_to_expression(it.value(), path + "." + it.key()));
+  }
+  return out;
+}
+
+AgentIdentifier json_to_aid(const Json& j, const std::string& path) {
+  require(j, "an agent-identifier object", j.is_object(), path);
+  AgentIdentifier aid;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string key = it.key();
+    const std::string at = path + "." + key;
+    const Json& v = it.value();
+    if (key == "name") {
+      aid.name = json_string(v, at);
+    } else if (key == "addresses") {
+      require(v, "an array of strings", v.is_array(), at);
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        aid.addresses.push_back(json_string(v[i], at + "[" + std::to_string(i) + "]"));
+      }
+    } else if (key == "resolvers") {
+      require(v, "an array of agent-identifiers", v.is_array(), at);
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        aid.resolvers.push_back(json_to_aid(v[i], at + "[" + std::to_string(i) + "]"));
+      }
+    } else if (key == "user_params") {
+      aid.user_params = json_to_user_params(v, at);
+    } else {
+      throw JsonError(at + ": unknown key (expected name, addresses, resolvers, user_params)");
+    }
+  }
+  if (!j.contains("name")) throw JsonError(path + ".name: missing");
+  return aid;
+}
+
+std::vector<AgentIdentifier> json_to_aids(const Json& j, const std::string& path) {
+  require(j, "an array", j.is_array(), path);
+  std::vector<AgentIdentifier> out;
+  for (std::size_t i = 0; i < j.size(); ++i) {
+    out.push_back(json_to_aid(j[i], path + "[" + std::to_string(i) + "]"));
+  }
+  return out;
+}
+
+/// AIDs from a list of names (when the *_aids key is absent).
+std::vector<AgentIdentifier> json_names_to_aids(const Json& j, const std::string& path) {
+  require(j, "an array of names", j.is_array(), path);
+  std::vector<AgentIdentifier> out;
+  for (std::size_t i = 0; i < j.size(); ++i) {
+    out.push_back(
+        AgentIdentifier{json_string(j[i], path + "[" + std::to_string(i) + "]"), {}, {}, {}});
+  }
+  return out;
+}
+
+Message json_to_message(const Json& j) {
+  require(j, "an object", j.is_object(), "$");
+  static const char* const kKeys[] = {"performative",  "sender",       "receivers",   "content",
+                                      "content_b64",   "params",       "user_params", "sender_aid",
+                                      "receiver_aids", "reply_to_aids"};
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    bool known = false;
+    for (const char* k : kKeys) known = known || it.key() == k;
+    if (!known) throw JsonError("$." + it.key() + ": unknown key");
+  }
+  Message m;
+  if (!j.contains("performative")) throw JsonError("$.performative: missing");
+  const std::string perf = json_string(j["performative"], "$.performative");
+  const auto p = performative_from_string(perf);
+  if (!p) throw JsonError("$.performative = \"" + perf + "\": not one of the 22 FIPA acts");
+  m.performative = *p;
+
+  if (j.contains("sender_aid") && !j["sender_aid"].is_null()) {
+    m.sender = json_to_aid(j["sender_aid"], "$.sender_aid");
+  } else if (j.contains("sender") && !j["sender"].is_null()) {
+    m.sender = AgentIdentifier{json_string(j["sender"], "$.sender"), {}, {}, {}};
+  }
+  if (j.contains("receiver_aids")) {
+    m.receivers = json_to_aids(j["receiver_aids"], "$.receiver_aids");
+  } else if (j.contains("receivers")) {
+    m.receivers = json_names_to_aids(j["receivers"], "$.receivers");
+  }
+  if (j.contains("content_b64")) {
+    m.content = base64_decode(json_string(j["content_b64"], "$.content_b64"), "$.content_b64");
+  } else if (j.contains("content") && !j["content"].is_null()) {
+    m.content = json_string(j["content"], "$.content");
+  }
+  if (j.contains("reply_to_aids")) m.reply_to = json_to_aids(j["reply_to_aids"], "$.reply_to_aids");
+
+  if (j.contains("params")) {
+    const Json& params = j["params"];
+    require(params, "an object", params.is_object(), "$.params");
+    for (auto it = params.begin(); it != params.end(); ++it) {
+      const std::string& key = it.key();
+      const std::string at = "$.params." + key;
+      const Json& v = it.value();
+      if (key == "reply-to") {
+        if (!j.contains("reply_to_aids")) m.reply_to = json_names_to_aids(v, at);
+        continue;
+      }
+      Expression e = json_to_expression(v, at);
+      if (key == "language") {
+        m.language = std::move(e);
+      } else if (key == "encoding") {
+        m.encoding = std::move(e);
+      } else if (key == "ontology") {
+        m.ontology = std::move(e);
+      } else if (key == "protocol") {
+        if (e.kind != Expression::Kind::kWord)
+          throw JsonError(at + " = " + v.dump() + ": must be a word");
+        m.protocol = std::move(e);
+      } else if (key == "conversation-id") {
+        m.conversation_id = std::move(e);
+      } else if (key == "reply-with") {
+        m.reply_with = std::move(e);
+      } else if (key == "in-reply-to") {
+        m.in_reply_to = std::move(e);
+      } else if (key == "reply-by") {
+        if (e.kind != Expression::Kind::kDateTime) {
+          throw JsonError(at + " = " + v.dump() +
+                          ": must be a DateTime YYYYMMDDThhmmssmmm[letter]");
+        }
+        m.reply_by = std::move(e);
+      } else {
+        throw JsonError(at + ": not a standard parameter (user parameters go in user_params)");
+      }
+    }
+  }
+  if (j.contains("user_params"))
+    m.user_params = json_to_user_params(j["user_params"], "$.user_params");
+  return m;
+}
+
+// ---------------------------------------------------------------- commands
+
+std::string read_all(const std::string& path) {
+  if (path == "-") {
+    std::string data;
+    char buf[1 << 16];
+    std::size_t n;
+    while ((n = std::fread(buf, 1, sizeof buf, stdin)) > 0) data.append(buf, n);
+    return data;
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open " + path);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+void print_line(const Json& j) {
+  const std::string s = j.dump(-1, ' ', false, Json::error_handler_t::replace) + "\n";
+  std::fwrite(s.data(), 1, s.size(), stdout);
+}
+
+int decode(const std::string& path) {
+  const std::string data = read_all(path);
+  const Message m = parse_message(data);
+  print_line(message_to_json(m));
+  return 0;
+}
+
+int encode(const std::string& path) {
+  const std::string data = read_all(path);
+  Json j;
+  try {
+    j = Json::parse(data);
+  } catch (const Json::parse_error& e) {
+    throw JsonError(std::string("invalid JSON: ") + e.what());
+  }
+  const std::string out = encode_message(json_to_message(j)) + "\n";
+  std::fwrite(out.data(), 1, out.size(), stdout);
+  return 0;
+}
+
+int frames() {
+#ifdef PICONET_ACL_HAVE_FRAMES
+  FrameDecoder decoder;
+  int status = 0;
+  std::uint64_t index = 0;
+  char buf[1 << 16];
+  std::size_t n;
+  auto drain = [&] {
+    while (auto body = decoder.next()) {
+      const std::uint64_t start = decoder.offset() - body->size() - kFrameHeaderBytes;
+      try {
+        print_line(message_to_json(parse_message(*body)));
+      } catch (const ParseError& e) {
+        std::fprintf(stderr, "piconet-acl: frame %llu at stream offset %llu: %s\n",
+                     static_cast<unsigned long long>(index), static_cast<unsigned long long>(start),
+                     e.what());
+        status = 1;
+      }
+      ++index;
+    }
+  };
+  while ((n = std::fread(buf, 1, sizeof buf, stdin)) > 0) {
+    decoder.feed(std::string_view(buf, n));
+    drain();
+  }
+  std::fflush(stdout);
+  if (decoder.pending_bytes() > 0) {
+    std::fprintf(stderr, "piconet-acl: stream ended inside a frame (%zu bytes pending)\n",
+                 decoder.pending_bytes());
+    status = 1;
+  }
+  return status;
+#else
+  std::fputs("piconet-acl: frames: this build has no frame decoder (acl/frame.cpp)\n", stderr);
+  return 2;
+#endif
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"piconet-acl: decode, encode and inspect FIPA-ACL messages (SC00070 string form)"};
+  app.require_subcommand(1);
+  std::string decode_path, encode_path;
+  auto* decode_cmd = app.add_subcommand("decode", "one raw message from FILE -> one JSON object");
+  decode_cmd->add_option("FILE", decode_path, "message file, - for stdin")->required();
+  auto* encode_cmd = app.add_subcommand("encode", "JSON object from FILE -> canonical message");
+  encode_cmd->add_option("FILE", encode_path, "JSON file, - for stdin")->required();
+  auto* frames_cmd =
+      app.add_subcommand("frames", "framed messages on stdin -> one JSON object a line");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  try {
+    if (*decode_cmd) return decode(decode_path);
+    if (*encode_cmd) return encode(encode_path);
+    if (*frames_cmd) return frames();
+  } catch (const ParseError& e) {
+    std::fprintf(stderr, "piconet-acl: %s: %s\n", decode_path.c_str(), e.what());
+    return 1;
+  } catch (const EncodeError& e) {
+    std::fprintf(stderr, "piconet-acl: %s: %s\n", encode_path.c_str(), e.what());
+    return 1;
+  } catch (const JsonError& e) {
+    std::fprintf(stderr, "piconet-acl: %s: %s\n", encode_path.c_str(), e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "piconet-acl: %s\n", e.what());
+    return 1;
+  }
   return 2;
 }

@@ -1,1 +1,12 @@
 piconet_add_test_folder(acl LIBS piconet::acl)
+
+# acl_tool_test runs the real piconet-acl executable.
+if(TARGET acl_acl_tool_test)
+  add_dependencies(acl_acl_tool_test piconet-acl)
+  target_link_libraries(acl_acl_tool_test PRIVATE nlohmann_json::nlohmann_json)
+  target_compile_definitions(acl_acl_tool_test
+                             PRIVATE PICONET_ACL_TOOL="$<TARGET_FILE:piconet-acl>")
+  if(EXISTS ${PROJECT_SOURCE_DIR}/acl/frame.cpp)
+    target_compile_definitions(acl_acl_tool_test PRIVATE PICONET_ACL_HAVE_FRAMES=1)
+  endif()
+endif()
