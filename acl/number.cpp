@@ -39,12 +39,12 @@ std::string describe(char c) {
                     "number " + quoted(text) + " at byte " + std::to_string(offset) + ": " + why);
 }
 
-// Checks the decimal grammar  -? digits ( . digits* )? ( [eE] [+-]? digits )?
+// Checks the decimal grammar  [+-]? digits ( . digits* )? ( [eE] [+-]? digits )?
 // (also "-? . digits"), so that from_chars never sees "inf", "nan" or hex and
 // every refusal names the byte that broke it.
 void check_grammar(std::string_view s) {
   std::size_t i = 0;
-  if (i < s.size() && s[i] == '-') ++i;
+  if (i < s.size() && (s[i] == '-' || s[i] == '+')) ++i;
   const std::size_t int_start = i;
   while (i < s.size() && is_digit(s[i])) ++i;
   std::size_t digits = i - int_start;
@@ -100,8 +100,10 @@ std::string format_double(double value) {
 
 double parse_double(std::string_view text) {
   check_grammar(text);
+  // from_chars takes no '+' sign; SC00070 numbers may have one.
+  const std::size_t skip = (!text.empty() && text.front() == '+') ? 1 : 0;
   double value = 0.0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  const auto [end, ec] = std::from_chars(text.data() + skip, text.data() + text.size(), value);
   if (ec == std::errc::result_out_of_range) {
     refuse(text, 0, "magnitude outside the range of a double (overflow or underflow)");
   }

@@ -29,7 +29,7 @@ inline constexpr std::size_t kMaxDoubleChars = 32;
 std::string format_double(double value);
 void append_double(double value, std::string& out);  ///< appends to out
 
-/// Reads a whole text as a double: an optional '-', digits with an optional
+/// Reads a whole text as a double: an optional sign, digits with an optional
 /// '.' and fraction, an optional exponent (the forms format_double writes,
 /// and any other decimal spelling of a finite double). Refuses empty or
 /// malformed text, trailing bytes, hexadecimal, NaN, infinity and values

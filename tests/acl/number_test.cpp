@@ -123,6 +123,8 @@ TEST(Number, ReadsOtherDecimalSpellings) {
   EXPECT_EQ(bits(parse_double("12")), bits(12.0));
   EXPECT_EQ(bits(parse_double(".5")), bits(0.5));
   EXPECT_EQ(bits(parse_double("5.")), bits(5.0));
+  EXPECT_EQ(bits(parse_double("+2.5e-1")), bits(0.25));  // SC00070 allows a '+' sign
+  EXPECT_EQ(bits(parse_double("-.5")), bits(-0.5));
   EXPECT_EQ(bits(parse_double("2.50000000000000000000000000001")), bits(2.5));
 }
 
@@ -165,8 +167,8 @@ TEST(Number, ParseRefusesMalformedText) {
   expect_refused(" 1", 0,
                  "number \" 1\" at byte 0: expected a digit, got ' ' (NaN, infinity and "
                  "hexadecimal are not numbers here)");
-  expect_refused("+1", 0,
-                 "number \"+1\" at byte 0: expected a digit, got '+' (NaN, infinity and "
+  expect_refused("+-1", 1,
+                 "number \"+-1\" at byte 1: expected a digit, got '-' (NaN, infinity and "
                  "hexadecimal are not numbers here)");
   expect_refused("0x1p3", 1, "number \"0x1p3\" at byte 1: unexpected 'x' after the number");
   expect_refused(std::string_view("1\0", 2), 1,
