@@ -1,0 +1,235 @@
+#pragma once
+// The `piconet-formation` ontology: the contents of the messages of one
+// follower's conversation with the robot that runs the formation (DESIGN.md
+// section 4, acl/PROTOCOL.md), and builders of whole messages.
+//
+// Contents are s-expressions in the spirit of FIPA-SL, written and read with
+// the expression grammar of the codec (acl/codec.hpp):
+//
+//   subscribe       (join :robot NAME :version 1)
+//   agree           (assignment :robot NAME :dt DT :steps N :duration T
+//                      :clock (clock :mode lockstep|realtime :rate-hz F :stale-after S)
+//                      :initial-pose (pose :x X :y Y :theta TH)
+//                      :law (sbc :leader NAME :l-d L :phi-d PHI :d D :k-1 K1 :k-2 K2)
+//                         | (ssc :leader-1 NAME :leader-2 NAME :l-1d L1 :l-2d L2 :d D
+//                              :min-sin M :k-1 K1 :k-2 K2 [:phi-1d P1] [:phi-2d P2])
+//                      :schedule ((change :t T [:l-d L] [:phi-d P] [:l-1d L1] [:l-2d L2]) ...)
+//                      [:via ADAPTER])
+//   refuse          (refusal :reason REASON :text "why")
+//   inform (step)   (step :k K :t T :sent WALL
+//                      :robots ((robot :name NAME :x X :y Y :theta TH :v V :omega W) ...))
+//   inform (reply)  (state :k K :t T :sent WALL :status tracking|braking
+//                      :robot (robot :name NAME :x X :y Y :theta TH :v V :omega W)
+//                      [:next (pose :x X :y Y :theta TH)])
+//   cancel          (end :reason REASON :text "why")
+//   not-understood  (error :reason REASON :text "why")
+//
+// Every double is written by acl/number (shortest round-trip text) and comes
+// back bit-identical. Nothing here assumes which robot leads: a step is a
+// step because of its content, and the sender's AID says who sent it.
+
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+#include "acl/expression.hpp"
+#include "acl/message.hpp"
+#include "common/pose.hpp"
+#include "common/scenario.hpp"
+
+namespace piconet::acl::ontology {
+
+inline constexpr std::string_view kOntology = "piconet-formation";  ///< :ontology
+inline constexpr std::string_view kProtocol = "fipa-subscribe";     ///< :protocol
+inline constexpr std::string_view kLanguage = "fipa-sl";            ///< :language
+inline constexpr std::int64_t kProtocolVersion = 1;                 ///< join :version
+
+// ---------------------------------------------------------------- contents
+
+/// subscribe: a robot asks to join the formation under its scenario name.
+struct Join {
+  std::string robot;
+  std::int64_t version = kProtocolVersion;
+  friend bool operator==(const Join&, const Join&) = default;
+};
+
+/// agree: everything a follower needs to run: its own parameters and the
+/// run's timing. Its name is follower.name.
+struct Assignment {
+  FollowerSpec follower;
+  double dt = 0.01;        ///< step [s]
+  std::int64_t steps = 0;  ///< number of steps k = 0 .. steps-1
+  double duration = 0.0;   ///< [s]
+  ClockSpec clock;         ///< mode, rate_hz, stale_after
+};
+
+enum class RefuseReason {
+  kUnknownRobot,    ///< unknown-robot: the scenario has no follower of that name
+  kDuplicateRobot,  ///< duplicate-robot: a robot of that name has joined already
+  kPiconetFull,     ///< piconet-full: the hub holds its maximum of followers
+  kBadOntology,     ///< bad-ontology: :ontology is not piconet-formation
+  kBadProtocol,     ///< bad-protocol: :protocol, :language or join :version not ours
+  kBadParameters,   ///< bad-parameters: the join content is malformed
+};
+
+/// refuse: why a join was turned down.
+struct Refusal {
+  RefuseReason reason = RefuseReason::kUnknownRobot;
+  std::string text;  ///< for people; may be empty
+  friend bool operator==(const Refusal&, const Refusal&) = default;
+};
+
+/// A robot's state at t_k as the others see it: pose at t_k and the input it
+/// holds over [t_k, t_k+1).
+struct RobotReport {
+  std::string name;
+  Pose pose;
+  Twist twist;
+  friend bool operator==(const RobotReport&, const RobotReport&) = default;
+};
+
+/// inform from the robot running the formation: step k at t_k = k * dt, with
+/// the states and inputs of the robots the receiver follows.
+struct Step {
+  std::int64_t k = 0;
+  double t = 0.0;     ///< t_k [s]
+  double sent = 0.0;  ///< sender's wall clock at sending: seconds since 1970-01-01T00:00:00Z
+  std::vector<RobotReport> robots;
+  friend bool operator==(const Step&, const Step&) = default;
+};
+
+enum class FollowerStatus {
+  kTracking,  ///< tracking: the input comes from the formation law
+  kBraking,   ///< braking: no command for stale_after (realtime), input (0, 0)
+};
+
+/// inform from a follower, :in-reply-to the step: its state for step k.
+struct StepReply {
+  std::int64_t k = 0;
+  double t = 0.0;     ///< t_k [s]
+  double sent = 0.0;  ///< sender's wall clock at sending [s since the Unix epoch]
+  FollowerStatus status = FollowerStatus::kTracking;
+  RobotReport robot;         ///< pose at t_k, input held over step k
+  std::optional<Pose> next;  ///< pose at t_k+1, when the follower sends it
+  friend bool operator==(const StepReply&, const StepReply&) = default;
+};
+
+enum class CancelReason {
+  kRunComplete,  ///< run-complete: every step is done
+  kShutdown,     ///< shutdown: the sender was asked to stop (a signal, an operator)
+  kPeerLost,     ///< peer-lost: a robot of the formation vanished or timed out
+  kError,        ///< error: the sender can not go on (text says why)
+};
+
+/// cancel: the end of the conversation, from either side.
+struct Cancellation {
+  CancelReason reason = CancelReason::kRunComplete;
+  std::string text;
+  friend bool operator==(const Cancellation&, const Cancellation&) = default;
+};
+
+enum class NotUnderstoodReason {
+  kBadMessage,   ///< bad-message: not an SC00070 message
+  kBadOntology,  ///< bad-ontology: :ontology missing or not piconet-formation
+  kBadProtocol,  ///< bad-protocol: :protocol or :language missing or not ours
+  kBadContent,   ///< bad-content: the content does not follow the ontology
+  kUnexpected,   ///< unexpected: a valid message that has no place at this point
+};
+
+/// not-understood: why a message was not understood.
+struct NotUnderstood {
+  NotUnderstoodReason reason = NotUnderstoodReason::kBadContent;
+  std::string text;
+  friend bool operator==(const NotUnderstood&, const NotUnderstood&) = default;
+};
+
+using Content =
+    std::variant<Join, Assignment, Refusal, Step, StepReply, Cancellation, NotUnderstood>;
+
+/// Wire words of the reason codes and statuses ("piconet-full", "braking").
+std::string_view to_string(RefuseReason r);
+std::string_view to_string(CancelReason r);
+std::string_view to_string(NotUnderstoodReason r);
+std::string_view to_string(FollowerStatus s);
+
+/// The performative that carries each content.
+Performative performative_of(const Content& c);
+
+// ------------------------------------------------------------------ errors
+
+/// A message or content that does not follow the ontology. what() reads
+/// "step.robots[2].x: expected a number, got word foo"; path() is the part
+/// before the colon, kind() what an answer should say (refuse/not-understood).
+class OntologyError : public std::runtime_error {
+ public:
+  enum class Kind {
+    kOntology,      ///< :ontology missing or wrong
+    kProtocol,      ///< :protocol, :language or join :version missing or wrong
+    kPerformative,  ///< a performative the conversation does not use, or not for this content
+    kEnvelope,      ///< :sender, :receiver, :conversation-id and the like
+    kContent,       ///< the content itself
+  };
+  OntologyError(Kind kind, std::string path, const std::string& message);
+  Kind kind() const noexcept { return kind_; }
+  const std::string& path() const noexcept { return path_; }
+
+ private:
+  Kind kind_;
+  std::string path_;
+};
+
+// ------------------------------------------------- contents <-> expressions
+
+/// Content as an expression and as text (encode_expression of it).
+/// Throws acl::NumberError when a double is NaN or infinite.
+Expression to_expression(const Content& c);
+std::string encode_content(const Content& c);
+
+/// Reads a content expression; its head word says which content it is.
+/// Throws OntologyError (kind kContent) naming the field and the reason.
+Content content_from_expression(const Expression& e);
+/// parse_expression + content_from_expression; parse errors become
+/// OntologyError with path "content" and the byte offset.
+Content decode_content(std::string_view text);
+
+// -------------------------------------------------------- whole messages
+
+/// Who sends to whom in which conversation. Empty reply_with / in_reply_to
+/// are left out of the message.
+struct Envelope {
+  AgentIdentifier sender;
+  std::vector<AgentIdentifier> receivers;
+  std::string conversation_id;
+  std::string reply_with;
+  std::string in_reply_to;
+  friend bool operator==(const Envelope&, const Envelope&) = default;
+};
+
+/// A whole message: performative from the content, :ontology
+/// piconet-formation, :protocol fipa-subscribe, :language fipa-sl, the
+/// envelope's addressing and the encoded content.
+Message make_message(const Envelope& envelope, const Content& content);
+
+/// What a received message says.
+struct Received {
+  Envelope envelope;
+  Content content;
+};
+
+/// Checks the message belongs to the conversation (ontology, protocol,
+/// language, performative, sender, receiver, conversation-id) and decodes its
+/// content. Throws OntologyError.
+Received decode_message(const Message& m);
+
+/// Conventional :reply-with of step k ("step-12") and of a join ("join-NAME").
+std::string step_reply_with(std::int64_t k);
+std::string join_reply_with(std::string_view robot);
+
+/// A Word if `text` is a safe SC00070 word, else a String expression.
+Expression name_expression(std::string_view text);
+
+}  // namespace piconet::acl::ontology

@@ -1,0 +1,540 @@
+// The piconet-formation ontology: every content and message round-trips with
+// bit-identical doubles; every refusal names the field and the reason.
+#include "acl/ontology.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cfloat>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <limits>
+#include <random>
+#include <string>
+
+#include "acl/codec.hpp"
+#include "acl/number.hpp"
+
+namespace piconet::acl::ontology {
+namespace {
+
+using ::testing::HasSubstr;
+
+int random_count(int fallback) {
+  const char* env = std::getenv("PICONET_RANDOM_COUNT");
+  return env ? std::max(1, std::atoi(env)) : fallback;
+}
+
+std::uint64_t bits(double d) { return std::bit_cast<std::uint64_t>(d); }
+
+/// Finite doubles of every kind: random bit patterns, subnormals, zeros of
+/// both signs, the extremes and ordinary metre-sized values.
+class RandomDoubles {
+ public:
+  explicit RandomDoubles(std::uint64_t seed) : rng_(seed) {}
+  double operator()() {
+    switch (rng_() % 8) {
+      case 0:
+        return -0.0;
+      case 1:  // subnormal
+        return std::bit_cast<double>(((rng_() & 1) << 63) | (rng_() & ((1ull << 52) - 1)));
+      case 2: {
+        const double extremes[] = {DBL_MAX,  -DBL_MAX, DBL_MIN,
+                                   -DBL_MIN, 0.0,      std::numeric_limits<double>::denorm_min()};
+        return extremes[rng_() % 6];
+      }
+      case 3:
+      case 4:
+        return std::uniform_real_distribution<double>(-10.0, 10.0)(rng_);
+      default:
+        for (;;) {
+          const double d = std::bit_cast<double>(rng_());
+          if (std::isfinite(d)) return d;
+        }
+    }
+  }
+  std::mt19937_64& rng() { return rng_; }
+  std::uint64_t u() { return rng_(); }
+
+ private:
+  std::mt19937_64 rng_;
+};
+
+std::string random_name(std::mt19937_64& rng) {
+  const char* names[] = {"leader",     "f1",  "follower_2", "robot-3", "pi.4",
+                         "with space", "3pi", "a(b)",       "quote\"d"};
+  return names[rng() % 9];
+}
+
+RobotReport random_robot(RandomDoubles& r) {
+  return RobotReport{random_name(r.rng()), Pose{r(), r(), r()}, Twist{r(), r()}};
+}
+
+void expect_same(const Pose& a, const Pose& b, const std::string& where) {
+  EXPECT_EQ(bits(a.x), bits(b.x)) << where << ".x";
+  EXPECT_EQ(bits(a.y), bits(b.y)) << where << ".y";
+  EXPECT_EQ(bits(a.theta), bits(b.theta)) << where << ".theta";
+}
+
+void expect_same(const RobotReport& a, const RobotReport& b, const std::string& where) {
+  EXPECT_EQ(a.name, b.name) << where;
+  expect_same(a.pose, b.pose, where);
+  EXPECT_EQ(bits(a.twist.v), bits(b.twist.v)) << where << ".v";
+  EXPECT_EQ(bits(a.twist.omega), bits(b.twist.omega)) << where << ".omega";
+}
+
+void expect_same_optional(const std::optional<double>& a, const std::optional<double>& b,
+                          const std::string& where) {
+  ASSERT_EQ(a.has_value(), b.has_value()) << where;
+  if (a) {
+    EXPECT_EQ(bits(*a), bits(*b)) << where;
+  }
+}
+
+void expect_same(const Step& a, const Step& b) {
+  EXPECT_EQ(a.k, b.k);
+  EXPECT_EQ(bits(a.t), bits(b.t));
+  EXPECT_EQ(bits(a.sent), bits(b.sent));
+  ASSERT_EQ(a.robots.size(), b.robots.size());
+  for (std::size_t i = 0; i < a.robots.size(); ++i) {
+    expect_same(a.robots[i], b.robots[i], "robots[" + std::to_string(i) + "]");
+  }
+}
+
+void expect_same(const StepReply& a, const StepReply& b) {
+  EXPECT_EQ(a.k, b.k);
+  EXPECT_EQ(bits(a.t), bits(b.t));
+  EXPECT_EQ(bits(a.sent), bits(b.sent));
+  EXPECT_EQ(a.status, b.status);
+  expect_same(a.robot, b.robot, "robot");
+  ASSERT_EQ(a.next.has_value(), b.next.has_value());
+  if (a.next) {
+    expect_same(*a.next, *b.next, "next");
+  }
+}
+
+void expect_same(const Assignment& a, const Assignment& b) {
+  EXPECT_EQ(a.follower.name, b.follower.name);
+  EXPECT_EQ(bits(a.dt), bits(b.dt));
+  EXPECT_EQ(a.steps, b.steps);
+  EXPECT_EQ(bits(a.duration), bits(b.duration));
+  EXPECT_EQ(a.clock.mode, b.clock.mode);
+  EXPECT_EQ(bits(a.clock.rate_hz), bits(b.clock.rate_hz));
+  EXPECT_EQ(bits(a.clock.stale_after), bits(b.clock.stale_after));
+  expect_same(a.follower.initial_pose, b.follower.initial_pose, "initial_pose");
+  ASSERT_EQ(a.follower.law.index(), b.follower.law.index());
+  if (const auto* sa = std::get_if<SbcLaw>(&a.follower.law)) {
+    const auto& sb = std::get<SbcLaw>(b.follower.law);
+    EXPECT_EQ(sa->leader, sb.leader);
+    EXPECT_EQ(bits(sa->target.l_d), bits(sb.target.l_d));
+    EXPECT_EQ(bits(sa->target.phi_d), bits(sb.target.phi_d));
+    EXPECT_EQ(bits(sa->target.d), bits(sb.target.d));
+    EXPECT_EQ(bits(sa->gains.k_1), bits(sb.gains.k_1));
+    EXPECT_EQ(bits(sa->gains.k_2), bits(sb.gains.k_2));
+  } else {
+    const auto& ca = std::get<SscLaw>(a.follower.law);
+    const auto& cb = std::get<SscLaw>(b.follower.law);
+    EXPECT_EQ(ca.leader_1, cb.leader_1);
+    EXPECT_EQ(ca.leader_2, cb.leader_2);
+    EXPECT_EQ(bits(ca.target.l_1d), bits(cb.target.l_1d));
+    EXPECT_EQ(bits(ca.target.l_2d), bits(cb.target.l_2d));
+    EXPECT_EQ(bits(ca.target.d), bits(cb.target.d));
+    EXPECT_EQ(bits(ca.target.min_sin), bits(cb.target.min_sin));
+    EXPECT_EQ(bits(ca.gains.k_1), bits(cb.gains.k_1));
+    EXPECT_EQ(bits(ca.gains.k_2), bits(cb.gains.k_2));
+    expect_same_optional(ca.phi_1d, cb.phi_1d, "phi_1d");
+    expect_same_optional(ca.phi_2d, cb.phi_2d, "phi_2d");
+  }
+  ASSERT_EQ(a.follower.schedule.size(), b.follower.schedule.size());
+  for (std::size_t i = 0; i < a.follower.schedule.size(); ++i) {
+    const auto& ea = a.follower.schedule[i];
+    const auto& eb = b.follower.schedule[i];
+    EXPECT_EQ(bits(ea.t), bits(eb.t));
+    expect_same_optional(ea.l_d, eb.l_d, "l_d");
+    expect_same_optional(ea.phi_d, eb.phi_d, "phi_d");
+    expect_same_optional(ea.l_1d, eb.l_1d, "l_1d");
+    expect_same_optional(ea.l_2d, eb.l_2d, "l_2d");
+  }
+  EXPECT_EQ(a.follower.via, b.follower.via);
+}
+
+std::optional<double> maybe(RandomDoubles& r) {
+  return r.u() % 2 ? std::optional<double>(r()) : std::nullopt;
+}
+
+Assignment random_assignment(RandomDoubles& r) {
+  Assignment a;
+  a.follower.name = random_name(r.rng());
+  a.follower.initial_pose = Pose{r(), r(), r()};
+  if (r.u() % 2) {
+    SbcLaw law;
+    law.leader = random_name(r.rng());
+    law.target = {r(), r(), r()};
+    law.gains = {r(), r()};
+    a.follower.law = law;
+  } else {
+    SscLaw law;
+    law.leader_1 = random_name(r.rng());
+    law.leader_2 = random_name(r.rng());
+    law.target = {r(), r(), r(), r()};
+    law.gains = {r(), r()};
+    law.phi_1d = maybe(r);
+    law.phi_2d = maybe(r);
+    a.follower.law = law;
+  }
+  const std::size_t n = r.u() % 4;
+  for (std::size_t i = 0; i < n; ++i) {
+    a.follower.schedule.push_back(ScheduleEntry{r(), maybe(r), maybe(r), maybe(r), maybe(r)});
+  }
+  a.follower.via = r.u() % 2 ? "hci1" : "";
+  a.dt = std::abs(r()) + DBL_MIN;  // > 0
+  a.steps = static_cast<std::int64_t>(r.u() % 1000000);
+  a.duration = r();
+  a.clock.mode = r.u() % 2 ? ClockSpec::Mode::kRealtime : ClockSpec::Mode::kLockstep;
+  a.clock.rate_hz = r();
+  a.clock.stale_after = r();
+  return a;
+}
+
+Step random_step(RandomDoubles& r) {
+  Step s;
+  s.k = static_cast<std::int64_t>(r.u() >> 1);
+  s.t = r();
+  s.sent = r();
+  const std::size_t n = r.u() % 8;
+  for (std::size_t i = 0; i < n; ++i) s.robots.push_back(random_robot(r));
+  return s;
+}
+
+StepReply random_reply(RandomDoubles& r) {
+  StepReply s;
+  s.k = static_cast<std::int64_t>(r.u() % 100000);
+  s.t = r();
+  s.sent = r();
+  s.status = r.u() % 2 ? FollowerStatus::kBraking : FollowerStatus::kTracking;
+  s.robot = random_robot(r);
+  if (r.u() % 2) s.next = Pose{r(), r(), r()};
+  return s;
+}
+
+/// Content -> text -> content, and the same through a whole message:
+/// make_message -> encode_message -> parse_message -> decode_message.
+template <typename T>
+T round_trip(const T& content, Envelope* envelope_out = nullptr) {
+  const T via_text = std::get<T>(decode_content(encode_content(content)));
+  Envelope env;
+  env.sender = AgentIdentifier{"leader", {"tcp://127.0.0.1:5555"}, {}, {}};
+  env.receivers = {AgentIdentifier{"f1", {}, {}, {}}};
+  env.conversation_id = "piconet-f1-1";
+  env.reply_with = "step-7";
+  env.in_reply_to = "join-f1";
+  const Message m = make_message(env, content);
+  const std::string wire = encode_message(m);
+  const Message parsed = parse_message(wire);
+  EXPECT_EQ(parsed, m) << wire;
+  const Received received = decode_message(parsed);
+  EXPECT_EQ(received.envelope, env);
+  if (envelope_out) *envelope_out = received.envelope;
+  const T via_message = std::get<T>(received.content);
+  // Both paths must give the same content: compare the canonical texts.
+  EXPECT_EQ(encode_content(via_text), encode_content(via_message));
+  return via_message;
+}
+
+TEST(Ontology, StepRoundTripsBitIdentical) {
+  RandomDoubles r(11);
+  for (int i = 0, n = random_count(300); i < n; ++i) {
+    const Step s = random_step(r);
+    expect_same(round_trip(s), s);
+  }
+}
+
+TEST(Ontology, StepReplyRoundTripsBitIdentical) {
+  RandomDoubles r(12);
+  for (int i = 0, n = random_count(300); i < n; ++i) {
+    const StepReply s = random_reply(r);
+    expect_same(round_trip(s), s);
+  }
+}
+
+TEST(Ontology, AssignmentRoundTripsBitIdentical) {
+  RandomDoubles r(13);
+  for (int i = 0, n = random_count(300); i < n; ++i) {
+    const Assignment a = random_assignment(r);
+    expect_same(round_trip(a), a);
+  }
+}
+
+TEST(Ontology, JoinRefusalCancelNotUnderstoodRoundTrip) {
+  EXPECT_EQ(round_trip(Join{"f1", 1}), (Join{"f1", 1}));
+  EXPECT_EQ(round_trip(Join{"robot with spaces", 7}), (Join{"robot with spaces", 7}));
+  for (auto reason :
+       {RefuseReason::kUnknownRobot, RefuseReason::kDuplicateRobot, RefuseReason::kPiconetFull,
+        RefuseReason::kBadOntology, RefuseReason::kBadProtocol, RefuseReason::kBadParameters}) {
+    const Refusal r{reason, "why \"quoted\" \\ and\nnewline"};
+    EXPECT_EQ(round_trip(r), r);
+  }
+  for (auto reason : {CancelReason::kRunComplete, CancelReason::kShutdown, CancelReason::kPeerLost,
+                      CancelReason::kError}) {
+    EXPECT_EQ(round_trip(Cancellation{reason, "done"}), (Cancellation{reason, "done"}));
+  }
+  for (auto reason : {NotUnderstoodReason::kBadMessage, NotUnderstoodReason::kBadOntology,
+                      NotUnderstoodReason::kBadProtocol, NotUnderstoodReason::kBadContent,
+                      NotUnderstoodReason::kUnexpected}) {
+    EXPECT_EQ(round_trip(NotUnderstood{reason, ""}), (NotUnderstood{reason, ""}));
+  }
+}
+
+TEST(Ontology, ReasonWords) {
+  EXPECT_EQ(to_string(RefuseReason::kUnknownRobot), "unknown-robot");
+  EXPECT_EQ(to_string(RefuseReason::kDuplicateRobot), "duplicate-robot");
+  EXPECT_EQ(to_string(RefuseReason::kPiconetFull), "piconet-full");
+  EXPECT_EQ(to_string(RefuseReason::kBadOntology), "bad-ontology");
+  EXPECT_EQ(to_string(RefuseReason::kBadProtocol), "bad-protocol");
+  EXPECT_EQ(to_string(RefuseReason::kBadParameters), "bad-parameters");
+  EXPECT_EQ(to_string(CancelReason::kPeerLost), "peer-lost");
+  EXPECT_EQ(to_string(NotUnderstoodReason::kUnexpected), "unexpected");
+  EXPECT_EQ(to_string(FollowerStatus::kBraking), "braking");
+}
+
+TEST(Ontology, PerformativeFollowsTheContent) {
+  EXPECT_EQ(performative_of(Join{}), Performative::kSubscribe);
+  EXPECT_EQ(performative_of(Assignment{}), Performative::kAgree);
+  EXPECT_EQ(performative_of(Refusal{}), Performative::kRefuse);
+  EXPECT_EQ(performative_of(Step{}), Performative::kInform);
+  EXPECT_EQ(performative_of(StepReply{}), Performative::kInform);
+  EXPECT_EQ(performative_of(Cancellation{}), Performative::kCancel);
+  EXPECT_EQ(performative_of(NotUnderstood{}), Performative::kNotUnderstood);
+}
+
+TEST(Ontology, StepTextFollowsTheGrammar) {
+  // Written by hand from the grammar in ontology.hpp.
+  Step s{12, 0.12, 1.5, {RobotReport{"leader", Pose{1.0, 2.0, 0.5}, Twist{0.25, -0.125}}}};
+  EXPECT_EQ(encode_content(s),
+            "(step :k 12 :t 0.12 :sent 1.5 :robots ((robot :name leader :x 1 :y 2 :theta 0.5 "
+            ":v 0.25 :omega -0.125)))");
+  s.robots.clear();
+  s.t = -0.0;
+  EXPECT_EQ(encode_content(s), "(step :k 12 :t -0 :sent 1.5 :robots ())");
+}
+
+TEST(Ontology, MessageCarriesTheConversationParameters) {
+  Envelope env;
+  env.sender = AgentIdentifier{"f2", {}, {}, {}};  // anyone may send a step
+  env.receivers = {AgentIdentifier{"f3", {}, {}, {}}};
+  env.conversation_id = "c 1";  // not a word: travels as a string
+  env.reply_with = step_reply_with(4);
+  const Message m = make_message(env, Step{4, 0.04, 0.0, {}});
+  EXPECT_EQ(m.performative, Performative::kInform);
+  EXPECT_EQ(m.ontology, Expression::word("piconet-formation"));
+  EXPECT_EQ(m.protocol, Expression::word("fipa-subscribe"));
+  EXPECT_EQ(m.language, Expression::word("fipa-sl"));
+  EXPECT_EQ(m.conversation_id, Expression::string("c 1"));
+  EXPECT_EQ(m.reply_with, Expression::word("step-4"));
+  EXPECT_FALSE(m.in_reply_to.has_value());
+  EXPECT_EQ(m.sender->name, "f2");
+  const Received r = decode_message(parse_message(encode_message(m)));
+  EXPECT_EQ(r.envelope, env);
+  EXPECT_EQ(join_reply_with("f1"), "join-f1");
+}
+
+TEST(Ontology, RefusesNanAndInfinity) {
+  Step s{1, 0.01, 0.0, {RobotReport{"leader", Pose{}, Twist{}}}};
+  s.robots[0].pose.x = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW((void)encode_content(s), NumberError);
+  StepReply r;
+  r.robot.name = "f1";
+  r.robot.twist.v = std::numeric_limits<double>::infinity();
+  EXPECT_THROW((void)make_message(Envelope{}, r), NumberError);
+  Assignment a;
+  a.follower.name = "f1";
+  a.clock.rate_hz = -std::numeric_limits<double>::infinity();
+  EXPECT_THROW((void)encode_content(a), NumberError);
+}
+
+void expect_content_error(std::string_view text, const std::string& message) {
+  try {
+    (void)decode_content(text);
+    ADD_FAILURE() << "decoded " << text;
+  } catch (const OntologyError& e) {
+    EXPECT_EQ(e.kind(), OntologyError::Kind::kContent);
+    EXPECT_EQ(std::string(e.what()), message) << text;
+    EXPECT_EQ(std::string(e.what()).substr(0, e.path().size() + 2), e.path() + ": ");
+  }
+}
+
+const char* kRobot = "(robot :name a :x 1 :y 2 :theta 3 :v 4 :omega 5)";
+
+TEST(Ontology, ContentErrorsNameTheFieldAndTheReason) {
+  const std::string robots = std::string("(") + kRobot + " " + kRobot;
+  expect_content_error("(step :k 1 :t 0 :sent 0 :robots " + robots +
+                           " (robot :name c :x foo :y 2 :theta 3 :v 4 :omega 5)))",
+                       "step.robots[2].x: expected a number, got word foo");
+  expect_content_error("(step :k 1 :t 0 :sent 0 :robots (" + std::string(kRobot) +
+                           " (robot :name c :y 2 :theta 3 :v 4 :omega 5)))",
+                       "step.robots[1]: missing :x");
+  expect_content_error(
+      "(step :k 1 :t 0 :sent 0 :robots ((robot :name c :x nan :y 2 :theta 3 "
+      ":v 4 :omega 5)))",
+      "step.robots[0].x: expected a number, got word nan");
+  expect_content_error("(step :k 1 :t 1e999 :sent 0 :robots ())",
+                       "step.t: number \"1e999\" at byte 0: magnitude outside the range of a "
+                       "double (overflow or underflow)");
+  expect_content_error("(step :k 1.5 :t 0 :sent 0 :robots ())",
+                       "step.k: expected an integer, got number 1.5");
+  expect_content_error("(step :k -1 :t 0 :sent 0 :robots ())", "step.k: -1 must be >= 0");
+  expect_content_error("(step :k 99999999999999999999 :t 0 :sent 0 :robots ())",
+                       "step.k: 99999999999999999999 is out of the range of int64");
+  expect_content_error("(step :k 1 :t 0 :t 1 :sent 0 :robots ())", "step.t: given twice");
+  expect_content_error("(step :k 1 :t 0 :sent 0 :robots x)",
+                       "step.robots: expected a list, got word x");
+  expect_content_error("(step :k 1 :t 0 :sent 0 :robots ((pose :x 1)))",
+                       "step.robots[0]: expected (robot ...), got a list (pose ...)");
+  expect_content_error("(step :k 1 :t 0 :sent)",
+                       "step: expected :keyword value pairs after step, got 5 items");
+  expect_content_error("(step k 1 :t 0)", "step: expected a :keyword at item 1, got word k");
+  expect_content_error(
+      "(state :k 1 :t 0 :sent 0 :status sleeping :robot " + std::string(kRobot) + ")",
+      "state.status: expected one of tracking, braking, got word sleeping");
+  expect_content_error("(state :k 1 :t 0 :sent 0 :status tracking :robot " + std::string(kRobot) +
+                           " :next (pose :x 1 :y 2 :theta \"3\"))",
+                       "state.next.theta: expected a number, got string \"3\"");
+  expect_content_error("(join :robot (1 2) :version 1)",
+                       "join.robot: expected a name (word or string), got a list of 2 items");
+  expect_content_error("(join :robot \"\" :version 1)", "join.robot: the name is empty");
+  expect_content_error("(join :robot f1 :version 0)", "join.version: 0 must be >= 1");
+  expect_content_error("(refusal :reason full)",
+                       "refusal.reason: expected one of unknown-robot, duplicate-robot, "
+                       "piconet-full, bad-ontology, bad-protocol, bad-parameters, got word full");
+  expect_content_error("(end :text \"x\")", "end: missing :reason");
+  expect_content_error("(hello :k 1)",
+                       "content: unknown content (hello ...): expected join, assignment, "
+                       "refusal, step, state, end or error");
+  expect_content_error("42",
+                       "content: expected (join ...), (assignment ...), (refusal ...), (step "
+                       "...), (state ...), (end ...) or (error ...), got number 42");
+}
+
+TEST(Ontology, AssignmentErrorsNameTheField) {
+  const std::string head =
+      "(assignment :robot f1 :dt 0.01 :steps 10 :duration 0.1 "
+      ":clock (clock :mode lockstep :rate-hz 50 :stale-after 0.2) "
+      ":initial-pose (pose :x 0 :y 0 :theta 0) ";
+  const std::string law = ":law (sbc :leader leader :l-d 2 :phi-d 1 :d 1 :k-1 1 :k-2 1) ";
+  // A good one first, so that each error below is the only thing wrong.
+  const auto good = std::get<Assignment>(decode_content(head + law + ":schedule ())"));
+  EXPECT_EQ(std::get<SbcLaw>(good.follower.law).leader, "leader");
+  expect_content_error(head + law + ":schedule ((change :t 1 :phi-d x)))",
+                       "assignment.schedule[0].phi-d: expected a number, got word x");
+  expect_content_error(head + ":law (pid :k 1) :schedule ())",
+                       "assignment.law: expected (sbc ...) or (ssc ...), got a list (pid ...)");
+  expect_content_error(head +
+                           ":law (ssc :leader-1 a :leader-2 b :l-1d 2 :l-2d 2 :d 1 :k-1 1 :k-2 "
+                           "1) :schedule ())",
+                       "assignment.law: missing :min-sin");
+  expect_content_error(
+      "(assignment :robot f1 :dt 0 :steps 10 :duration 0.1 :clock (clock :mode lockstep "
+      ":rate-hz 50 :stale-after 0.2) :initial-pose (pose :x 0 :y 0 :theta 0) " +
+          law + ":schedule ())",
+      "assignment.dt: 0 must be > 0");
+  expect_content_error(
+      "(assignment :robot f1 :dt 0.01 :steps 10 :duration 0.1 :clock (clock :mode "
+      "sometimes :rate-hz 50 :stale-after 0.2) :initial-pose (pose :x 0 :y 0 :theta 0) " +
+          law + ":schedule ())",
+      "assignment.clock.mode: expected one of lockstep, realtime, got word sometimes");
+}
+
+TEST(Ontology, KeysAreCaseInsensitiveAndUnknownKeysIgnored) {
+  const auto s = std::get<Step>(
+      decode_content("(STEP :K 3 :T 0.03 :Sent 2 :future-field (anything 1 2) :robots ())"));
+  EXPECT_EQ(s.k, 3);
+  EXPECT_EQ(bits(s.t), bits(0.03));
+}
+
+TEST(Ontology, ContentThatIsNotAnExpression) {
+  try {
+    (void)decode_content("(step :k 1");
+    FAIL();
+  } catch (const OntologyError& e) {
+    EXPECT_EQ(e.kind(), OntologyError::Kind::kContent);
+    EXPECT_EQ(e.path(), "content");
+    EXPECT_THAT(e.what(), HasSubstr("content: not an expression: "));
+  }
+}
+
+Message good_message() {
+  Envelope env;
+  env.sender = AgentIdentifier{"leader", {}, {}, {}};
+  env.receivers = {AgentIdentifier{"f1", {}, {}, {}}};
+  env.conversation_id = "c1";
+  return make_message(env, Step{0, 0.0, 0.0, {}});
+}
+
+void expect_message_error(const Message& m, OntologyError::Kind kind, const std::string& what) {
+  try {
+    (void)decode_message(m);
+    ADD_FAILURE() << "decoded " << encode_message(m);
+  } catch (const OntologyError& e) {
+    EXPECT_EQ(e.kind(), kind) << e.what();
+    EXPECT_EQ(std::string(e.what()), what);
+  }
+}
+
+TEST(Ontology, MessageErrorsSayWhatAnAnswerShouldSay) {
+  using K = OntologyError::Kind;
+  Message m = good_message();
+  m.ontology = Expression::word("weather");
+  expect_message_error(m, K::kOntology, ":ontology: expected piconet-formation, got word weather");
+  m = good_message();
+  m.ontology.reset();
+  expect_message_error(m, K::kOntology, ":ontology: missing; expected piconet-formation");
+  m = good_message();
+  m.protocol = Expression::word("fipa-request");
+  expect_message_error(m, K::kProtocol,
+                       ":protocol: expected fipa-subscribe, got word fipa-request");
+  m = good_message();
+  m.language.reset();
+  expect_message_error(m, K::kProtocol, ":language: missing; expected fipa-sl");
+  m = good_message();
+  m.performative = Performative::kRequest;
+  expect_message_error(m, K::kPerformative,
+                       "performative: request is not used in the piconet-formation "
+                       "conversation (subscribe, agree, refuse, inform, cancel, "
+                       "not-understood)");
+  m = good_message();
+  m.performative = Performative::kAgree;
+  expect_message_error(m, K::kPerformative,
+                       "performative: agree can not carry this content (inform carries it)");
+  m = good_message();
+  m.sender.reset();
+  expect_message_error(m, K::kEnvelope, ":sender: missing");
+  m = good_message();
+  m.receivers.clear();
+  expect_message_error(m, K::kEnvelope, ":receiver: missing");
+  m = good_message();
+  m.conversation_id.reset();
+  expect_message_error(m, K::kEnvelope, ":conversation-id: missing");
+  m = good_message();
+  m.in_reply_to = Expression::list({});
+  expect_message_error(m, K::kEnvelope,
+                       ":in-reply-to: expected a word or string, got an empty list");
+  m = good_message();
+  m.content.reset();
+  expect_message_error(m, K::kContent, "content: missing");
+  m = good_message();
+  m.content = "(step :k x :t 0 :sent 0 :robots ())";
+  expect_message_error(m, K::kContent, "step.k: expected an integer, got word x");
+}
+
+TEST(Ontology, NameExpressionUsesWordsOnlyWhenSafe) {
+  EXPECT_EQ(name_expression("f1").kind, Expression::Kind::kWord);
+  EXPECT_EQ(name_expression("robot_2-b.c").kind, Expression::Kind::kWord);
+  for (const char* s : {"", "2f", "-f", "#f", "@f", "a b", "a(b", "a\"b", "\xc3\xa9t\xc3\xa9"}) {
+    EXPECT_EQ(name_expression(s).kind, Expression::Kind::kString) << s;
+  }
+}
+
+}  // namespace
+}  // namespace piconet::acl::ontology
