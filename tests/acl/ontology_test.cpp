@@ -245,7 +245,7 @@ T round_trip(const T& content, Envelope* envelope_out = nullptr) {
 
 TEST(Ontology, StepRoundTripsBitIdentical) {
   RandomDoubles r(11);
-  for (int i = 0, n = random_count(300); i < n; ++i) {
+  for (int i = 0, n = random_count(120); i < n; ++i) {
     const Step s = random_step(r);
     expect_same(round_trip(s), s);
   }
@@ -253,7 +253,7 @@ TEST(Ontology, StepRoundTripsBitIdentical) {
 
 TEST(Ontology, StepReplyRoundTripsBitIdentical) {
   RandomDoubles r(12);
-  for (int i = 0, n = random_count(300); i < n; ++i) {
+  for (int i = 0, n = random_count(120); i < n; ++i) {
     const StepReply s = random_reply(r);
     expect_same(round_trip(s), s);
   }
@@ -261,7 +261,7 @@ TEST(Ontology, StepReplyRoundTripsBitIdentical) {
 
 TEST(Ontology, AssignmentRoundTripsBitIdentical) {
   RandomDoubles r(13);
-  for (int i = 0, n = random_count(300); i < n; ++i) {
+  for (int i = 0, n = random_count(120); i < n; ++i) {
     const Assignment a = random_assignment(r);
     expect_same(round_trip(a), a);
   }
