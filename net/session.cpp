@@ -1,0 +1,218 @@
+#include "net/session.hpp"
+
+#include <utility>
+
+#include <boost/asio/buffer.hpp>
+#include <boost/asio/error.hpp>
+#include <boost/asio/write.hpp>
+
+namespace piconet::net {
+namespace {
+
+constexpr std::size_t kReadChunkBytes = 16 * 1024;
+constexpr std::chrono::milliseconds kDrainTime{1000};
+constexpr const char* kClosedAfterSend = "closed after the last write";
+
+std::string peer_of(Protocol::socket& socket) {
+  boost::system::error_code ec;
+  const auto remote = socket.remote_endpoint(ec);
+  if (ec) return "(unknown peer)";
+  try {
+    return from_socket_endpoint(remote).to_string();
+  } catch (const NetError&) {
+    return "(unknown peer)";
+  }
+}
+
+}  // namespace
+
+std::shared_ptr<Session> Session::create(Protocol::socket socket, SessionOptions options) {
+  return std::shared_ptr<Session>(new Session(std::move(socket), std::move(options)));
+}
+
+Session::Session(Protocol::socket socket, SessionOptions options)
+    : socket_(std::move(socket)),
+      read_timer_(socket_.get_executor()),
+      options_(std::move(options)),
+      decoder_(options_.max_frame_bytes),
+      peer_(peer_of(socket_)),
+      read_buffer_(kReadChunkBytes) {}
+
+Session::~Session() { close_now(); }
+
+void Session::start(FrameHandler on_frame, EndHandler on_end) {
+  if (started_ || ended_) return;
+  started_ = true;
+  on_frame_ = std::move(on_frame);
+  on_end_ = std::move(on_end);
+  last_read_ = std::chrono::steady_clock::now();
+  arm_read_timer();
+  do_read();
+}
+
+bool Session::send(std::string_view body) {
+  if (ended_ || closing_) return false;
+  std::string frame;
+  frame.reserve(acl::kFrameHeaderBytes + body.size());
+  acl::append_frame(body, frame, options_.max_frame_bytes);
+  transmit(std::move(frame));
+  return true;
+}
+
+void Session::close_after_send(std::string_view body) {
+  if (ended_ || closing_) return;
+  if (!body.empty()) send(body);
+  closing_ = true;
+  if (pending_writes() == 0) drain();
+}
+
+void Session::stop() {
+  on_frame_ = nullptr;
+  on_end_ = nullptr;
+  ended_ = true;
+  close_now();
+}
+
+// --- the link-layer seam ----------------------------------------------------
+
+void Session::transmit(std::string frame) {
+  const auto put = [this](std::string f) {
+    if (ended_) return;
+    write_queue_.push_back(std::move(f));
+    if (in_flight_.empty()) do_write();
+  };
+  if (!options_.link) return put(std::move(frame));
+  std::weak_ptr<Session> weak = weak_from_this();
+  options_.link->on_send(std::move(frame), [weak, put](std::string f) {
+    if (auto self = weak.lock()) put(std::move(f));
+  });
+}
+
+void Session::deliver(std::string body) {
+  const auto up = [this](std::string b) {
+    if (ended_ || closing_ || !on_frame_) return;
+    ++frames_received_;
+    on_frame_(std::move(b));
+  };
+  if (!options_.link) return up(std::move(body));
+  std::weak_ptr<Session> weak = weak_from_this();
+  options_.link->on_receive(std::move(body), [weak, up](std::string b) {
+    if (auto self = weak.lock()) up(std::move(b));
+  });
+}
+
+// --- reading ----------------------------------------------------------------
+
+void Session::do_read() {
+  socket_.async_read_some(boost::asio::buffer(read_buffer_),
+                          [self = shared_from_this()](const boost::system::error_code& ec,
+                                                      std::size_t n) { self->on_read(ec, n); });
+}
+
+void Session::on_read(const boost::system::error_code& ec, std::size_t n) {
+  if (ended_) return;
+  if (draining_) {
+    if (ec) return end({{}, kClosedAfterSend});
+    return do_read();  // discard
+  }
+  if (ec) {
+    if (ec == boost::asio::error::eof) return fail(ec, "peer closed the connection");
+    return fail(ec, "read failed: " + ec.message());
+  }
+  last_read_ = std::chrono::steady_clock::now();
+  try {
+    decoder_.feed(std::string_view(read_buffer_.data(), n));
+    while (auto body = decoder_.next()) {
+      deliver(std::move(*body));
+      if (ended_) return;  // the application stopped us from its handler
+    }
+  } catch (const acl::FrameError& e) {
+    return fail(boost::system::errc::make_error_code(boost::system::errc::bad_message),
+                std::string("bad frame: ") + e.what());
+  }
+  do_read();
+}
+
+void Session::arm_read_timer() {
+  if (options_.read_timeout.count() <= 0 || ended_) return;
+  read_timer_.expires_at(last_read_ + options_.read_timeout);
+  read_timer_.async_wait([self = shared_from_this()](const boost::system::error_code& ec) {
+    self->on_read_timer(ec);
+  });
+}
+
+void Session::on_read_timer(const boost::system::error_code& ec) {
+  if (ended_ || draining_ || ec == boost::asio::error::operation_aborted) return;
+  // One timer for the whole session: when data came meanwhile, wait again
+  // until the new deadline instead of re-arming on every read.
+  if (std::chrono::steady_clock::now() < last_read_ + options_.read_timeout)
+    return arm_read_timer();
+  fail(boost::system::errc::make_error_code(boost::system::errc::timed_out),
+       "nothing received for " + std::to_string(options_.read_timeout.count()) + " ms");
+}
+
+// --- writing: one async_write in flight, carrying every frame queued --------
+
+void Session::do_write() {
+  in_flight_.assign(std::make_move_iterator(write_queue_.begin()),
+                    std::make_move_iterator(write_queue_.end()));
+  write_queue_.clear();
+  std::vector<boost::asio::const_buffer> buffers;
+  buffers.reserve(in_flight_.size());
+  for (const auto& f : in_flight_) buffers.emplace_back(boost::asio::buffer(f));
+  boost::asio::async_write(socket_, buffers,
+                           [self = shared_from_this()](const boost::system::error_code& ec,
+                                                       std::size_t) { self->on_write(ec); });
+}
+
+void Session::on_write(const boost::system::error_code& ec) {
+  if (ended_) return;
+  if (ec) return fail(ec, "write failed: " + ec.message());
+  frames_sent_ += in_flight_.size();
+  in_flight_.clear();
+  if (!write_queue_.empty()) return do_write();
+  if (closing_) drain();
+}
+
+// Everything is written: send FIN and read (discarding) until the peer closes
+// too, so that unread input does not turn our close into a reset that could
+// destroy the last frame before the peer has read it. Bounded by kDrainTime.
+void Session::drain() {
+  if (draining_ || ended_) return;
+  draining_ = true;
+  boost::system::error_code ignored;
+  socket_.shutdown(Protocol::socket::shutdown_send, ignored);
+  read_timer_.expires_after(kDrainTime);
+  read_timer_.async_wait([self = shared_from_this()](const boost::system::error_code& ec) {
+    if (ec != boost::asio::error::operation_aborted) self->end({{}, kClosedAfterSend});
+  });
+  if (!started_) end({{}, kClosedAfterSend});
+}
+
+// --- ending -----------------------------------------------------------------
+
+void Session::fail(const boost::system::error_code& ec, std::string what) {
+  end({ec, peer_ + ": " + what});
+}
+
+void Session::end(const SessionEnd& why) {
+  if (ended_) return;
+  ended_ = true;
+  close_now();
+  auto handler = std::move(on_end_);
+  on_end_ = nullptr;
+  on_frame_ = nullptr;  // breaks cycles through handlers that hold this session
+  if (handler) handler(why);
+}
+
+void Session::close_now() {
+  boost::system::error_code ignored;
+  read_timer_.cancel();
+  if (socket_.is_open()) {
+    socket_.shutdown(Protocol::socket::shutdown_both, ignored);
+    socket_.close(ignored);
+  }
+  write_queue_.clear();
+}
+
+}  // namespace piconet::net

@@ -1,0 +1,138 @@
+#pragma once
+// One framed session over a stream socket, the same code for TCP and RFCOMM
+// (asio::generic::stream_protocol). Callback style in the manner of Asio's
+// chat server: named do_x/on_x handlers, one write in flight with the rest
+// queued, one fail(ec, what) path. Single-threaded: every call and every
+// handler runs on the io_context's one thread.
+//
+// Frames are acl's (4-byte big-endian length, then the body); bodies over
+// max_frame_bytes are refused as soon as their header is in.
+//
+// The send/receive path passes through one place, the LinkLayer: between
+// framing and the socket. The default (none) is the ideal link. A fault
+// injector (loss, delay, jitter, bandwidth, disconnects) or a timing model of
+// a Bluetooth BR/EDR piconet (DESIGN.md section 8) is a LinkLayer.
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <boost/asio/steady_timer.hpp>
+#include <boost/system/error_code.hpp>
+
+#include "acl/frame.hpp"
+#include "net/endpoint.hpp"
+
+namespace piconet::net {
+
+/// Between a session's framing and its socket. Both calls run on the
+/// session's executor. `forward` may be called at once, later (from a timer on
+/// the same executor), more than once, or never (the frame is lost); calling
+/// it after the session stopped does nothing.
+class LinkLayer {
+ public:
+  using Forward = std::function<void(std::string)>;
+  virtual ~LinkLayer() = default;
+  /// A whole outgoing frame (header and body); forward() puts it on the socket.
+  virtual void on_send(std::string frame, const Forward& forward) = 0;
+  /// A whole incoming frame body; forward() hands it to the application.
+  virtual void on_receive(std::string body, const Forward& forward) = 0;
+};
+
+struct SessionOptions {
+  std::size_t max_frame_bytes = acl::kDefaultMaxFrameBytes;
+  /// Close the session when nothing arrives for this long; zero = never.
+  std::chrono::milliseconds read_timeout{0};
+  /// Null = the ideal link.
+  std::shared_ptr<LinkLayer> link;
+};
+
+/// Why a session ended. `ec` is empty for an end asked for by this side
+/// (close_after_send); `what` is a sentence for logs and error messages.
+struct SessionEnd {
+  boost::system::error_code ec;
+  std::string what;
+};
+
+class Session : public std::enable_shared_from_this<Session> {
+ public:
+  using FrameHandler = std::function<void(std::string body)>;
+  using EndHandler = std::function<void(const SessionEnd&)>;
+
+  /// `socket` is open and connected.
+  static std::shared_ptr<Session> create(Protocol::socket socket, SessionOptions options = {});
+
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+  ~Session();
+
+  /// Starts reading. on_frame gets each whole frame body in order; on_end is
+  /// called once when the session ends other than by stop().
+  void start(FrameHandler on_frame, EndHandler on_end);
+
+  /// Frames `body` and queues it. Throws acl::FrameError when body exceeds
+  /// max_frame_bytes (a local error). Returns false when the session has
+  /// ended or is closing (the frame is dropped).
+  bool send(std::string_view body);
+
+  /// Sends `body` (if not empty), then closes once every queued frame is
+  /// written: how a refuse reaches its peer before the session closes. Frames
+  /// that arrive meanwhile are discarded.
+  void close_after_send(std::string_view body = {});
+
+  /// Closes socket and timers at once. No handler is called after stop().
+  void stop();
+
+  bool is_open() const { return !ended_; }
+  /// Frames queued or being written.
+  std::size_t pending_writes() const { return write_queue_.size() + in_flight_.size(); }
+  /// The peer's address as a URI ("tcp://127.0.0.1:40312"), fixed at creation.
+  const std::string& peer() const { return peer_; }
+  std::uint64_t frames_sent() const { return frames_sent_; }
+  std::uint64_t frames_received() const { return frames_received_; }
+  Protocol::socket::executor_type get_executor() { return socket_.get_executor(); }
+
+ private:
+  Session(Protocol::socket socket, SessionOptions options);
+
+  // The one place between framing and socket (see LinkLayer).
+  void transmit(std::string frame);
+  void deliver(std::string body);
+
+  void do_read();
+  void on_read(const boost::system::error_code& ec, std::size_t n);
+  void do_write();
+  void on_write(const boost::system::error_code& ec);
+  void arm_read_timer();
+  void on_read_timer(const boost::system::error_code& ec);
+  void drain();
+  void fail(const boost::system::error_code& ec, std::string what);
+  void end(const SessionEnd& why);
+  void close_now();
+
+  Protocol::socket socket_;
+  boost::asio::steady_timer read_timer_;
+  SessionOptions options_;
+  acl::FrameDecoder decoder_;
+  std::string peer_;
+  std::vector<char> read_buffer_;
+  std::deque<std::string> write_queue_;
+  std::vector<std::string> in_flight_;  // the frames of the one write in flight
+  std::chrono::steady_clock::time_point last_read_;
+  FrameHandler on_frame_;
+  EndHandler on_end_;
+  bool started_ = false;
+  bool closing_ = false;   // close_after_send: no more sends, end when written
+  bool draining_ = false;  // closing_ and all written: FIN sent, awaiting the peer's
+  bool ended_ = false;
+  std::uint64_t frames_sent_ = 0;
+  std::uint64_t frames_received_ = 0;
+};
+
+}  // namespace piconet::net
