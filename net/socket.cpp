@@ -41,6 +41,11 @@ struct Connector : std::enable_shared_from_this<Connector> {
         handler(std::move(handler_)) {}
 
   void start() {
+    if (remote.is_rfcomm() && remote.rfcomm().kind != RfcommEndpoint::Kind::kAddress) {
+      return finish(boost::asio::error::invalid_argument,
+                    remote.to_string() +
+                        ": a connection needs the peer's Bluetooth address, not a local adapter");
+    }
     try {
       addresses = to_socket_endpoints(remote);
     } catch (const NetError& e) {

@@ -1,0 +1,19 @@
+#include "net/timestamp.hpp"
+
+namespace piconet::net {
+
+std::int64_t wall_clock_us() {
+  using namespace std::chrono;
+  return duration_cast<microseconds>(system_clock::now().time_since_epoch()).count();
+}
+
+std::int64_t steady_clock_us() {
+  using namespace std::chrono;
+  return duration_cast<microseconds>(steady_clock::now().time_since_epoch()).count();
+}
+
+double elapsed_seconds(std::int64_t earlier_us, std::int64_t later_us) {
+  return static_cast<double>(later_us - earlier_us) * 1e-6;
+}
+
+}  // namespace piconet::net
