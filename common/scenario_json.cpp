@@ -428,6 +428,11 @@ SbcLaw read_sbc(Object& c) {
   if (law.target.l_d < 2.0 * law.target.d) {
     fail(c.path("target.l_d"), law.target.l_d, "must be >= 2 d (default l_d with this d)");
   }
+  try {
+    law.target.validate();  // the struct's own rules, after ours (which name the field's path)
+  } catch (const std::invalid_argument& e) {
+    rethrow_gains_error(c.path("target"), e.what(), {"l_d", "phi_d", "d"});
+  }
   using G = formation::SbcGains;
   law.gains = read_gains<G>(c.find("gains"), c.path("gains"), {{"k_1", &G::k_1}, {"k_2", &G::k_2}});
   return law;
@@ -460,6 +465,11 @@ SscLaw read_ssc(Object& c) {
   }
   if (law.target.l_2d < 2.0 * law.target.d) {
     fail(c.path("target.l_2d"), law.target.l_2d, "must be >= 2 d (default l_2d with this d)");
+  }
+  try {
+    law.target.validate();
+  } catch (const std::invalid_argument& e) {
+    rethrow_gains_error(c.path("target"), e.what(), {"l_1d", "l_2d", "d", "min_sin"});
   }
   using G = formation::SscGains;
   law.gains = read_gains<G>(c.find("gains"), c.path("gains"), {{"k_1", &G::k_1}, {"k_2", &G::k_2}});
