@@ -158,6 +158,16 @@ Twist FollowerModel::compute(long k, std::span<const formation::RobotState> lead
   return twist_;
 }
 
+void FollowerModel::observe(long k, const formation::RobotState& self,
+                            std::span<const Pose> leaders) {
+  assert(leaders.size() == leaders_.size());
+  k_ = k;
+  pose_ = self.pose;
+  twist_ = self.twist;
+  leader_poses_.assign(leaders.begin(), leaders.end());
+  computed_ = true;
+}
+
 void FollowerModel::advance() {
   assert(computed_ && "advance() after compute()");
   pose_ = integrate(pose_, twist_, dt_);

@@ -86,6 +86,14 @@ class FollowerModel {
   Twist compute(long k, std::span<const formation::RobotState> leaders);
   void advance();
 
+  /// For a process that records this follower without running it (the
+  /// leader's traces hold every robot): takes the follower's reported state
+  /// at step k (its pose at t_k and the input it holds) and its leaders' poses
+  /// at t_k, in leaders() order; row() and ideal_pose() then describe step k
+  /// as if compute() had run. advance() must not follow; call observe() for
+  /// the next step instead.
+  void observe(long k, const formation::RobotState& self, std::span<const Pose> leaders);
+
   const std::string& name() const { return spec_.name; }
   const FollowerSpec& spec() const { return spec_; }
   long step() const { return k_; }

@@ -131,6 +131,12 @@ TEST(FollowerModel, RowValuesRecomputedIndependently) {
               1e-15);
   EXPECT_FALSE(row.sep_2.has_value());
   EXPECT_FALSE(row.xi.has_value());
+  // A mirror fed the reported state (as the leader process records a remote
+  // follower) gives the same row, bit for bit.
+  FollowerModel mirror(sbc_follower({9.0, 9.0, 9.0}, kPi / 3), 0.01);
+  const std::vector<Pose> leader_poses = {leader};
+  mirror.observe(0, f.state(), leader_poses);
+  EXPECT_EQ(mirror.row(ideal), row);
   // The ideal pose puts the castor point on the ideal formation point.
   const Point c = formation::castor_point(f.ideal_pose(ideal), 1.0);
   EXPECT_NEAR(c.x, ix, 1e-15);
