@@ -8,7 +8,9 @@
 // with s = +1 for forward and s = -1 for backward motion. Eq. (10) as
 // printed holds for forward motion only: a robot that runs the path
 // backwards points the other way, theta_d = atan2(-y_d', -x_d') = Eq. (10)
-// + pi (wrapped). omega_d does not depend on s. Symbols: (x_d, y_d) desired
+// + pi (wrapped). omega_d does not depend on s. (The paper calls atan2 the
+// "fourth-quadrant" inverse tangent, meaning four-quadrant, and writes w_d
+// for omega_d in Eq. 12.) Symbols: (x_d, y_d) desired
 // position [m], primes are time derivatives, theta_d desired heading [rad],
 // v_d desired forward speed [m/s], omega_d desired turn rate [rad/s].
 

@@ -31,11 +31,15 @@ struct Trajectory {
   FlatOutput at(double t) const;
 };
 
-/// Paper Eq. (44): x_d = 10 sin(t/20), y_d = 10 sin(t/40) (figure eight).
+/// Paper Eq. (44): x_d = 10 sin(t/20), y_d = 10 sin(t/40) (figure eight,
+/// starts at the origin, period 2 pi 40 = 251.3 s).
 Trajectory eight_trajectory();
-/// Paper Eq. (45): x_d = t, y_d = 10 sin(t).
+/// Paper Eq. (45): x_d = t, y_d = 10 sin(t) (starts at the origin; speed
+/// up to 10.05 m/s).
 Trajectory sine_trajectory();
-/// Paper Eq. (46): x_d = 10 cos(t/20), y_d = 10 sin(t/20).
+/// Paper Eq. (46): x_d = 10 cos(t/20), y_d = 10 sin(t/20): a circle of
+/// radius 10 m about the origin starting at (10, 0) (the paper's "begins at
+/// the origin (10, 0)" means the point (10, 0)), period 2 pi 20 = 125.66 s.
 Trajectory paper_circle_trajectory();
 /// A circle of `radius` [m] about `center`, angular rate `rate` [rad/s]
 /// (negative: clockwise), starting at angle `phase` [rad].

@@ -21,13 +21,19 @@
 // quotient). The time t [s] enters through sin(t) (t in seconds read as
 // radians, a period of 2 pi s). Symbols: x_d the virtual reference [m]
 // (compensator state, owned and stepped by the caller), e_1, e_2 [m], e_3
-// [rad], k_1, k_3, k_5 [1/s], k_4 [1/m^2 . m] = [1/m], k_6 [1/m]. The gains
-// are the constants of Eq. (51), not the scheduled gains of Eq. (15).
+// [rad], k_1, k_3, k_5 [1/s], k_4 [1/m^2], k_6 [1/m]; g is read in m/s (the
+// paper's g is a pure number added to a speed). The gains are the constants
+// of Eq. (51), not the scheduled gains of Eq. (15).
 //
 // Initial state: x_d(0) = x(0), the robot's own coordinate along the goal's
-// x axis (see initial_state()), so the virtual reference starts level with
-// the robot and the law starts from e_1 = -sin(theta) ... only the lateral
-// offset y to remove.
+// x axis (see initial_state()): the virtual reference starts level with the
+// robot, so at the start e_1 and e_2 hold only the offset y from the goal's
+// x axis, and x_d then decays to the goal as x_d' = -k_5 x_d + g.
+// Convergence is slow: the lateral error is corrected through v_d, which
+// vanishes with it (g ~ tanh(k_6 e_2 / 2)), so the error decays
+// polynomially, not exponentially. From (-10, -10) to (0, 0) with Eq. (51)
+// and dt = 0.01 s the distance to the goal is below 0.25 m after 50 s and
+// the envelope is about 0.1 m at 100 s, 0.07 m at 200 s, 0.05 m at 350 s.
 //
 // Paper corrections: Eq. (16) writes cos(theta), sin(theta) where the robot's
 // heading theta_l is meant (it is the rotation of Eq. 13), and theta_d -
@@ -41,7 +47,7 @@ namespace piconet::posture {
 struct SmoothTimeVaryingGains {
   double k_1 = 0.5;   ///< Eq. (51) [1/s], > 0
   double k_3 = 1.0;   ///< [1/s], > 0
-  double k_4 = 2.0;   ///< [1/m], > 0
+  double k_4 = 2.0;   ///< [1/m^2], > 0
   double k_5 = 1.0;   ///< [1/s], > 0
   double k_6 = 50.0;  ///< [1/m], > 0
   void validate() const;

@@ -24,8 +24,10 @@
 // caller's state keeps its own value and is stepped with a as usual.
 //
 // Paper corrections: Table 1 writes "zeta(0) = v(0)" for the initial
-// compensator state; it is xi(0) = v_d(0). Eq. (25) writes "xi = c + d r"
-// for the compensator dynamics xi' = c + d r.
+// compensator state; it is xi(0) = v_d(0) (and Table 1's v_d(0) = 0.0125
+// m/s is not |p_d'(0)| of any of Eq. 44-46: 0.559, 10.05 and 0.5 m/s).
+// Eq. (25) writes "xi = c + d r" for the compensator dynamics
+// xi' = c + d r. Eq. (29) says "differentiating Eq. (27)"; it is Eq. (28).
 
 #include "common/feedforward.hpp"
 #include "common/pose.hpp"

@@ -124,6 +124,19 @@ TEST(ApproximateLinearization, ClosedLoopErrorDecaysOnTheEight) {
   EXPECT_LT(error, 1e-3);
 }
 
+// v_d = 0 (a reference at rest, Eq. 12's guard): no sign(v_d) is taken, the
+// gains of Eq. (15) vanish with a, and the law returns finite inputs.
+TEST(ApproximateLinearization, ReferenceAtRestGivesFiniteInputs) {
+  Reference ref = feedforward(0.0, line_trajectory(Point{1, 1}, Point{0, 0}), Direction::kForward);
+  const Twist u = approximate_linearization(Pose{0.0, 0.5, 0.3}, ref, {});
+  EXPECT_NEAR(u.v, 0.0, 1e-15);
+  EXPECT_NEAR(u.omega, 0.0, 1e-15);
+  ref.omega_d = 0.2;  // turning on the spot: a = |omega_d|, k_1 = k_3 = 2 zeta a
+  const Twist turn = approximate_linearization(Pose{1.0, 1.0, 0.0}, ref, {});
+  EXPECT_NEAR(turn.v, 0.0, 1e-15);
+  EXPECT_NEAR(turn.omega, 0.2, 1e-15);
+}
+
 std::string message_of(const ApproximateLinearizationGains& g) {
   try {
     g.validate();
