@@ -42,10 +42,13 @@
 // guard the errors no longer decay exactly as e' = -k e.
 //
 // Eq. (49) says phi_1f^d = 3 pi / 2 = (240 deg); 3 pi / 2 is 270 deg. We take
-// 240 deg = 4 pi / 3, which with phi_2f^d = 2 pi / 3 = 120 deg and
-// l_1d = l_2d = 2 puts the follower at the apex of an isosceles triangle over
-// robots 1 and 2; the bearings only pick one of the two formation points
-// (see ssc_formation_point), the law itself holds separations only.
+// 240 deg = 4 pi / 3: with phi_2f^d = 2 pi / 3 = 120 deg and l_1d = l_2d = 2
+// the two bearings are consistent (robots heading alike, robot 2 at
+// 2 sqrt 3 directly to robot 1's right, the follower at (-1, -sqrt 3) in
+// robot 1's frame), whereas for that layout 270 deg lies exactly halfway
+// between the bearings of the two points at the desired separations (240
+// and 300 deg) and would pick neither. The bearings enter no law: they only
+// pick one of the two formation points (see ssc_formation_point).
 
 #include "common/formation/sbc.hpp"
 #include "common/pose.hpp"
