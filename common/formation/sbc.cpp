@@ -3,17 +3,18 @@
 #include <cmath>
 
 #include "common/formation/relative.hpp"
-#include "common/formation/validation.hpp"
+#include "common/formation/target_validation.hpp"
+#include "common/validation.hpp"
 
 namespace piconet::formation {
 
 void SbcGains::validate() const {
-  detail::require_positive("k_1", k_1);
-  detail::require_positive("k_2", k_2);
+  require_positive("k_1", k_1);
+  require_positive("k_2", k_2);
 }
 
 void SbcTarget::validate() const {
-  detail::require_positive("d", d);
+  require_positive("d", d);
   detail::require_at_least_two_d("l_d", l_d, d);
   detail::require_finite("phi_d", phi_d);
 }

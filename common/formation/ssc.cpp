@@ -3,20 +3,21 @@
 #include <cmath>
 
 #include "common/formation/relative.hpp"
-#include "common/formation/validation.hpp"
+#include "common/formation/target_validation.hpp"
+#include "common/validation.hpp"
 
 namespace piconet::formation {
 
 void SscGains::validate() const {
-  detail::require_positive("k_1", k_1);
-  detail::require_positive("k_2", k_2);
+  require_positive("k_1", k_1);
+  require_positive("k_2", k_2);
 }
 
 void SscTarget::validate() const {
-  detail::require_positive("d", d);
+  require_positive("d", d);
   detail::require_at_least_two_d("l_1d", l_1d, d);
   detail::require_at_least_two_d("l_2d", l_2d, d);
-  detail::require_positive("min_sin", min_sin);
+  require_positive("min_sin", min_sin);
   if (!(min_sin <= 1.0)) detail::fail("min_sin", min_sin, "must be <= 1");
 }
 

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "common/formation/relative.hpp"
+#include "common/unicycle.hpp"
 
 namespace piconet::formation {
 namespace {
@@ -23,18 +24,6 @@ constexpr double kPi = std::numbers::pi;
 int cases(int fallback) {
   const char* env = std::getenv("PICONET_PROPERTY_CASES");
   return env != nullptr ? std::max(1, std::atoi(env)) : fallback;
-}
-
-// Exact arc of Eq. (3) under a held twist (test-local reference).
-Pose step(const Pose& p, const Twist& u, double dt) {
-  const double dth = u.omega * dt;
-  if (std::abs(dth) < 1e-12) {
-    return {p.x + u.v * dt * std::cos(p.theta), p.y + u.v * dt * std::sin(p.theta),
-            wrap_angle(p.theta + dth)};
-  }
-  const double r = u.v / u.omega;
-  return {p.x + r * (std::sin(p.theta + dth) - std::sin(p.theta)),
-          p.y - r * (std::cos(p.theta + dth) - std::cos(p.theta)), wrap_angle(p.theta + dth)};
 }
 
 Pose random_pose(std::mt19937_64& rng) {
@@ -65,10 +54,10 @@ TEST(SbcRelativeDynamics, Equation7MatchesFiniteDifferencesOfEquation6) {
     const Twist u_f{v(rng), w(rng)};
     const SeparationBearing a = separation_bearing(leader0, follower0, d);
     const SeparationBearing b =
-        separation_bearing(step(leader0, u_l, 2 * h), step(follower0, u_f, 2 * h), d);
-    const RobotState leader_mid{step(leader0, u_l, h), u_l};
+        separation_bearing(integrate(leader0, u_l, 2 * h), integrate(follower0, u_f, 2 * h), d);
+    const RobotState leader_mid{integrate(leader0, u_l, h), u_l};
     const SeparationBearingRate rate =
-        sbc_relative_dynamics(leader_mid, step(follower0, u_f, h), u_f, d);
+        sbc_relative_dynamics(leader_mid, integrate(follower0, u_f, h), u_f, d);
     const double scale = 1.0 + std::abs(rate.l_dot) + std::abs(rate.phi_dot);
     EXPECT_NEAR((b.l - a.l) / (2 * h), rate.l_dot, 1e-6 * scale);
     EXPECT_NEAR(wrap_angle(b.phi - a.phi) / (2 * h), rate.phi_dot, 1e-6 * scale);
@@ -118,8 +107,8 @@ ClosedLoopResult run_closed_loop(std::uint64_t seed, double dt, double T, const 
   for (long k = 0; k < steps; ++k) {
     if (k > 0 && k % redraw == 0) leader.twist = {v(rng), w(rng)};
     const Twist u_f = sbc(leader, follower, target, gains);
-    follower = step(follower, u_f, dt);
-    leader.pose = step(leader.pose, leader.twist, dt);
+    follower = integrate(follower, u_f, dt);
+    leader.pose = integrate(leader.pose, leader.twist, dt);
   }
   const auto [e_l_T, e_phi_T] = errors();
   return {e_l_0, e_phi_0, e_l_T, e_phi_T};
@@ -256,8 +245,8 @@ TEST(Sbc, BearingSwitchOfEquation48ConvergesThroughTheWrap) {
     min_l = std::min(min_l, z.l);
     if (k == 2000) e_phi_at_2 = wrap_angle(target.phi_d - z.phi);
     const Twist u_f = sbc(leader, follower, target, gains);
-    follower = step(follower, u_f, dt);
-    leader.pose = step(leader.pose, leader.twist, dt);
+    follower = integrate(follower, u_f, dt);
+    leader.pose = integrate(leader.pose, leader.twist, dt);
   }
   const SeparationBearing z = separation_bearing(leader.pose, follower, target.d);
   EXPECT_NEAR(std::abs(e_phi_at_2), kPi * std::exp(-2.0), 1e-2);

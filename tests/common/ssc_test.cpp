@@ -15,6 +15,7 @@
 #include <tuple>
 
 #include "common/formation/relative.hpp"
+#include "common/unicycle.hpp"
 
 namespace piconet::formation {
 namespace {
@@ -24,18 +25,6 @@ constexpr double kPi = std::numbers::pi;
 int cases(int fallback) {
   const char* env = std::getenv("PICONET_PROPERTY_CASES");
   return env != nullptr ? std::max(1, std::atoi(env)) : fallback;
-}
-
-// Exact arc of Eq. (3) under a held twist (test-local reference).
-Pose step(const Pose& p, const Twist& u, double dt) {
-  const double dth = u.omega * dt;
-  if (std::abs(dth) < 1e-12) {
-    return {p.x + u.v * dt * std::cos(p.theta), p.y + u.v * dt * std::sin(p.theta),
-            wrap_angle(p.theta + dth)};
-  }
-  const double r = u.v / u.omega;
-  return {p.x + r * (std::sin(p.theta + dth) - std::sin(p.theta)),
-          p.y - r * (std::cos(p.theta + dth) - std::cos(p.theta)), wrap_angle(p.theta + dth)};
 }
 
 Pose random_pose(std::mt19937_64& rng) {
@@ -73,11 +62,13 @@ TEST(SscRelativeDynamics, Equation9MatchesFiniteDifferencesOfEquation8) {
     const Pose f = follower_with_castor({v(rng), v(rng)}, ang(rng), d);
     const Twist u_f{v(rng), w(rng)};
     const SscRelative a = ssc_relative(r1.pose, r2.pose, f, d);
-    const SscRelative b = ssc_relative(step(r1.pose, r1.twist, 2 * h),
-                                       step(r2.pose, r2.twist, 2 * h), step(f, u_f, 2 * h), d);
-    const RobotState r1_mid{step(r1.pose, r1.twist, h), r1.twist};
-    const RobotState r2_mid{step(r2.pose, r2.twist, h), r2.twist};
-    const SeparationRates rate = ssc_relative_dynamics(r1_mid, r2_mid, step(f, u_f, h), u_f, d);
+    const SscRelative b =
+        ssc_relative(integrate(r1.pose, r1.twist, 2 * h), integrate(r2.pose, r2.twist, 2 * h),
+                     integrate(f, u_f, 2 * h), d);
+    const RobotState r1_mid{integrate(r1.pose, r1.twist, h), r1.twist};
+    const RobotState r2_mid{integrate(r2.pose, r2.twist, h), r2.twist};
+    const SeparationRates rate =
+        ssc_relative_dynamics(r1_mid, r2_mid, integrate(f, u_f, h), u_f, d);
     EXPECT_NEAR((b.l_1 - a.l_1) / (2 * h), rate.l_1_dot, 1e-6 * (1.0 + std::abs(rate.l_1_dot)));
     EXPECT_NEAR((b.l_2 - a.l_2) / (2 * h), rate.l_2_dot, 1e-6 * (1.0 + std::abs(rate.l_2_dot)));
   }
@@ -141,9 +132,9 @@ ClosedLoopResult run_closed_loop(std::uint64_t seed, double dt, double T, const 
       r2.twist = {r1.twist.v + dv(rng), r1.twist.omega + dv(rng)};
     }
     const Twist u_f = ssc(r1, r2, f, target, gains);
-    f = step(f, u_f, dt);
-    r1.pose = step(r1.pose, r1.twist, dt);
-    r2.pose = step(r2.pose, r2.twist, dt);
+    f = integrate(f, u_f, dt);
+    r1.pose = integrate(r1.pose, r1.twist, dt);
+    r2.pose = integrate(r2.pose, r2.twist, dt);
   }
   const auto [e_1_T, e_2_T] = errors();
   return {e_1_0, e_2_0, e_1_T, e_2_T};
