@@ -46,13 +46,15 @@
 //   for l_lf, phi_lf; (b) it computes rho = A / cos(gamma),
 //   v_f = rho - d omega_f tan(gamma),
 //   omega_f = (cos(gamma) / d) (B + rho sin(gamma)). This is algebraically the
-//   same law, but divides by cos(gamma), which vanishes whenever the leader
-//   is seen at 90 degrees from the follower's heading; the form above has no
+//   same law, but divides by cos(gamma), which vanishes whenever the line
+//   from the leader to the castor point is perpendicular to the follower's
+//   heading; the form above has no
 //   singularity (G is invertible for every gamma since det G = d / l > 0 and
 //   neither v_f nor omega_f divides by l).
-// The bearing error is wrapped to (-pi, pi] (the paper uses phi_d - phi);
-// this makes the bearing switch of Eq. (48), phi_d: pi/3 -> pi + pi/3, take
-// the short way round instead of a full turn.
+// The bearing error is wrapped to (-pi, pi] (the paper uses phi_d - phi):
+// the measured phi is wrapped, so without it the error would jump by 2 pi
+// when phi passes +-pi, as it does in the bearing switch of Eq. (48)
+// (phi_d: pi/3 -> pi + pi/3, reached at the measured phi = -2 pi/3).
 
 #include "common/pose.hpp"
 
