@@ -1,0 +1,187 @@
+// Speed of the SC00070 codec: parse and encode of a 300-byte inform and of
+// the leader's per-step message for 7 robots. Heap allocations are counted by
+// replacing the global operator new in this binary ("allocs" counters are per
+// call of the benchmarked function).
+#include <benchmark/benchmark.h>
+
+#include <array>
+#include <atomic>
+#include <charconv>
+#include <cstdio>
+#include <cstdlib>
+#include <new>
+#include <string>
+
+#include "acl/codec.hpp"
+
+namespace {
+std::atomic<std::uint64_t> g_allocations{0};
+}  // namespace
+
+// GCC pairs the free() below with the library's operator new it inlined
+// elsewhere; here new and delete are replaced together, so the pair matches.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
+
+namespace {
+
+using namespace piconet::acl;
+
+/// A follower's 300-byte inform reply (sizes checked in main()).
+const std::string kInform300 =
+    "(inform :sender (agent-identifier :name f3 :addresses (sequence tcp://127.0.0.1:7003)) "
+    ":receiver (set (agent-identifier :name leader)) :content \"(state :k 12 :x 1.25 :y -0.5 "
+    ":theta 0.3 :v 0.55 :omega 0.02)\" :language fipa-sl :ontology piconet-formation "
+    ":conversation-id run-007 :in-reply-to step-012)";
+
+std::string shortest(double v) {
+  std::array<char, 32> buf{};
+  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  return std::string(buf.data(), r.ptr);
+}
+
+/// The leader's per-step inform for 7 robots: every pose and input, with
+/// doubles in shortest round-trip form as the ontology writes them.
+std::string step_content() {
+  std::string s = "(step :k 12 :t 0.12 :robots (";
+  const char* names[] = {"leader", "f1", "f2", "f3", "f4", "f5", "f6"};
+  for (int i = 0; i < 7; ++i) {
+    if (i) s += ' ';
+    const double x = 1.25 - 0.7312345678901234 * i, y = -0.5 + 0.41234567890123456 * i;
+    s += "(robot :name ";
+    s += names[i];
+    s += " :x ";
+    s += shortest(x);
+    s += " :y ";
+    s += shortest(y);
+    s += " :theta ";
+    s += shortest(0.3 + 0.01 * i);
+    s += " :v ";
+    s += shortest(0.55 - 0.003 * i);
+    s += " :omega ";
+    s += shortest(0.02 * (i - 3));
+    s += ')';
+  }
+  return s + "))";
+}
+
+std::string step_message() {
+  Message m;
+  m.performative = Performative::kInform;
+  m.sender = AgentIdentifier{"leader@piconet", {"tcp://127.0.0.1:7000"}, {}, {}};
+  for (int i = 1; i <= 6; ++i) {
+    std::string name = "f@piconet";
+    name.insert(name.begin() + 1, static_cast<char>('0' + i));
+    m.receivers.push_back(AgentIdentifier{std::move(name), {}, {}, {}});
+  }
+  m.content = step_content();
+  m.language = Expression::word("fipa-sl");
+  m.ontology = Expression::word("piconet-formation");
+  m.protocol = Expression::word("fipa-subscribe");
+  m.conversation_id = Expression::word("run-7");
+  m.reply_with = Expression::word("step-12");
+  return encode_message(m);
+}
+
+const std::string kStep7 = step_message();
+const std::string kStep7Content = step_content();
+
+void report(benchmark::State& state, std::uint64_t allocations, std::size_t bytes) {
+  const auto n = static_cast<double>(state.iterations());
+  state.counters["allocs"] = static_cast<double>(allocations) / n;
+  state.counters["msg/s"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * bytes));
+}
+
+void parse_bench(benchmark::State& state, const std::string& text) {
+  const std::uint64_t before = g_allocations.load();
+  for (auto _ : state) {
+    Message m = parse_message(text);
+    benchmark::DoNotOptimize(m);
+  }
+  report(state, g_allocations.load() - before, text.size());
+}
+
+void encode_bench(benchmark::State& state, const std::string& text) {
+  const Message m = parse_message(text);
+  const std::uint64_t before = g_allocations.load();
+  for (auto _ : state) {
+    std::string out = encode_message(m);
+    benchmark::DoNotOptimize(out);
+  }
+  report(state, g_allocations.load() - before, text.size());
+}
+
+void encode_reuse_bench(benchmark::State& state, const std::string& text) {
+  const Message m = parse_message(text);
+  std::string out;
+  const std::uint64_t before = g_allocations.load();
+  for (auto _ : state) {
+    out.clear();
+    encode_message(m, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  report(state, g_allocations.load() - before, text.size());
+}
+
+void BM_ParseInform300(benchmark::State& s) { parse_bench(s, kInform300); }
+void BM_EncodeInform300(benchmark::State& s) { encode_bench(s, kInform300); }
+void BM_EncodeInform300_ReusedBuffer(benchmark::State& s) { encode_reuse_bench(s, kInform300); }
+void BM_ParseStep7(benchmark::State& s) { parse_bench(s, kStep7); }
+void BM_EncodeStep7(benchmark::State& s) { encode_bench(s, kStep7); }
+void BM_EncodeStep7_ReusedBuffer(benchmark::State& s) { encode_reuse_bench(s, kStep7); }
+
+void BM_ParseStep7Content(benchmark::State& state) {
+  const std::uint64_t before = g_allocations.load();
+  for (auto _ : state) {
+    Expression e = parse_expression(kStep7Content);
+    benchmark::DoNotOptimize(e);
+  }
+  report(state, g_allocations.load() - before, kStep7Content.size());
+}
+
+void BM_EncodeStep7Content(benchmark::State& state) {
+  const Expression e = parse_expression(kStep7Content);
+  const std::uint64_t before = g_allocations.load();
+  for (auto _ : state) {
+    std::string out = encode_expression(e);
+    benchmark::DoNotOptimize(out);
+  }
+  report(state, g_allocations.load() - before, kStep7Content.size());
+}
+
+BENCHMARK(BM_ParseInform300);
+BENCHMARK(BM_EncodeInform300);
+BENCHMARK(BM_EncodeInform300_ReusedBuffer);
+BENCHMARK(BM_ParseStep7);
+BENCHMARK(BM_EncodeStep7);
+BENCHMARK(BM_EncodeStep7_ReusedBuffer);
+BENCHMARK(BM_ParseStep7Content);
+BENCHMARK(BM_EncodeStep7Content);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::printf("inform: %zu bytes; step message (7 robots): %zu bytes, content %zu bytes\n",
+              kInform300.size(), kStep7.size(), kStep7Content.size());
+  if (kInform300.size() != 300) {
+    std::fprintf(stderr, "the inform is %zu bytes, not 300\n", kInform300.size());
+    return 1;
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
