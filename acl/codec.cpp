@@ -3,8 +3,10 @@
 #include <array>
 #include <charconv>
 #include <cstdint>
+#include <iterator>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace piconet::acl {
 
@@ -121,13 +123,22 @@ Param param_from_name(std::string_view name) {
 /// built once, in place; errors throw ParseError with the byte offset.
 class Parser {
  public:
-  Parser(std::string_view in, const ParseLimits& limits) : in_(in), limits_(limits) {
+  Parser(std::string_view in, const ParseLimits& limits)
+      : in_(in), limits_(limits), scratch_(thread_scratch()) {
+    scratch_.clear();
     if (in_.size() > limits_.max_message_bytes) {
       fail(limits_.max_message_bytes, "input of " + to_text(in_.size()) +
                                           " bytes is over the limit of " +
                                           to_text(limits_.max_message_bytes) + " bytes");
     }
   }
+
+  ~Parser() {
+    scratch_.clear();
+    if (scratch_.capacity() > kKeptScratch) scratch_.shrink_to_fit();
+  }
+  Parser(const Parser&) = delete;
+  Parser& operator=(const Parser&) = delete;
 
   Expression top_expression() {
     Expression e = expression();
@@ -259,8 +270,9 @@ class Parser {
     const std::size_t open = pos_;
     enter(open);
     ++pos_;
-    Expression e;
-    e.kind = Expression::Kind::kList;
+    // Items collect on a scratch stack shared by all levels, then move into
+    // a vector allocated once at its final size.
+    const std::size_t base = scratch_.size();
     for (;;) {
       skip_space();
       if (at_end()) {
@@ -270,9 +282,14 @@ class Parser {
         ++pos_;
         break;
       }
-      e.items.push_back(expression());
+      scratch_.push_back(expression());
     }
     leave();
+    Expression e;
+    e.kind = Expression::Kind::kList;
+    const auto first = scratch_.begin() + static_cast<std::ptrdiff_t>(base);
+    e.items.assign(std::make_move_iterator(first), std::make_move_iterator(scratch_.end()));
+    scratch_.erase(first, scratch_.end());
     return e;
   }
 
@@ -567,6 +584,16 @@ class Parser {
   const ParseLimits& limits_;
   std::size_t pos_ = 0;
   std::size_t depth_ = 0;
+  std::vector<Expression>& scratch_;
+
+  /// The list-item stack keeps its capacity from one parse to the next on
+  /// the same thread (up to kKeptScratch items), so a parse allocates only
+  /// what it returns.
+  static constexpr std::size_t kKeptScratch = 1024;
+  static std::vector<Expression>& thread_scratch() {
+    static thread_local std::vector<Expression> scratch;
+    return scratch;
+  }
 };
 
 // ---------------------------------------------------------------- encoding

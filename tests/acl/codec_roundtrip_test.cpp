@@ -105,7 +105,8 @@ class Generator {
 
   /// Arbitrary bytes, biased to the ones that matter to the encoder.
   std::string bytes(int max_len) {
-    static constexpr std::string_view kSpecial{"\"\\\0\n\r\t ()#\x7f\xff\xc3\xa9", 16};
+    static constexpr char kSpecialBytes[] = "\"\\\0\n\r\t ()#\x7f\xff\xc3\xa9";
+    static constexpr std::string_view kSpecial{kSpecialBytes, sizeof kSpecialBytes - 1};
     std::string s;
     const int n = uniform(0, max_len);
     for (int i = 0; i < n; ++i) {
