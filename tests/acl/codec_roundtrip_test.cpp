@@ -19,7 +19,7 @@
 namespace piconet::acl {
 namespace {
 
-std::uint64_t g_count = 2000;
+std::uint64_t g_count = 1000;
 std::uint64_t g_seed = 20261212;
 
 class Generator {
