@@ -10,8 +10,11 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <random>
+#include <sstream>
 #include <string>
 
 #include "acl/codec.hpp"
@@ -534,6 +537,37 @@ TEST(Ontology, NameExpressionUsesWordsOnlyWhenSafe) {
   for (const char* s : {"", "2f", "-f", "#f", "@f", "a b", "a(b", "a\"b", "\xc3\xa9t\xc3\xa9"}) {
     EXPECT_EQ(name_expression(s).kind, Expression::Kind::kString) << s;
   }
+}
+
+TEST(Ontology, ProtocolDocumentExamplesAreWhatTheEncoderWrites) {
+  // Every example of section 4 of acl/PROTOCOL.md decodes, and encoding what
+  // it decodes to gives back the example byte for byte.
+  const auto doc = std::filesystem::path(__FILE__).parent_path() / "../../acl/PROTOCOL.md";
+  std::ifstream in(doc);
+  ASSERT_TRUE(in) << "cannot open " << doc;
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string text = buffer.str();
+  const auto begin = text.find("\n## 4.");
+  const auto end = text.find("\n## 5.");
+  ASSERT_NE(begin, std::string::npos);
+  ASSERT_NE(end, std::string::npos);
+  std::istringstream section(text.substr(begin, end - begin));
+  std::string line;
+  bool in_block = false;
+  int examples = 0;
+  while (std::getline(section, line)) {
+    if (line.starts_with("```")) {
+      in_block = !in_block;
+      continue;
+    }
+    if (!in_block) continue;
+    SCOPED_TRACE(line);
+    const Received r = decode_message(parse_message(line));
+    EXPECT_EQ(encode_message(make_message(r.envelope, r.content)), line);
+    ++examples;
+  }
+  EXPECT_EQ(examples, 10);
 }
 
 }  // namespace
