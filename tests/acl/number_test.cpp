@@ -20,10 +20,10 @@ namespace {
 
 using ::testing::HasSubstr;
 
-int random_count(int fallback) {
-  const char* env = std::getenv("PICONET_RANDOM_COUNT");
-  return env ? std::max(1, std::atoi(env)) : fallback;
-}
+/// Number of random cases: --count=N on the command line (or
+/// PICONET_RANDOM_COUNT in the environment), else the test's own `fallback`.
+int g_count = 0;
+int random_count(int fallback) { return g_count > 0 ? g_count : fallback; }
 
 std::uint64_t bits(double d) { return std::bit_cast<std::uint64_t>(d); }
 
@@ -206,3 +206,13 @@ TEST(Number, LongTextIsShortenedInTheMessage) {
 
 }  // namespace
 }  // namespace piconet::acl
+
+int main(int argc, char** argv) {
+  ::testing::InitGoogleTest(&argc, argv);
+  if (const char* env = std::getenv("PICONET_RANDOM_COUNT")) piconet::acl::g_count = std::atoi(env);
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view arg = argv[i];
+    if (arg.starts_with("--count=")) piconet::acl::g_count = std::atoi(argv[i] + 8);
+  }
+  return RUN_ALL_TESTS();
+}

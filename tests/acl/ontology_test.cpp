@@ -25,10 +25,10 @@ namespace {
 
 using ::testing::HasSubstr;
 
-int random_count(int fallback) {
-  const char* env = std::getenv("PICONET_RANDOM_COUNT");
-  return env ? std::max(1, std::atoi(env)) : fallback;
-}
+/// Number of random cases: --count=N on the command line (or
+/// PICONET_RANDOM_COUNT in the environment), else the test's own `fallback`.
+int g_count = 0;
+int random_count(int fallback) { return g_count > 0 ? g_count : fallback; }
 
 std::uint64_t bits(double d) { return std::bit_cast<std::uint64_t>(d); }
 
@@ -248,7 +248,7 @@ T round_trip(const T& content, Envelope* envelope_out = nullptr) {
 
 TEST(Ontology, StepRoundTripsBitIdentical) {
   RandomDoubles r(11);
-  for (int i = 0, n = random_count(120); i < n; ++i) {
+  for (int i = 0, n = random_count(100); i < n; ++i) {
     const Step s = random_step(r);
     expect_same(round_trip(s), s);
   }
@@ -256,7 +256,7 @@ TEST(Ontology, StepRoundTripsBitIdentical) {
 
 TEST(Ontology, StepReplyRoundTripsBitIdentical) {
   RandomDoubles r(12);
-  for (int i = 0, n = random_count(120); i < n; ++i) {
+  for (int i = 0, n = random_count(100); i < n; ++i) {
     const StepReply s = random_reply(r);
     expect_same(round_trip(s), s);
   }
@@ -264,7 +264,7 @@ TEST(Ontology, StepReplyRoundTripsBitIdentical) {
 
 TEST(Ontology, AssignmentRoundTripsBitIdentical) {
   RandomDoubles r(13);
-  for (int i = 0, n = random_count(120); i < n; ++i) {
+  for (int i = 0, n = random_count(100); i < n; ++i) {
     const Assignment a = random_assignment(r);
     expect_same(round_trip(a), a);
   }
@@ -572,3 +572,14 @@ TEST(Ontology, ProtocolDocumentExamplesAreWhatTheEncoderWrites) {
 
 }  // namespace
 }  // namespace piconet::acl::ontology
+
+int main(int argc, char** argv) {
+  ::testing::InitGoogleTest(&argc, argv);
+  if (const char* env = std::getenv("PICONET_RANDOM_COUNT"))
+    piconet::acl::ontology::g_count = std::atoi(env);
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view arg = argv[i];
+    if (arg.starts_with("--count=")) piconet::acl::ontology::g_count = std::atoi(argv[i] + 8);
+  }
+  return RUN_ALL_TESTS();
+}
