@@ -579,6 +579,11 @@ Received decode_message(const Message& m) {
   r.envelope.in_reply_to = parameter_text(m.in_reply_to, ":in-reply-to").value_or("");
   if (!m.content) envelope_fail(K::kContent, "content", "missing");
   r.content = decode_content(*m.content);
+  if (const auto* join = std::get_if<Join>(&r.content); join && join->version != kProtocolVersion) {
+    envelope_fail(K::kProtocol, "join.version",
+                  std::to_string(join->version) + " is not supported: this end speaks version " +
+                      std::to_string(kProtocolVersion));
+  }
   const Performative carried = performative_of(r.content);
   if (carried != m.performative) {
     envelope_fail(K::kPerformative, "performative",

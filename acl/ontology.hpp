@@ -221,8 +221,8 @@ struct Received {
 };
 
 /// Checks the message belongs to the conversation (ontology, protocol,
-/// language, performative, sender, receiver, conversation-id) and decodes its
-/// content. Throws OntologyError.
+/// language, performative, sender, receiver, conversation-id, a join's
+/// version) and decodes its content. Throws OntologyError.
 Received decode_message(const Message& m);
 
 /// Conventional :reply-with of step k ("step-12") and of a join ("join-NAME").

@@ -272,7 +272,9 @@ TEST(Ontology, AssignmentRoundTripsBitIdentical) {
 
 TEST(Ontology, JoinRefusalCancelNotUnderstoodRoundTrip) {
   EXPECT_EQ(round_trip(Join{"f1", 1}), (Join{"f1", 1}));
-  EXPECT_EQ(round_trip(Join{"robot with spaces", 7}), (Join{"robot with spaces", 7}));
+  EXPECT_EQ(round_trip(Join{"robot with spaces", 1}), (Join{"robot with spaces", 1}));
+  // Other versions travel (a later version may negotiate) and decode as content.
+  EXPECT_EQ(std::get<Join>(decode_content(encode_content(Join{"f1", 7}))), (Join{"f1", 7}));
   for (auto reason :
        {RefuseReason::kUnknownRobot, RefuseReason::kDuplicateRobot, RefuseReason::kPiconetFull,
         RefuseReason::kBadOntology, RefuseReason::kBadProtocol, RefuseReason::kBadParameters}) {
@@ -523,6 +525,11 @@ TEST(Ontology, MessageErrorsSayWhatAnAnswerShouldSay) {
   m.in_reply_to = Expression::list({});
   expect_message_error(m, K::kEnvelope,
                        ":in-reply-to: expected a word or string, got an empty list");
+  m = good_message();
+  m.performative = Performative::kSubscribe;
+  m.content = encode_content(Join{"f1", 2});
+  expect_message_error(m, K::kProtocol,
+                       "join.version: 2 is not supported: this end speaks version 1");
   m = good_message();
   m.content.reset();
   expect_message_error(m, K::kContent, "content: missing");
