@@ -45,17 +45,17 @@ Expression number(double d) {
 
 Expression integer(std::int64_t n) { return Expression::number(std::to_string(n)); }
 
-/// (head :key value ...) built up one pair at a time.
-class Frame {
+/// A record (head :key value ...), built up one pair at a time.
+class Record {
  public:
-  explicit Frame(std::string_view head) { items_.push_back(word(head)); }
-  Frame& add(std::string_view key, Expression value) {
+  explicit Record(std::string_view head) { items_.push_back(word(head)); }
+  Record& add(std::string_view key, Expression value) {
     items_.push_back(Expression::word(":" + std::string(key)));
     items_.push_back(std::move(value));
     return *this;
   }
-  Frame& add(std::string_view key, double d) { return add(key, number(d)); }
-  Frame& add_optional(std::string_view key, const std::optional<double>& d) {
+  Record& add(std::string_view key, double d) { return add(key, number(d)); }
+  Record& add_optional(std::string_view key, const std::optional<double>& d) {
     return d ? add(key, *d) : *this;
   }
   Expression done() { return Expression::list(std::move(items_)); }
@@ -65,11 +65,11 @@ class Frame {
 };
 
 Expression pose_expression(const Pose& p) {
-  return Frame("pose").add("x", p.x).add("y", p.y).add("theta", p.theta).done();
+  return Record("pose").add("x", p.x).add("y", p.y).add("theta", p.theta).done();
 }
 
 Expression robot_expression(const RobotReport& r) {
-  return Frame("robot")
+  return Record("robot")
       .add("name", name_expression(r.name))
       .add("x", r.pose.x)
       .add("y", r.pose.y)
@@ -80,7 +80,7 @@ Expression robot_expression(const RobotReport& r) {
 }
 
 Expression law_expression(const SbcLaw& law) {
-  return Frame("sbc")
+  return Record("sbc")
       .add("leader", name_expression(law.leader))
       .add("l-d", law.target.l_d)
       .add("phi-d", law.target.phi_d)
@@ -91,7 +91,7 @@ Expression law_expression(const SbcLaw& law) {
 }
 
 Expression law_expression(const SscLaw& law) {
-  return Frame("ssc")
+  return Record("ssc")
       .add("leader-1", name_expression(law.leader_1))
       .add("leader-2", name_expression(law.leader_2))
       .add("l-1d", law.target.l_1d)
@@ -109,7 +109,7 @@ Expression schedule_expression(const std::vector<ScheduleEntry>& schedule) {
   std::vector<Expression> items;
   items.reserve(schedule.size());
   for (const ScheduleEntry& e : schedule) {
-    items.push_back(Frame("change")
+    items.push_back(Record("change")
                         .add("t", e.t)
                         .add_optional("l-d", e.l_d)
                         .add_optional("phi-d", e.phi_d)
@@ -121,23 +121,23 @@ Expression schedule_expression(const std::vector<ScheduleEntry>& schedule) {
 }
 
 Expression reason_frame(std::string_view head, std::string_view reason, const std::string& text) {
-  return Frame(head).add("reason", word(reason)).add("text", Expression::string(text)).done();
+  return Record(head).add("reason", word(reason)).add("text", Expression::string(text)).done();
 }
 
 struct ToExpression {
   Expression operator()(const Join& j) const {
-    return Frame("join")
+    return Record("join")
         .add("robot", name_expression(j.robot))
         .add("version", integer(j.version))
         .done();
   }
   Expression operator()(const Assignment& a) const {
-    Frame f("assignment");
+    Record f("assignment");
     f.add("robot", name_expression(a.follower.name))
         .add("dt", a.dt)
         .add("steps", integer(a.steps))
         .add("duration", a.duration)
-        .add("clock", Frame("clock")
+        .add("clock", Record("clock")
                           .add("mode", word(kClockWords[static_cast<std::size_t>(a.clock.mode)]))
                           .add("rate-hz", a.clock.rate_hz)
                           .add("stale-after", a.clock.stale_after)
@@ -155,7 +155,7 @@ struct ToExpression {
     std::vector<Expression> robots;
     robots.reserve(s.robots.size());
     for (const RobotReport& r : s.robots) robots.push_back(robot_expression(r));
-    return Frame("step")
+    return Record("step")
         .add("k", integer(s.k))
         .add("t", s.t)
         .add("sent", s.sent)
@@ -163,7 +163,7 @@ struct ToExpression {
         .done();
   }
   Expression operator()(const StepReply& r) const {
-    Frame f("state");
+    Record f("state");
     f.add("k", integer(r.k))
         .add("t", r.t)
         .add("sent", r.sent)
