@@ -33,157 +33,199 @@ bool iequals(std::string_view a, std::string_view b) {
          });
 }
 
-// ------------------------------------------------------------ expressions
+// ---------------------------------------------------------------- writing
+//
+// Contents are written straight to text, in the canonical form of
+// encode_expression (one space between items, no space inside parentheses),
+// without building an Expression tree first: the per-step messages are on
+// the hot path of every run. Strings go through the codec's encoder.
 
-Expression word(std::string_view w) { return Expression::word(std::string(w)); }
-
-Expression number(double d) {
-  std::string text;
-  append_double(d, text);
-  return Expression::number(std::move(text));
+bool is_safe_word(std::string_view text) {
+  // Conservative: a letter or '_' first, then letters, digits and "_-.:".
+  auto is_alpha = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z'); };
+  if (text.empty() || !(is_alpha(text.front()) || text.front() == '_')) return false;
+  return std::all_of(text.begin(), text.end(), [&](char c) {
+    return is_alpha(c) || (c >= '0' && c <= '9') || c == '_' || c == '-' || c == '.' || c == ':';
+  });
 }
 
-Expression integer(std::int64_t n) { return Expression::number(std::to_string(n)); }
-
-/// A record (head :key value ...), built up one pair at a time.
-class Record {
+/// Appends one record (head :key value ...) to a string.
+class Writer {
  public:
-  explicit Record(std::string_view head) { items_.push_back(word(head)); }
-  Record& add(std::string_view key, Expression value) {
-    items_.push_back(Expression::word(":" + std::string(key)));
-    items_.push_back(std::move(value));
+  explicit Writer(std::string& out) : out_(out) {}
+
+  Writer& open(std::string_view head) {
+    out_ += '(';
+    out_ += head;
     return *this;
   }
-  Record& add(std::string_view key, double d) { return add(key, number(d)); }
-  Record& add_optional(std::string_view key, const std::optional<double>& d) {
-    return d ? add(key, *d) : *this;
+  Writer& close() {
+    out_ += ')';
+    return *this;
   }
-  Expression done() { return Expression::list(std::move(items_)); }
+  /// " :key " then the caller writes the value.
+  Writer& key(std::string_view k) {
+    out_ += " :";
+    out_ += k;
+    out_ += ' ';
+    return *this;
+  }
+  Writer& number(std::string_view k, double d) {
+    key(k);
+    append_double(d, out_);
+    return *this;
+  }
+  Writer& optional_number(std::string_view k, const std::optional<double>& d) {
+    return d ? number(k, *d) : *this;
+  }
+  Writer& integer(std::string_view k, std::int64_t n) {
+    key(k);
+    char buf[24];
+    const auto r = std::to_chars(buf, buf + sizeof buf, n);
+    out_.append(buf, r.ptr);
+    return *this;
+  }
+  Writer& word(std::string_view k, std::string_view w) {
+    key(k);
+    out_ += w;
+    return *this;
+  }
+  Writer& name(std::string_view k, std::string_view n) {
+    key(k);
+    if (is_safe_word(n)) {
+      out_ += n;
+    } else {
+      encode_expression(Expression::string(std::string(n)), out_);
+    }
+    return *this;
+  }
+  Writer& string(std::string_view k, const std::string& s) {
+    key(k);
+    encode_expression(Expression::string(s), out_);
+    return *this;
+  }
+  Writer& pose(std::string_view k, const Pose& p) {
+    key(k);
+    open("pose").number("x", p.x).number("y", p.y).number("theta", p.theta).close();
+    return *this;
+  }
+  Writer& robot(const RobotReport& r) {
+    open("robot").name("name", r.name).number("x", r.pose.x).number("y", r.pose.y);
+    number("theta", r.pose.theta).number("v", r.twist.v).number("omega", r.twist.omega);
+    return close();
+  }
+  /// Separator between the items of a list value.
+  Writer& space() {
+    out_ += ' ';
+    return *this;
+  }
+  Writer& raw(char c) {
+    out_ += c;
+    return *this;
+  }
 
  private:
-  std::vector<Expression> items_;
+  std::string& out_;
 };
 
-Expression pose_expression(const Pose& p) {
-  return Record("pose").add("x", p.x).add("y", p.y).add("theta", p.theta).done();
+void write_law(Writer& w, const SbcLaw& law) {
+  w.open("sbc").name("leader", law.leader).number("l-d", law.target.l_d);
+  w.number("phi-d", law.target.phi_d).number("d", law.target.d);
+  w.number("k-1", law.gains.k_1).number("k-2", law.gains.k_2).close();
 }
 
-Expression robot_expression(const RobotReport& r) {
-  return Record("robot")
-      .add("name", name_expression(r.name))
-      .add("x", r.pose.x)
-      .add("y", r.pose.y)
-      .add("theta", r.pose.theta)
-      .add("v", r.twist.v)
-      .add("omega", r.twist.omega)
-      .done();
+void write_law(Writer& w, const SscLaw& law) {
+  w.open("ssc").name("leader-1", law.leader_1).name("leader-2", law.leader_2);
+  w.number("l-1d", law.target.l_1d).number("l-2d", law.target.l_2d).number("d", law.target.d);
+  w.number("min-sin", law.target.min_sin);
+  w.number("k-1", law.gains.k_1).number("k-2", law.gains.k_2);
+  w.optional_number("phi-1d", law.phi_1d).optional_number("phi-2d", law.phi_2d).close();
 }
 
-Expression law_expression(const SbcLaw& law) {
-  return Record("sbc")
-      .add("leader", name_expression(law.leader))
-      .add("l-d", law.target.l_d)
-      .add("phi-d", law.target.phi_d)
-      .add("d", law.target.d)
-      .add("k-1", law.gains.k_1)
-      .add("k-2", law.gains.k_2)
-      .done();
-}
+struct WriteContent {
+  std::string& out;
 
-Expression law_expression(const SscLaw& law) {
-  return Record("ssc")
-      .add("leader-1", name_expression(law.leader_1))
-      .add("leader-2", name_expression(law.leader_2))
-      .add("l-1d", law.target.l_1d)
-      .add("l-2d", law.target.l_2d)
-      .add("d", law.target.d)
-      .add("min-sin", law.target.min_sin)
-      .add("k-1", law.gains.k_1)
-      .add("k-2", law.gains.k_2)
-      .add_optional("phi-1d", law.phi_1d)
-      .add_optional("phi-2d", law.phi_2d)
-      .done();
-}
-
-Expression schedule_expression(const std::vector<ScheduleEntry>& schedule) {
-  std::vector<Expression> items;
-  items.reserve(schedule.size());
-  for (const ScheduleEntry& e : schedule) {
-    items.push_back(Record("change")
-                        .add("t", e.t)
-                        .add_optional("l-d", e.l_d)
-                        .add_optional("phi-d", e.phi_d)
-                        .add_optional("l-1d", e.l_1d)
-                        .add_optional("l-2d", e.l_2d)
-                        .done());
+  void operator()(const Join& j) const {
+    Writer(out).open("join").name("robot", j.robot).integer("version", j.version).close();
   }
-  return Expression::list(std::move(items));
-}
-
-Expression reason_frame(std::string_view head, std::string_view reason, const std::string& text) {
-  return Record(head).add("reason", word(reason)).add("text", Expression::string(text)).done();
-}
-
-struct ToExpression {
-  Expression operator()(const Join& j) const {
-    return Record("join")
-        .add("robot", name_expression(j.robot))
-        .add("version", integer(j.version))
-        .done();
+  void operator()(const Assignment& a) const {
+    Writer w(out);
+    w.open("assignment").name("robot", a.follower.name).number("dt", a.dt);
+    w.integer("steps", a.steps).number("duration", a.duration);
+    w.key("clock")
+        .open("clock")
+        .word("mode", kClockWords[static_cast<std::size_t>(a.clock.mode)])
+        .number("rate-hz", a.clock.rate_hz)
+        .number("stale-after", a.clock.stale_after)
+        .close();
+    w.pose("initial-pose", a.follower.initial_pose);
+    w.key("law");
+    std::visit([&](const auto& law) { write_law(w, law); }, a.follower.law);
+    w.key("schedule").raw('(');
+    for (std::size_t i = 0; i < a.follower.schedule.size(); ++i) {
+      const ScheduleEntry& e = a.follower.schedule[i];
+      if (i > 0) w.space();
+      w.open("change").number("t", e.t).optional_number("l-d", e.l_d);
+      w.optional_number("phi-d", e.phi_d).optional_number("l-1d", e.l_1d);
+      w.optional_number("l-2d", e.l_2d).close();
+    }
+    w.raw(')');
+    if (!a.follower.via.empty()) w.string("via", a.follower.via);
+    w.close();
   }
-  Expression operator()(const Assignment& a) const {
-    Record f("assignment");
-    f.add("robot", name_expression(a.follower.name))
-        .add("dt", a.dt)
-        .add("steps", integer(a.steps))
-        .add("duration", a.duration)
-        .add("clock", Record("clock")
-                          .add("mode", word(kClockWords[static_cast<std::size_t>(a.clock.mode)]))
-                          .add("rate-hz", a.clock.rate_hz)
-                          .add("stale-after", a.clock.stale_after)
-                          .done())
-        .add("initial-pose", pose_expression(a.follower.initial_pose))
-        .add("law", std::visit([](const auto& law) { return law_expression(law); }, a.follower.law))
-        .add("schedule", schedule_expression(a.follower.schedule));
-    if (!a.follower.via.empty()) f.add("via", Expression::string(a.follower.via));
-    return f.done();
+  void operator()(const Refusal& r) const { reason("refusal", to_string(r.reason), r.text); }
+  void operator()(const Step& s) const {
+    Writer w(out);
+    w.open("step").integer("k", s.k).number("t", s.t).number("sent", s.sent);
+    w.key("robots").raw('(');
+    for (std::size_t i = 0; i < s.robots.size(); ++i) {
+      if (i > 0) w.space();
+      w.robot(s.robots[i]);
+    }
+    w.raw(')').close();
   }
-  Expression operator()(const Refusal& r) const {
-    return reason_frame("refusal", to_string(r.reason), r.text);
+  void operator()(const StepReply& r) const {
+    Writer w(out);
+    w.open("state").integer("k", r.k).number("t", r.t).number("sent", r.sent);
+    w.word("status", to_string(r.status)).key("robot").robot(r.robot);
+    if (r.next) w.pose("next", *r.next);
+    w.close();
   }
-  Expression operator()(const Step& s) const {
-    std::vector<Expression> robots;
-    robots.reserve(s.robots.size());
-    for (const RobotReport& r : s.robots) robots.push_back(robot_expression(r));
-    return Record("step")
-        .add("k", integer(s.k))
-        .add("t", s.t)
-        .add("sent", s.sent)
-        .add("robots", Expression::list(std::move(robots)))
-        .done();
-  }
-  Expression operator()(const StepReply& r) const {
-    Record f("state");
-    f.add("k", integer(r.k))
-        .add("t", r.t)
-        .add("sent", r.sent)
-        .add("status", word(to_string(r.status)))
-        .add("robot", robot_expression(r.robot));
-    if (r.next) f.add("next", pose_expression(*r.next));
-    return f.done();
-  }
-  Expression operator()(const Cancellation& c) const {
-    return reason_frame("end", to_string(c.reason), c.text);
-  }
-  Expression operator()(const NotUnderstood& n) const {
-    return reason_frame("error", to_string(n.reason), n.text);
+  void operator()(const Cancellation& c) const { reason("end", to_string(c.reason), c.text); }
+  void operator()(const NotUnderstood& n) const { reason("error", to_string(n.reason), n.text); }
+  void reason(std::string_view head, std::string_view reason, const std::string& text) const {
+    Writer(out).open(head).word("reason", reason).string("text", text).close();
   }
 };
 
 // ---------------------------------------------------------------- reading
 
-[[noreturn]] void fail(const std::string& path, const std::string& message) {
-  throw OntologyError(OntologyError::Kind::kContent, path, message);
+/// Where a value sits in the content ("step.robots[2].x"), as a chain of
+/// parents on the stack: the text is built only when an error names it.
+struct Path {
+  const Path* parent = nullptr;
+  std::string_view key;                        ///< a field name, or empty for a list element
+  std::size_t index = std::string_view::npos;  ///< list element index
+
+  Path field(std::string_view k) const { return Path{this, k}; }
+  Path element(std::size_t i) const { return Path{this, {}, i}; }
+  std::string str() const {
+    std::string s = parent ? parent->str() : std::string();
+    if (!key.empty()) {
+      if (!s.empty()) s += '.';
+      s += key;
+    }
+    if (index != std::string_view::npos) s += "[" + std::to_string(index) + "]";
+    return s;
+  }
+};
+
+[[noreturn]] void fail(const Path& path, const std::string& message) {
+  throw OntologyError(OntologyError::Kind::kContent, path.str(), message);
+}
+
+[[noreturn]] void fail(const std::string& where, const std::string& message) {
+  throw OntologyError(OntologyError::Kind::kContent, where, message);
 }
 
 /// "word foo", "number 1.5", "string \"a b\"", "a list of 3 items".
@@ -211,7 +253,7 @@ std::string describe(const Expression& e) {
   return "?";
 }
 
-double read_number(const Expression& e, const std::string& path) {
+double read_number(const Expression& e, const Path& path) {
   if (e.kind != Kind::kNumber) fail(path, "expected a number, got " + describe(e));
   try {
     return parse_double(e.text);
@@ -220,7 +262,7 @@ double read_number(const Expression& e, const std::string& path) {
   }
 }
 
-std::int64_t read_integer(const Expression& e, const std::string& path, std::int64_t min) {
+std::int64_t read_integer(const Expression& e, const Path& path, std::int64_t min) {
   if (e.kind != Kind::kNumber) fail(path, "expected an integer, got " + describe(e));
   std::int64_t n = 0;
   const char* first = e.text.data() + (e.text.starts_with('+') ? 1 : 0);
@@ -234,7 +276,7 @@ std::int64_t read_integer(const Expression& e, const std::string& path, std::int
   return n;
 }
 
-std::string read_name(const Expression& e, const std::string& path) {
+std::string read_name(const Expression& e, const Path& path) {
   if (e.kind != Kind::kWord && e.kind != Kind::kString) {
     fail(path, "expected a name (word or string), got " + describe(e));
   }
@@ -242,7 +284,7 @@ std::string read_name(const Expression& e, const std::string& path) {
   return e.text;
 }
 
-std::string read_text(const Expression& e, const std::string& path) {
+std::string read_text(const Expression& e, const Path& path) {
   if (e.kind != Kind::kString && e.kind != Kind::kWord) {
     fail(path, "expected a string, got " + describe(e));
   }
@@ -250,7 +292,7 @@ std::string read_text(const Expression& e, const std::string& path) {
 }
 
 template <std::size_t N>
-std::size_t read_choice(const Expression& e, const std::string& path,
+std::size_t read_choice(const Expression& e, const Path& path,
                         const std::array<std::string_view, N>& words) {
   if (e.kind == Kind::kWord) {
     for (std::size_t i = 0; i < N; ++i) {
@@ -267,11 +309,12 @@ std::size_t read_choice(const Expression& e, const std::string& path,
 /// ignored so that later versions can add fields.
 class Fields {
  public:
-  Fields(const Expression& e, std::string_view head, std::string path) : path_(std::move(path)) {
+  Fields(const Expression& e, std::string_view head, const Path& path) : path_(path) {
     if (e.kind != Kind::kList || e.items.empty() || e.items.front().kind != Kind::kWord ||
         !iequals(e.items.front().text, head)) {
       fail(path_, "expected (" + std::string(head) + " ...), got " + describe(e));
     }
+    items_ = &e.items;
     const auto& items = e.items;
     if ((items.size() - 1) % 2 != 0) {
       fail(path_, "expected :keyword value pairs after " + std::string(head) + ", got " +
@@ -282,17 +325,19 @@ class Fields {
       if (key.kind != Kind::kWord || key.text.size() < 2 || key.text.front() != ':') {
         fail(path_, "expected a :keyword at item " + std::to_string(i) + ", got " + describe(key));
       }
-      const std::string_view name = std::string_view(key.text).substr(1);
-      for (const auto& [seen, value] : pairs_) {
-        if (iequals(seen, name)) fail(path_ + "." + std::string(name), "given twice");
+      for (std::size_t j = 1; j < i; j += 2) {
+        if (iequals(items[j].text, key.text)) {
+          fail(path_.field(std::string_view(key.text).substr(1)), "given twice");
+        }
       }
-      pairs_.emplace_back(name, &items[i + 1]);
     }
   }
 
   const Expression* find(std::string_view key) const {
-    for (const auto& [name, value] : pairs_) {
-      if (iequals(name, key)) return value;
+    const auto& items = *items_;
+    for (std::size_t i = 1; i < items.size(); i += 2) {
+      const std::string_view name = std::string_view(items[i].text).substr(1);
+      if (iequals(name, key)) return &items[i + 1];
     }
     return nullptr;
   }
@@ -301,7 +346,7 @@ class Fields {
     if (!e) fail(path_, "missing :" + std::string(key));
     return *e;
   }
-  std::string path(std::string_view key) const { return path_ + "." + std::string(key); }
+  Path path(std::string_view key) const { return path_.field(key); }
 
   double number(std::string_view key) const { return read_number(get(key), path(key)); }
   std::optional<double> optional_number(std::string_view key) const {
@@ -329,16 +374,16 @@ class Fields {
   }
 
  private:
-  std::string path_;
-  std::vector<std::pair<std::string_view, const Expression*>> pairs_;
+  Path path_;
+  const std::vector<Expression>* items_ = nullptr;
 };
 
-Pose read_pose(const Expression& e, const std::string& path) {
+Pose read_pose(const Expression& e, const Path& path) {
   const Fields f(e, "pose", path);
   return Pose{f.number("x"), f.number("y"), f.number("theta")};
 }
 
-RobotReport read_robot(const Expression& e, const std::string& path) {
+RobotReport read_robot(const Expression& e, const Path& path) {
   const Fields f(e, "robot", path);
   RobotReport r;
   r.name = f.name("name");
@@ -347,7 +392,7 @@ RobotReport read_robot(const Expression& e, const std::string& path) {
   return r;
 }
 
-std::variant<SbcLaw, SscLaw> read_law(const Expression& e, const std::string& path) {
+std::variant<SbcLaw, SscLaw> read_law(const Expression& e, const Path& path) {
   if (e.kind == Kind::kList && !e.items.empty() && e.items.front().kind == Kind::kWord &&
       iequals(e.items.front().text, "ssc")) {
     const Fields f(e, "ssc", path);
@@ -398,7 +443,8 @@ Assignment read_assignment(const Fields& f) {
   a.follower.law = read_law(f.get("law"), f.path("law"));
   const auto& schedule = f.list("schedule");
   for (std::size_t i = 0; i < schedule.size(); ++i) {
-    const Fields c(schedule[i], "change", f.path("schedule") + "[" + std::to_string(i) + "]");
+    const Path schedule_path = f.path("schedule");
+    const Fields c(schedule[i], "change", schedule_path.element(i));
     ScheduleEntry entry;
     entry.t = c.number("t");
     entry.l_d = c.optional_number("l-d");
@@ -418,8 +464,9 @@ Step read_step(const Fields& f) {
   s.sent = f.number("sent");
   const auto& robots = f.list("robots");
   s.robots.reserve(robots.size());
+  const Path robots_path = f.path("robots");
   for (std::size_t i = 0; i < robots.size(); ++i) {
-    s.robots.push_back(read_robot(robots[i], f.path("robots") + "[" + std::to_string(i) + "]"));
+    s.robots.push_back(read_robot(robots[i], robots_path.element(i)));
   }
   return s;
 }
@@ -489,9 +536,24 @@ Performative performative_of(const Content& c) {
   return std::visit(visitor, c);
 }
 
-Expression to_expression(const Content& c) { return std::visit(ToExpression{}, c); }
+void encode_content(const Content& c, std::string& out) {
+  const std::size_t size = out.size();
+  try {
+    std::visit(WriteContent{out}, c);
+  } catch (...) {
+    out.resize(size);  // nothing half-written
+    throw;
+  }
+}
 
-std::string encode_content(const Content& c) { return encode_expression(to_expression(c)); }
+std::string encode_content(const Content& c) {
+  std::string out;
+  out.reserve(256);
+  encode_content(c, out);
+  return out;
+}
+
+Expression to_expression(const Content& c) { return parse_expression(encode_content(c)); }
 
 Content content_from_expression(const Expression& e) {
   if (e.kind != Kind::kList || e.items.empty() || e.items.front().kind != Kind::kWord) {
@@ -501,21 +563,22 @@ Content content_from_expression(const Expression& e) {
              describe(e));
   }
   const std::string& head = e.items.front().text;
-  if (iequals(head, "join")) return read_join(Fields(e, "join", "join"));
-  if (iequals(head, "assignment")) return read_assignment(Fields(e, "assignment", "assignment"));
-  if (iequals(head, "step")) return read_step(Fields(e, "step", "step"));
-  if (iequals(head, "state")) return read_state(Fields(e, "state", "state"));
+  if (iequals(head, "join")) return read_join(Fields(e, "join", Path{nullptr, "join"}));
+  if (iequals(head, "assignment"))
+    return read_assignment(Fields(e, "assignment", Path{nullptr, "assignment"}));
+  if (iequals(head, "step")) return read_step(Fields(e, "step", Path{nullptr, "step"}));
+  if (iequals(head, "state")) return read_state(Fields(e, "state", Path{nullptr, "state"}));
   if (iequals(head, "refusal")) {
-    const Fields f(e, "refusal", "refusal");
+    const Fields f(e, "refusal", Path{nullptr, "refusal"});
     return Refusal{static_cast<RefuseReason>(f.choice("reason", kRefuseWords)), f.text("text")};
   }
   if (iequals(head, "end")) {
-    const Fields f(e, "end", "end");
+    const Fields f(e, "end", Path{nullptr, "end"});
     return Cancellation{static_cast<CancelReason>(f.choice("reason", kCancelWords)),
                         f.text("text")};
   }
   if (iequals(head, "error")) {
-    const Fields f(e, "error", "error");
+    const Fields f(e, "error", Path{nullptr, "error"});
     return NotUnderstood{static_cast<NotUnderstoodReason>(f.choice("reason", kNotUnderstoodWords)),
                          f.text("text")};
   }
@@ -539,9 +602,9 @@ Message make_message(const Envelope& envelope, const Content& content) {
   m.sender = envelope.sender;
   m.receivers = envelope.receivers;
   m.content = encode_content(content);
-  m.language = word(kLanguage);
-  m.ontology = word(kOntology);
-  m.protocol = word(kProtocol);
+  m.language = Expression::word(std::string(kLanguage));
+  m.ontology = Expression::word(std::string(kOntology));
+  m.protocol = Expression::word(std::string(kProtocol));
   m.conversation_id = name_expression(envelope.conversation_id);
   if (!envelope.reply_with.empty()) m.reply_with = name_expression(envelope.reply_with);
   if (!envelope.in_reply_to.empty()) m.in_reply_to = name_expression(envelope.in_reply_to);
@@ -598,16 +661,11 @@ std::string step_reply_with(std::int64_t k) { return "step-" + std::to_string(k)
 std::string join_reply_with(std::string_view robot) { return "join-" + std::string(robot); }
 
 Expression name_expression(std::string_view text) {
-  // Conservative: a letter or '_' first, then letters, digits and "_-.:".
-  // Anything else (empty, spaces, parentheses, quotes, non-ASCII) goes as a
-  // string, which every reader accepts in its place.
-  auto is_alpha = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z'); };
-  bool ok = !text.empty() && (is_alpha(text.front()) || text.front() == '_');
-  for (char c : text) {
-    if (!ok) break;
-    ok = is_alpha(c) || (c >= '0' && c <= '9') || c == '_' || c == '-' || c == '.' || c == ':';
-  }
-  return ok ? Expression::word(std::string(text)) : Expression::string(std::string(text));
+  // Anything that is not a safe word (empty, spaces, parentheses, quotes,
+  // non-ASCII, a digit first) goes as a string, which every reader accepts in
+  // its place.
+  return is_safe_word(text) ? Expression::word(std::string(text))
+                            : Expression::string(std::string(text));
 }
 
 }  // namespace piconet::acl::ontology

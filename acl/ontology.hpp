@@ -184,10 +184,13 @@ class OntologyError : public std::runtime_error {
 
 // ------------------------------------------------- contents <-> expressions
 
-/// Content as an expression and as text (encode_expression of it).
-/// Throws acl::NumberError when a double is NaN or infinite.
-Expression to_expression(const Content& c);
+/// Content as text, in the canonical form of encode_expression, written
+/// directly (no expression tree). Throws acl::NumberError when a double is
+/// NaN or infinite (and then appends nothing).
 std::string encode_content(const Content& c);
+void encode_content(const Content& c, std::string& out);  ///< appends to out
+/// Content as an expression (parse_expression of encode_content).
+Expression to_expression(const Content& c);
 
 /// Reads a content expression; its head word says which content it is.
 /// Throws OntologyError (kind kContent) naming the field and the reason.

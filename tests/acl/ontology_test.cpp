@@ -226,7 +226,10 @@ StepReply random_reply(RandomDoubles& r) {
 /// make_message -> encode_message -> parse_message -> decode_message.
 template <typename T>
 T round_trip(const T& content, Envelope* envelope_out = nullptr) {
-  const T via_text = std::get<T>(decode_content(encode_content(content)));
+  const std::string text = encode_content(content);
+  // The writer's text is the codec's canonical form of the same expression.
+  EXPECT_EQ(encode_expression(parse_expression(text)), text);
+  const T via_text = std::get<T>(decode_content(text));
   Envelope env;
   env.sender = AgentIdentifier{"leader", {"tcp://127.0.0.1:5555"}, {}, {}};
   env.receivers = {AgentIdentifier{"f1", {}, {}, {}}};
@@ -357,6 +360,9 @@ TEST(Ontology, RefusesNanAndInfinity) {
   a.follower.name = "f1";
   a.clock.rate_hz = -std::numeric_limits<double>::infinity();
   EXPECT_THROW((void)encode_content(a), NumberError);
+  std::string out = "kept";
+  EXPECT_THROW(encode_content(s, out), NumberError);
+  EXPECT_EQ(out, "kept");  // nothing half-written
 }
 
 void expect_content_error(std::string_view text, const std::string& message) {
