@@ -165,7 +165,9 @@ TEST_F(SessionTest, OversizedHeaderEndsTheSessionBeforeItsBody) {
   server->start([&](std::string) { ++got; }, [&](const SessionEnd& e) { end = e; });
   // 65537 bytes announced: one over the maximum; no body follows.
   const std::string header{'\x00', '\x01', '\x00', '\x01'};
-  boost::asio::write(*client_socket_, boost::asio::buffer(frame_bytes("ok") + header));
+  boost::asio::write(*client_socket_, boost::asio::buffer(frame_bytes("ok")));
+  ASSERT_TRUE(run_until([&] { return got == 1; }));
+  boost::asio::write(*client_socket_, boost::asio::buffer(header));
   ASSERT_TRUE(run_until([&] { return end.has_value(); }));
   EXPECT_EQ(got, 1);
   EXPECT_EQ(end->ec, boost::system::errc::bad_message);

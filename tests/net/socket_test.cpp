@@ -51,13 +51,19 @@ TEST(Listener, PortZeroReportsTheChosenPort) {
   EXPECT_NE(bound.tcp().port, 0);
 
   // The reported address is the one that accepts.
-  bool accepted = false;
-  listener->start([&](Protocol::socket) { accepted = true; });
+  std::optional<Protocol::socket> accepted;
+  listener->start([&](Protocol::socket s) { accepted.emplace(std::move(s)); });
   const auto result = connect_now(io, bound.to_string());
   EXPECT_FALSE(result.ec) << result.error;
   while (!accepted && io.run_one_for(2s) > 0) {
   }
-  EXPECT_TRUE(accepted);
+  ASSERT_TRUE(accepted);
+  // Both ends send small frames at once (no Nagle delay).
+  boost::asio::ip::tcp::no_delay accepted_nodelay, connected_nodelay;
+  accepted->get_option(accepted_nodelay);
+  result.socket.get_option(connected_nodelay);
+  EXPECT_TRUE(accepted_nodelay.value());
+  EXPECT_TRUE(connected_nodelay.value());
   listener->stop();
 }
 
