@@ -116,19 +116,28 @@ void Session::on_read(const boost::system::error_code& ec, std::size_t n) {
     return do_read();  // discard
   }
   if (ec) {
-    if (ec == boost::asio::error::eof) return fail(ec, "peer closed the connection");
-    return fail(ec, "read failed: " + ec.message());
+    if (ec != boost::asio::error::eof) return fail(ec, "read failed: " + ec.message());
+    try {
+      decoder_.finish();
+    } catch (const acl::FrameError& e) {
+      return fail(ec, std::string("peer closed the connection inside a frame: ") + e.what());
+    }
+    return fail(ec, "peer closed the connection");
   }
   last_read_ = std::chrono::steady_clock::now();
+  std::string frame_error;
   try {
     decoder_.feed(std::string_view(read_buffer_.data(), n));
-    while (auto body = decoder_.next()) {
-      deliver(std::move(*body));
-      if (ended_) return;  // the application stopped us from its handler
-    }
   } catch (const acl::FrameError& e) {
+    frame_error = e.what();  // the frames before the refused header still count
+  }
+  while (auto body = decoder_.next()) {
+    deliver(std::move(*body));
+    if (ended_) return;  // the application stopped us from its handler
+  }
+  if (!frame_error.empty()) {
     return fail(boost::system::errc::make_error_code(boost::system::errc::bad_message),
-                std::string("bad frame: ") + e.what());
+                "bad frame: " + frame_error);
   }
   do_read();
 }

@@ -174,6 +174,34 @@ TEST_F(SessionTest, OversizedHeaderEndsTheSessionBeforeItsBody) {
   EXPECT_THAT(end->what, HasSubstr(": bad frame: "));
 }
 
+TEST_F(SessionTest, FramesBeforeAnOversizedHeaderInTheSameChunkAreDelivered) {
+  auto server = Session::create(std::move(*server_socket_));
+  std::optional<SessionEnd> end;
+  std::vector<std::string> got;
+  server->start([&](std::string b) { got.push_back(std::move(b)); },
+                [&](const SessionEnd& e) { end = e; });
+  const std::string header{'\xff', '\xff', '\xff', '\xff'};
+  boost::asio::write(*client_socket_,
+                     boost::asio::buffer(frame_bytes("a") + frame_bytes("b") + header));
+  ASSERT_TRUE(run_until([&] { return end.has_value(); }));
+  EXPECT_EQ(got, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(end->ec, boost::system::errc::bad_message);
+  // The decoder names the header's byte offset: after two 5-byte frames.
+  EXPECT_THAT(end->what,
+              HasSubstr("bad frame: frame header at byte 10 announces 4294967295 bytes"));
+}
+
+TEST_F(SessionTest, PeerClosingInsideAFrameIsNamed) {
+  auto server = Session::create(std::move(*server_socket_));
+  std::optional<SessionEnd> end;
+  server->start([](std::string) {}, [&](const SessionEnd& e) { end = e; });
+  boost::asio::write(*client_socket_, boost::asio::buffer(frame_bytes("hello").substr(0, 6)));
+  client_socket_->close();
+  ASSERT_TRUE(run_until([&] { return end.has_value(); }));
+  EXPECT_EQ(end->ec, boost::asio::error::eof);
+  EXPECT_THAT(end->what, HasSubstr(": peer closed the connection inside a frame: "));
+}
+
 TEST_F(SessionTest, PeerCloseIsReported) {
   auto server = Session::create(std::move(*server_socket_));
   std::optional<SessionEnd> end;
