@@ -1,5 +1,7 @@
 #include "net/session.hpp"
 
+#include <sys/socket.h>
+
 #include <optional>
 #include <random>
 #include <string>
@@ -301,6 +303,28 @@ TEST_F(SessionTest, LinkLayerSitsBetweenFramingAndSocket) {
   EXPECT_EQ(at_server, (std::vector<std::string>{"seen:0", "seen:2", "seen:4"}));
   client->stop();
   server->stop();
+}
+
+// The session knows only generic::stream_protocol: a Unix stream socket pair
+// carries it as TCP and RFCOMM do (the protocol value is the only difference).
+TEST(SessionProtocol, AnyStreamSocketCarriesFrames) {
+  boost::asio::io_context io;
+  int fds[2];
+  ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, fds), 0);
+  const Protocol unix_stream(AF_UNIX, 0);
+  auto a = Session::create(Protocol::socket(io, unix_stream, fds[0]));
+  auto b = Session::create(Protocol::socket(io, unix_stream, fds[1]));
+  EXPECT_EQ(a->peer(), "(unknown peer)");
+  std::vector<std::string> at_b;
+  a->start([](std::string) {}, {});
+  b->start([&](std::string m) { at_b.push_back(std::move(m)); }, {});
+  a->send("(inform :k 0)");
+  a->send("(inform :k 1)");
+  while (at_b.size() < 2 && io.run_one_for(std::chrono::seconds(2)) > 0) {
+  }
+  EXPECT_EQ(at_b, (std::vector<std::string>{"(inform :k 0)", "(inform :k 1)"}));
+  a->stop();
+  b->stop();
 }
 
 }  // namespace
