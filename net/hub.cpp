@@ -58,12 +58,20 @@ void Hub::on_accept(Protocol::socket socket) {
   SessionOptions session_options;
   session_options.max_frame_bytes = options_.max_frame_bytes;
   session_options.read_timeout = options_.read_timeout;
-  session_options.link = options_.link;
+  Peer peer;
+  peer.id = id;
+  peer.address = "(unknown peer)";
+  boost::system::error_code ec;
+  const auto remote = socket.remote_endpoint(ec);
+  try {
+    if (!ec) peer.address = from_socket_endpoint(remote).to_string();
+  } catch (const NetError&) {
+  }
+  if (options_.make_link) session_options.link = options_.make_link(peer);
   auto session = Session::create(std::move(socket), std::move(session_options));
   Entry& entry = peers_[id];
   entry.session = session;
-  entry.peer.id = id;
-  entry.peer.address = session->peer();
+  entry.peer = std::move(peer);
   // The handlers capture the hub: sessions never outlive it (stop() in ~Hub
   // stops them, and a stopped session calls nothing).
   session->start(

@@ -34,19 +34,6 @@ namespace piconet::net {
 /// A piconet's active slaves (a 3-bit active member address, 0 = broadcast).
 inline constexpr std::size_t kMaxRfcommFollowers = 7;
 
-struct HubOptions {
-  /// Joined followers at most. Over RFCOMM it may not exceed 7.
-  std::size_t max_followers = kMaxRfcommFollowers;
-  /// Per-session idle timeout (a peer that connects and says nothing); 0 = none.
-  std::chrono::milliseconds read_timeout{0};
-  std::size_t max_frame_bytes = acl::kDefaultMaxFrameBytes;
-  /// Applied to every session; null = the ideal link.
-  std::shared_ptr<LinkLayer> link;
-
-  /// Throws NetError naming the field: max_followers = 0, or > 7 over RFCOMM.
-  void validate(const Endpoint& listen) const;
-};
-
 using PeerId = std::uint64_t;
 
 /// A connected peer as the application sees it.
@@ -54,6 +41,20 @@ struct Peer {
   PeerId id = 0;
   std::string name;     ///< empty until join()
   std::string address;  ///< the peer's URI, for logs
+};
+
+struct HubOptions {
+  /// Joined followers at most. Over RFCOMM it may not exceed 7.
+  std::size_t max_followers = kMaxRfcommFollowers;
+  /// Per-session idle timeout (a peer that connects and says nothing); 0 = none.
+  std::chrono::milliseconds read_timeout{0};
+  std::size_t max_frame_bytes = acl::kDefaultMaxFrameBytes;
+  /// The link layer of each new session (one per session, or one shared by
+  /// all, as a piconet timing model would be); empty or null = the ideal link.
+  std::function<std::shared_ptr<LinkLayer>(const Peer&)> make_link;
+
+  /// Throws NetError naming the field: max_followers = 0, or > 7 over RFCOMM.
+  void validate(const Endpoint& listen) const;
 };
 
 enum class JoinResult {

@@ -90,8 +90,10 @@ class Session : public std::enable_shared_from_this<Session> {
   void stop();
 
   bool is_open() const { return !ended_; }
-  /// Frames queued or being written.
-  std::size_t pending_writes() const { return write_queue_.size() + in_flight_.size(); }
+  /// Frames queued or being written (0 once ended).
+  std::size_t pending_writes() const {
+    return ended_ ? 0 : write_queue_.size() + in_flight_.size();
+  }
   /// The peer's address as a URI ("tcp://127.0.0.1:40312"), fixed at creation.
   const std::string& peer() const { return peer_; }
   std::uint64_t frames_sent() const { return frames_sent_; }

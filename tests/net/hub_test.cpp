@@ -209,6 +209,33 @@ TEST_F(HubTest, APeerThatSaysNothingTimesOut) {
   EXPECT_EQ(hub_->connected(), 0u);
 }
 
+// Counts what passes through; one instance per session.
+class CountingLink : public LinkLayer {
+ public:
+  explicit CountingLink(int& made) { ++made; }
+  void on_send(std::string frame, const Forward& forward) override { forward(std::move(frame)); }
+  void on_receive(std::string body, const Forward& forward) override {
+    forward(body + " via link");
+  }
+};
+
+TEST_F(HubTest, EverySessionGetsItsLinkLayer) {
+  int made = 0;
+  std::vector<std::string> addresses;
+  HubOptions options;
+  options.make_link = [&](const Peer& peer) {
+    addresses.push_back(peer.address);
+    return std::make_shared<CountingLink>(made);
+  };
+  start_hub(options);
+  // The hub's leader logic sees "join f1 via link", so the name carries it.
+  EXPECT_EQ(join("f1", "f1"), "agree f1 via link");
+  EXPECT_EQ(join("f2", "f2"), "agree f2 via link");
+  EXPECT_EQ(made, 2);
+  ASSERT_EQ(addresses.size(), 2u);
+  EXPECT_THAT(addresses[0], HasSubstr("tcp://127.0.0.1:"));
+}
+
 TEST_F(HubTest, SendToAnUnknownPeerIsFalse) {
   start_hub({});
   EXPECT_FALSE(hub_->send(PeerId{42}, "x"));
