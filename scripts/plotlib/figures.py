@@ -1,0 +1,252 @@
+"""Figures of a run, in the manner of the paper's section 7.
+
+- leader tracking (Fig. 5-8): desired and actual path; error norm against time;
+- formation (Figs. 9-13, 20): every robot's path with the robots drawn as
+  oriented triangles at regular times; formation error against time;
+- posture (Figs. 14-19): path to the goal with the goal marked.
+
+Axes are in metres with equal aspect (unless one side of the path is many
+times the other, as for Eq. (45), where the axes say so).
+"""
+
+import math
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (after choosing the backend)
+import numpy as np  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.patches import Polygon  # noqa: E402
+
+from .runs import controller_label  # noqa: E402
+
+FORMATS = ("png", "svg")
+DPI = 120
+SNAPSHOTS = 8  # robot outlines drawn per path
+MAX_EQUAL_ASPECT = 6.0  # beyond this width/height ratio, x and y get their own scales
+
+_COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+
+
+def colour(i):
+    return _COLOURS[i % len(_COLOURS)]
+
+
+def _finite(a):
+    return a[np.isfinite(a)]
+
+
+def _extent(traces, with_refs):
+    xs, ys = [], []
+    for tr in traces:
+        xs.append(_finite(tr["x"]))
+        ys.append(_finite(tr["y"]))
+        if with_refs:
+            xs.append(_finite(tr["ref_x"]))
+            ys.append(_finite(tr["ref_y"]))
+    x = np.concatenate(xs)
+    y = np.concatenate(ys)
+    if x.size == 0:
+        return 0.0, 0.0, 1.0, 1.0
+    return float(x.min()), float(x.max()), float(y.min()), float(y.max())
+
+
+def _snapshot_indices(t, n):
+    """Indices of n poses at regular times from the first to the last step."""
+    if len(t) <= n:
+        return list(range(len(t)))
+    times = np.linspace(t[0], t[-1], n)
+    idx = np.searchsorted(t, times).clip(0, len(t) - 1)
+    return sorted(set(int(i) for i in idx))
+
+
+def _triangle(x, y, theta, size):
+    """A robot outline: an isosceles triangle pointing along theta."""
+    pts = np.array([[1.0, 0.0], [-0.6, 0.55], [-0.35, 0.0], [-0.6, -0.55]]) * size
+    c, s = math.cos(theta), math.sin(theta)
+    rot = np.array([[c, -s], [s, c]])
+    return pts @ rot.T + np.array([x, y])
+
+
+def _draw_links(ax, run, snapshots):
+    """Thin lines joining the robots at each snapshot time: the formation's shape."""
+    t = run.leader["t"]
+    for j in _snapshot_indices(t, snapshots):
+        pts = []
+        for tr in run.traces:
+            i = min(int(np.searchsorted(tr["t"], t[j])), len(tr) - 1)
+            if np.isfinite(tr["x"][i]) and np.isfinite(tr["y"][i]):
+                pts.append((tr["x"][i], tr["y"][i]))
+        for a in range(len(pts)):
+            for b in range(a + 1, len(pts)):
+                ax.plot([pts[a][0], pts[b][0]], [pts[a][1], pts[b][1]], ":", color="0.45",
+                        lw=0.8, zorder=4)
+
+
+def draw_paths(ax, run, snapshots=SNAPSHOTS, legend=True, title=None):
+    """Every robot's path, the leader's reference, robot outlines, goal."""
+    x0, x1, y0, y1 = _extent(run.traces, with_refs=False)
+    lx0, lx1, ly0, ly1 = _extent([run.leader], with_refs=True)
+    x0, x1, y0, y1 = min(x0, lx0), max(x1, lx1), min(y0, ly0), max(y1, ly1)
+    width, height = max(x1 - x0, 1e-9), max(y1 - y0, 1e-9)
+    equal = max(width, height) / max(min(width, height), 1e-9) <= MAX_EQUAL_ASPECT
+    size = 0.028 * (max(width, height) if equal else min(max(width, height), 10 * min(width, height)))
+    size = max(size, 0.05)
+
+    leader = run.leader
+    handles = []
+    if run.kind == "tracking":
+        (h,) = ax.plot(leader["ref_x"], leader["ref_y"], "--", color="0.25", lw=1.2,
+                       label="desired path (leader)", zorder=2)
+        handles.append(h)
+    for i, tr in enumerate(run.traces):
+        (h,) = ax.plot(tr["x"], tr["y"], "-", color=colour(i), lw=1.4,
+                       label=run.label(tr.name), zorder=3)
+        handles.append(h)
+        ax.plot(tr["x"][0], tr["y"][0], "o", ms=5, mfc="none", mec=colour(i), zorder=4)
+        if equal:
+            for j in _snapshot_indices(tr["t"], snapshots):
+                if not (np.isfinite(tr["x"][j]) and np.isfinite(tr["y"][j])
+                        and np.isfinite(tr["theta"][j])):
+                    continue
+                ax.add_patch(Polygon(_triangle(tr["x"][j], tr["y"][j], tr["theta"][j], size),
+                                     closed=True, fc=colour(i), ec="black", lw=0.6,
+                                     alpha=0.85, zorder=5))
+    if equal and snapshots and run.formation:
+        _draw_links(ax, run, snapshots)
+    if equal and snapshots:
+        handles.append(Line2D([], [], ls="none", marker=(3, 0, -90), ms=8, mfc="0.6",
+                              mec="black", label=f"pose at {snapshots} regular times"
+                              + (" (dotted: formation)" if run.formation else "")))
+    handles.append(Line2D([], [], ls="none", marker="o", ms=5, mfc="none", mec="0.3",
+                          label="start"))
+    if run.kind == "posture":
+        gx, gy = _finite(leader["ref_x"]), _finite(leader["ref_y"])
+        if gx.size and gy.size:
+            (h,) = ax.plot(gx[-1], gy[-1], "*", ms=16, mfc="gold", mec="black", zorder=6,
+                           ls="none", label=f"goal ({gx[-1]:g}, {gy[-1]:g})")
+            handles.append(h)
+
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    if equal:
+        ax.set_aspect("equal", adjustable="datalim")
+    else:
+        ax.set_xlabel("x [m]  (x and y drawn to different scales)")
+    pad = 0.06 * max(width, height) if equal else 0.0
+    if equal:
+        ax.set_xlim(x0 - pad, x1 + pad)
+        ax.set_ylim(y0 - pad, y1 + pad)
+    ax.grid(True, lw=0.4, alpha=0.6)
+    if title is not None:
+        ax.set_title(title)
+    if legend:
+        ax.legend(handles=handles, loc="best", fontsize=8, framealpha=0.85)
+    return handles
+
+
+def draw_errors(fig, run):
+    """Error norms against time: formation error (followers) and position error."""
+    if run.formation:
+        ax_f, ax_p = fig.subplots(2, 1, sharex=True)
+        for i, tr in enumerate(run.traces):
+            if tr is run.leader or not tr.has("formation_error"):
+                continue
+            ax_f.plot(tr["t"], tr["formation_error"], color=colour(i), lw=1.2,
+                      label=run.label(tr.name))
+        ax_f.set_ylabel("formation error [m]")
+        ax_f.set_title("(a) distance of each follower from its formation point")
+        axes = [ax_f, ax_p]
+    else:
+        ax_p = fig.subplots(1, 1)
+        axes = [ax_p]
+    for i, tr in enumerate(run.traces):
+        if tr.has("position_error"):
+            ax_p.plot(tr["t"], tr["position_error"], color=colour(i), lw=1.2,
+                      label=run.label(tr.name))
+    what = "distance from the goal" if run.kind == "posture" else "distance from the reference"
+    ax_p.set_ylabel("position error [m]")
+    ax_p.set_title(("(b) " if run.formation else "") + what)
+    ax_p.set_xlabel("t [s]")
+    for ax in axes:
+        ax.grid(True, lw=0.4, alpha=0.6)
+        ax.set_ylim(bottom=0.0)
+        if ax.lines:
+            ax.legend(loc="best", fontsize=8, framealpha=0.85)
+    return axes
+
+
+def _kind_text(run):
+    if run.formation:
+        laws = sorted({controller_label(run.controller(f.name)) for f in run.followers})
+        return f"formation ({', '.join(laws)}), leader {run.kind}"
+    return f"leader {run.kind}"
+
+
+def plot_run(run, out_dir=None, fmt="png"):
+    """Draws path.<fmt> and error.<fmt> of a run; returns the files written."""
+    if fmt not in FORMATS:
+        raise ValueError(f"format '{fmt}': must be one of {', '.join(FORMATS)}")
+    out_dir = out_dir or run.directory
+    os.makedirs(out_dir, exist_ok=True)
+    written = []
+
+    fig, ax = plt.subplots(figsize=(7.0, 6.5))
+    draw_paths(ax, run, title=f"{run.name}: {_kind_text(run)}")
+    fig.tight_layout()
+    written.append(_save(fig, out_dir, "path", fmt))
+
+    fig = plt.figure(figsize=(8.0, 6.0 if run.formation else 3.8))
+    draw_errors(fig, run)
+    fig.suptitle(f"{run.name}: error norm", fontsize=11)
+    fig.tight_layout()
+    written.append(_save(fig, out_dir, "error", fmt))
+    return written
+
+
+def plot_overlay(runs, path, title):
+    """Leader paths of several runs on one axes (the paper's Figs. 7 and 8)."""
+    fig, ax = plt.subplots(figsize=(7.0, 6.5))
+    ref = runs[0].leader
+    ax.plot(ref["ref_x"], ref["ref_y"], "--", color="0.25", lw=1.2, label="desired path")
+    for i, run in enumerate(runs):
+        tr = run.leader
+        ax.plot(tr["x"], tr["y"], "-", color=colour(i), lw=1.4,
+                label=f"{tr.name} ({controller_label(run.controller(tr.name))})")
+        ax.plot(tr["x"][0], tr["y"][0], "o", ms=5, mfc="none", mec=colour(i))
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, lw=0.4, alpha=0.6)
+    ax.legend(loc="best", fontsize=8, framealpha=0.85)
+    ax.set_title(title)
+    fig.tight_layout()
+    return _save_path(fig, path)
+
+
+def plot_grid(runs, path, title):
+    """Paths of several runs side by side (the formation figures at a glance)."""
+    n = len(runs)
+    cols = min(3, n)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 5.0 * rows), squeeze=False)
+    for ax, run in zip(axes.flat, runs):
+        handles = draw_paths(ax, run, legend=False, title=run.name)
+        ax.legend(handles=handles, fontsize=6, loc="best", framealpha=0.85)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    fig.suptitle(title)
+    fig.tight_layout()
+    return _save_path(fig, path)
+
+
+def _save(fig, out_dir, stem, fmt):
+    return _save_path(fig, os.path.join(out_dir, f"{stem}.{fmt}"))
+
+
+def _save_path(fig, path):
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path

@@ -1,0 +1,246 @@
+"""Reading a run directory: the per-robot traces and summary.json.
+
+A run directory holds one trace_<name>.csv per robot and one summary.json
+(formats fixed in the project's trace contract). Everything here is plain
+Python plus numpy; nothing draws.
+
+Bad input raises RunError whose message names the file, the line (for a CSV),
+the column, the value and the rule it broke, e.g.
+    trace_f1.csv:17: column 'x' = 'abc': must be a number
+"""
+
+import csv
+import json
+import math
+import os
+import re
+
+import numpy as np
+
+# The one CSV schema every robot's trace uses (empty field: does not apply).
+COLUMNS = (
+    "k", "t", "x", "y", "theta", "v", "omega", "xi", "ref_x", "ref_y",
+    "position_error", "formation_error", "sep_1", "bearing_1", "sep_2", "bearing_2",
+)
+# Columns that must hold a number on every row.
+REQUIRED = ("k", "t", "x", "y", "theta")
+
+# Controller names as summary.json writes them -> how figures and tables name them.
+CONTROLLER_LABELS = {
+    "feedforward": "feedforward",
+    "approximate_linearization": "approximate linearization",
+    "cascaded": "cascaded systems",
+    "error_model_linearization": "linearization of error model",
+    "error_model": "linearization of error model",
+    "dynamic_feedback": "dynamic feedback linearization",
+    "smooth_time_varying": "smooth time-varying",
+    "polar": "polar coordinates",
+    "dynamic_feedback_posture": "dynamic feedback linearization",
+    "sbc": "SBC",
+    "ssc": "SSC",
+}
+# Leader controllers that stabilise a posture (drive to a goal) instead of tracking.
+POSTURE_CONTROLLERS = {"smooth_time_varying", "polar", "dynamic_feedback_posture"}
+
+
+class RunError(Exception):
+    """A run directory, trace or summary that breaks the format."""
+
+
+def controller_label(name):
+    """Readable name of a controller as written in summary.json."""
+    if not name:
+        return "controller unknown"
+    return CONTROLLER_LABELS.get(name, name.replace("_", " "))
+
+
+class Trace:
+    """One robot's trace: a numpy array per column, NaN where a field is empty."""
+
+    def __init__(self, name, path, columns):
+        self.name = name
+        self.path = path
+        self.columns = columns
+
+    def __getitem__(self, column):
+        return self.columns[column]
+
+    def __len__(self):
+        return len(self.columns["t"])
+
+    def has(self, column):
+        """True if the column holds at least one number."""
+        return bool(np.any(np.isfinite(self.columns[column])))
+
+
+def read_trace(path):
+    """Reads and validates one trace_<name>.csv."""
+    base = os.path.basename(path)
+    name = re.fullmatch(r"trace_(.+)\.csv", base)
+    if not name:
+        raise RunError(f"{base}: file name must be trace_<robot>.csv")
+    values = {c: [] for c in COLUMNS}
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            reader = csv.reader(f)
+            header = next(reader, None)
+            if header is None:
+                raise RunError(f"{base}:1: file is empty: expected the header "
+                               f"{','.join(COLUMNS)}")
+            if tuple(header) != COLUMNS:
+                raise RunError(f"{base}:1: header '{','.join(header)}' "
+                               f"must be '{','.join(COLUMNS)}'")
+            last_k = None
+            for row in reader:
+                line = reader.line_num
+                if not row:
+                    raise RunError(f"{base}:{line}: empty line: every row must "
+                                   f"have {len(COLUMNS)} fields")
+                if len(row) != len(COLUMNS):
+                    raise RunError(f"{base}:{line}: {len(row)} fields: "
+                                   f"must be {len(COLUMNS)} ({','.join(COLUMNS)})")
+                for column, text in zip(COLUMNS, row):
+                    values[column].append(_number(base, line, column, text))
+                k = values["k"][-1]
+                if k != math.floor(k) or k < 0:
+                    raise RunError(f"{base}:{line}: column 'k' = '{row[0]}': "
+                                   f"must be a step number (integer >= 0)")
+                if last_k is not None and k <= last_k:
+                    raise RunError(f"{base}:{line}: column 'k' = '{row[0]}': "
+                                   f"must be greater than the previous step {last_k:g}")
+                last_k = k
+    except OSError as e:
+        raise RunError(f"{base}: cannot read: {e.strerror}") from e
+    except (UnicodeDecodeError, csv.Error) as e:
+        raise RunError(f"{base}: not a CSV text file: {e}") from e
+    if not values["t"]:
+        raise RunError(f"{base}:2: no data rows after the header")
+    columns = {c: np.asarray(v, dtype=float) for c, v in values.items()}
+    return Trace(name.group(1), path, columns)
+
+
+def _number(base, line, column, text):
+    if text == "":
+        if column in REQUIRED:
+            raise RunError(f"{base}:{line}: column '{column}' is empty: "
+                           f"must be a number on every row")
+        return math.nan
+    try:
+        return float(text)
+    except ValueError:
+        raise RunError(f"{base}:{line}: column '{column}' = '{text}': "
+                       f"must be a number") from None
+
+
+def read_summary(path):
+    """Reads summary.json; checks the keys the plots rely on."""
+    base = os.path.basename(path)
+    try:
+        with open(path, encoding="utf-8") as f:
+            summary = json.load(f)
+    except OSError as e:
+        raise RunError(f"{base}: cannot read: {e.strerror}") from e
+    except (ValueError, UnicodeDecodeError) as e:
+        raise RunError(f"{base}: not valid JSON: {e}") from e
+    if not isinstance(summary, dict):
+        raise RunError(f"{base}: top level must be an object")
+    robots = summary.get("robots", {})
+    if not isinstance(robots, dict):
+        raise RunError(f"{base}: robots must be an object keyed by robot name")
+    for name, robot in robots.items():
+        if not isinstance(robot, dict):
+            raise RunError(f"{base}: robots.{name} must be an object")
+        for key in ("position_error", "formation_error"):
+            stats = robot.get(key)
+            if stats is None:
+                continue
+            if not isinstance(stats, dict):
+                raise RunError(f"{base}: robots.{name}.{key} must be an object")
+            for stat in ("mean", "std", "var", "max", "final"):
+                value = stats.get(stat)
+                if value is not None and not isinstance(value, (int, float)):
+                    raise RunError(f"{base}: robots.{name}.{key}.{stat} = "
+                                   f"{json.dumps(value)}: must be a number")
+    return summary
+
+
+class Run:
+    """A whole run directory: summary, traces (leader first), and its kind.
+
+    kind is "tracking" (the leader follows a trajectory) or "posture" (the
+    leader drives to a goal); formation is True when there are followers.
+    """
+
+    def __init__(self, directory, summary, traces):
+        self.directory = directory
+        self.summary = summary
+        robots = summary.get("robots", {}) if summary else {}
+        self.leader = _find_leader(traces, robots)
+        order = list(robots)
+        traces.sort(key=lambda tr: (tr.name != self.leader.name,
+                                    order.index(tr.name) if tr.name in order else len(order),
+                                    tr.name))
+        self.traces = traces
+        self.followers = [tr for tr in traces if tr is not self.leader]
+        self.formation = bool(self.followers)
+        self.kind = "posture" if _is_posture(self.leader, robots) else "tracking"
+
+    @property
+    def name(self):
+        name = self.summary.get("scenario") if self.summary else None
+        return name if isinstance(name, str) and name else \
+            os.path.basename(os.path.normpath(self.directory))
+
+    def controller(self, robot):
+        """Controller name of a robot as summary.json gives it ('' if unknown)."""
+        entry = (self.summary or {}).get("robots", {}).get(robot, {})
+        name = entry.get("controller", "")
+        return name if isinstance(name, str) else ""
+
+    def label(self, robot):
+        """Legend text: robot name and its controller."""
+        return f"{robot} ({controller_label(self.controller(robot))})"
+
+
+def _find_leader(traces, robots):
+    # The leader is the robot without a formation error: in summary.json, or
+    # failing that, the trace whose formation_error column is empty throughout.
+    names = {tr.name: tr for tr in traces}
+    for name, entry in robots.items():
+        if name in names and "formation_error" not in entry:
+            return names[name]
+    for tr in traces:
+        if not tr.has("formation_error"):
+            return tr
+    if "leader" in names:
+        return names["leader"]
+    raise RunError("no leader: every trace has a formation_error column "
+                   "(the leader's must be empty)")
+
+
+def _is_posture(leader, robots):
+    controller = robots.get(leader.name, {}).get("controller", "")
+    if controller in POSTURE_CONTROLLERS:
+        return True
+    if controller in CONTROLLER_LABELS:
+        return False
+    # Unknown controller: a posture run has one fixed reference (the goal).
+    ref_x, ref_y = leader["ref_x"], leader["ref_y"]
+    if len(leader) < 2 or not (np.all(np.isfinite(ref_x)) and np.all(np.isfinite(ref_y))):
+        return False
+    return bool(np.ptp(ref_x) == 0.0 and np.ptp(ref_y) == 0.0)
+
+
+def load_run(directory):
+    """Reads a run directory. Raises RunError naming what is wrong."""
+    if not os.path.isdir(directory):
+        raise RunError(f"{directory}: not a directory")
+    files = sorted(f for f in os.listdir(directory)
+                   if f.startswith("trace_") and f.endswith(".csv"))
+    if not files:
+        raise RunError(f"{directory}: no trace_*.csv files: not a run directory "
+                       f"(expected one trace_<robot>.csv per robot and summary.json)")
+    traces = [read_trace(os.path.join(directory, f)) for f in files]
+    summary_path = os.path.join(directory, "summary.json")
+    summary = read_summary(summary_path) if os.path.exists(summary_path) else {}
+    return Run(directory, summary, traces)
