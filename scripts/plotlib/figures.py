@@ -85,6 +85,28 @@ def _draw_links(ax, run, snapshots):
                         lw=0.8, zorder=4)
 
 
+def is_elongated(run):
+    """True when the paths are too long and thin to draw at equal aspect."""
+    x0, x1, y0, y1 = _extent(run.traces + [run.leader], with_refs=True)
+    w, h = max(x1 - x0, 1e-9), max(y1 - y0, 1e-9)
+    return max(w, h) / min(w, h) > MAX_EQUAL_ASPECT
+
+
+def to_scale_prefix(run, ratio=3.0):
+    """The longest start of the run whose leader path (and reference) fits a ratio:1 box."""
+    tr = run.leader
+    xs = np.where(np.isfinite(tr["ref_x"]), tr["ref_x"], tr["x"])
+    ys = np.where(np.isfinite(tr["ref_y"]), tr["ref_y"], tr["y"])
+    xs, ys = np.fmin(xs, tr["x"]), np.fmin(ys, tr["y"])  # extent of both, from below
+    xu = np.fmax(np.where(np.isfinite(tr["ref_x"]), tr["ref_x"], tr["x"]), tr["x"])
+    yu = np.fmax(np.where(np.isfinite(tr["ref_y"]), tr["ref_y"], tr["y"]), tr["y"])
+    w = np.fmax.accumulate(xu) - np.fmin.accumulate(xs)
+    h = np.fmax.accumulate(yu) - np.fmin.accumulate(ys)
+    ok = np.nonzero(np.maximum(w, h) <= ratio * np.maximum(np.minimum(w, h), 1e-9))[0]
+    n = int(ok[-1]) if ok.size else min(len(tr) - 1, 10)
+    return run.until(tr["t"][max(n, 1)])
+
+
 def draw_paths(ax, run, snapshots=SNAPSHOTS, legend=True, title=None):
     """Every robot's path, the leader's reference, robot outlines, goal."""
     x0, x1, y0, y1 = _extent(run.traces, with_refs=False)
@@ -193,8 +215,16 @@ def plot_run(run, out_dir=None, fmt="png"):
     os.makedirs(out_dir, exist_ok=True)
     written = []
 
-    fig, ax = plt.subplots(figsize=(7.0, 6.5))
-    draw_paths(ax, run, title=f"{run.name}: {_kind_text(run)}")
+    if is_elongated(run):
+        # Long thin paths (Eq. (45)): the whole run at two scales, then its start to scale.
+        part = to_scale_prefix(run)
+        fig, (ax_all, ax_part) = plt.subplots(2, 1, figsize=(9.0, 8.0),
+                                              gridspec_kw={"height_ratios": [1, 1.6]})
+        draw_paths(ax_all, run, title=f"{run.name}: {_kind_text(run)}")
+        draw_paths(ax_part, part, title=f"the first {part.leader['t'][-1]:g} s, to scale")
+    else:
+        fig, ax = plt.subplots(figsize=(7.0, 6.5))
+        draw_paths(ax, run, title=f"{run.name}: {_kind_text(run)}")
     fig.tight_layout()
     written.append(_save(fig, out_dir, "path", fmt))
 

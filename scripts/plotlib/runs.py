@@ -68,6 +68,11 @@ class Trace:
     def __len__(self):
         return len(self.columns["t"])
 
+    def until(self, t_end):
+        """The part of the trace with t <= t_end."""
+        keep = self.columns["t"] <= t_end
+        return Trace(self.name, self.path, {c: v[keep] for c, v in self.columns.items()})
+
     def has(self, column):
         """True if the column holds at least one number."""
         return bool(np.any(np.isfinite(self.columns[column])))
@@ -184,6 +189,15 @@ class Run:
         self.followers = [tr for tr in traces if tr is not self.leader]
         self.formation = bool(self.followers)
         self.kind = "posture" if _is_posture(self.leader, robots) else "tracking"
+
+    def until(self, t_end):
+        """The run cut at time t_end (every trace), with the same summary and kind."""
+        part = Run.__new__(Run)
+        part.__dict__.update(self.__dict__)
+        part.traces = [tr.until(t_end) for tr in self.traces]
+        part.leader = part.traces[self.traces.index(self.leader)]
+        part.followers = [tr for tr in part.traces if tr is not part.leader]
+        return part
 
     @property
     def name(self):

@@ -144,6 +144,16 @@ def fake_leader_main(argv):
     return 0
 
 
+def read_text(path):
+    with open(path, encoding="utf-8") as f:
+        return f.read()
+
+
+def write_text(path, text):
+    with open(path, "w", encoding="utf-8") as f:
+        f.write(text)
+
+
 # --- checks -------------------------------------------------------------------
 
 def png_size(path):
@@ -242,7 +252,7 @@ class PlotTest(unittest.TestCase):
         for stem in ("path", "error"):
             root = ET.parse(os.path.join(out, f"{stem}.svg")).getroot()
             self.assertTrue(root.tag.endswith("svg"), root.tag)
-            text = open(os.path.join(out, f"{stem}.svg"), encoding="utf-8").read()
+            text = read_text(os.path.join(out, f"{stem}.svg"))
             self.assertIn("f1 (SBC)", text)  # legend names robot and controller
         self.assertFalse(os.path.exists(os.path.join(d, "path.png")))
 
@@ -251,7 +261,7 @@ class PlotTest(unittest.TestCase):
         synth_run(d, leader_controller="cascaded")
         r = self.plot(d, "--format", "svg")
         self.assertEqual(r.returncode, 0, r.stderr)
-        text = open(os.path.join(d, "path.svg"), encoding="utf-8").read()
+        text = read_text(os.path.join(d, "path.svg"))
         self.assertIn("leader (cascaded systems)", text)
         self.assertIn("x [m]", text)
 
@@ -259,11 +269,11 @@ class PlotTest(unittest.TestCase):
         d = os.path.join(self.tmp, "bad")
         synth_run(d, followers=1, steps=20)
         p = os.path.join(d, "trace_f1.csv")
-        lines = open(p, encoding="utf-8").read().splitlines()
+        lines = read_text(p).splitlines()
         fields = lines[4].split(",")
         fields[2] = "abc"  # x of the row on line 5
         lines[4] = ",".join(fields)
-        open(p, "w", encoding="utf-8").write("\n".join(lines) + "\n")
+        write_text(p, "\n".join(lines) + "\n")
         r = self.plot(d)
         self.assertEqual(r.returncode, 1)
         self.assertIn("trace_f1.csv:5: column 'x' = 'abc': must be a number", r.stderr)
@@ -283,8 +293,8 @@ class PlotTest(unittest.TestCase):
         d = os.path.join(self.tmp, "bad")
         synth_run(d, steps=20)
         p = os.path.join(d, "trace_leader.csv")
-        text = open(p, encoding="utf-8").read().replace("theta", "heading", 1)
-        open(p, "w", encoding="utf-8").write(text)
+        text = read_text(p).replace("theta", "heading", 1)
+        write_text(p, text)
         r = self.plot(d)
         self.assertEqual(r.returncode, 1)
         self.assertIn("trace_leader.csv:1: header 'k,t,x,y,heading,", r.stderr)
@@ -294,14 +304,14 @@ class PlotTest(unittest.TestCase):
         d = os.path.join(self.tmp, "bad")
         synth_run(d, steps=20)
         p = os.path.join(d, "trace_leader.csv")
-        lines = open(p, encoding="utf-8").read().splitlines()
+        lines = read_text(p).splitlines()
         lines[3] = ",".join(["2", "", *lines[3].split(",")[2:]])
-        open(p, "w", encoding="utf-8").write("\n".join(lines) + "\n")
+        write_text(p, "\n".join(lines) + "\n")
         r = self.plot(d)
         self.assertEqual(r.returncode, 1)
         self.assertIn("trace_leader.csv:4: column 't' is empty: must be a number", r.stderr)
         lines[3] = ",".join(["0", "0.5", *lines[3].split(",")[2:]])
-        open(p, "w", encoding="utf-8").write("\n".join(lines) + "\n")
+        write_text(p, "\n".join(lines) + "\n")
         r = self.plot(d)
         self.assertEqual(r.returncode, 1)
         self.assertIn("trace_leader.csv:4: column 'k' = '0': must be greater than the "
@@ -310,7 +320,7 @@ class PlotTest(unittest.TestCase):
     def test_header_only(self):
         d = os.path.join(self.tmp, "bad")
         os.makedirs(d)
-        open(os.path.join(d, "trace_leader.csv"), "w").write(HEADER + "\n")
+        write_text(os.path.join(d, "trace_leader.csv"), HEADER + "\n")
         r = self.plot(d)
         self.assertEqual(r.returncode, 1)
         self.assertIn("trace_leader.csv:2: no data rows after the header", r.stderr)
@@ -318,11 +328,11 @@ class PlotTest(unittest.TestCase):
     def test_bad_summary(self):
         d = os.path.join(self.tmp, "bad")
         synth_run(d, steps=20)
-        open(os.path.join(d, "summary.json"), "w").write('{"robots": {"leader": ')
+        write_text(os.path.join(d, "summary.json"), '{"robots": {"leader": ')
         r = self.plot(d)
         self.assertEqual(r.returncode, 1)
         self.assertIn("summary.json: not valid JSON", r.stderr)
-        open(os.path.join(d, "summary.json"), "w").write(
+        write_text(os.path.join(d, "summary.json"),
             '{"robots": {"leader": {"position_error": {"mean": "big"}}}}')
         r = self.plot(d)
         self.assertEqual(r.returncode, 1)
@@ -392,7 +402,7 @@ class ReportTest(unittest.TestCase):
         # Table 3 and 4 scenarios are absent: their rows say so instead of inventing numbers.
         self.assertTrue(all(row["ours"] is None for row in tables["tables"]["table3"]["rows"]))
 
-        md = open(os.path.join(out, "tables.md"), encoding="utf-8").read()
+        md = read_text(os.path.join(out, "tables.md"))
         self.assertIn("Table 2", md)
         self.assertIn("| Full state linearized via dynamic feedback | 0.0192 |", md)
         mean = rows["cascaded"]["ours"]["mean"]
@@ -414,7 +424,7 @@ class ReportTest(unittest.TestCase):
         self.assertEqual(r.returncode, 1)
         self.assertIn("table2_eq44_polar_typo", r.stderr)
         self.assertIn("exit code 3", r.stderr)
-        md = open(os.path.join(out, "tables.md"), encoding="utf-8").read()
+        md = read_text(os.path.join(out, "tables.md"))
         self.assertIn("table2_eq44_polar_typo", md)
         self.assertTrue(os.path.isfile(os.path.join(out, "table2_eq44_cascaded", "path.png")))
 
