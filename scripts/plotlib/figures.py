@@ -107,6 +107,28 @@ def to_scale_prefix(run, ratio=3.0):
     return run.until(tr["t"][max(n, 1)])
 
 
+def _draw_collisions(ax, run):
+    """Red crosses where two robots came closer than the limit (summary.json collisions)."""
+    traces = {tr.name: tr for tr in run.traces}
+    xs, ys = [], []
+    t_end = run.leader["t"][-1]
+    for c in (run.summary or {}).get("collisions", []):
+        if c["t"] > t_end:
+            continue
+        for name in c["robots"]:
+            tr = traces.get(name)
+            if tr is None:
+                continue
+            i = min(int(np.searchsorted(tr["t"], c["t"])), len(tr) - 1)
+            xs.append(tr["x"][i])
+            ys.append(tr["y"][i])
+    if not xs:
+        return None
+    count = len((run.summary or {}).get("collisions", []))
+    return ax.scatter(xs, ys, marker="x", s=36, c="red", lw=1.5, zorder=7,
+                      label=f"too close (l < 2d): {count} steps")
+
+
 def draw_paths(ax, run, snapshots=SNAPSHOTS, legend=True, title=None):
     """Every robot's path, the leader's reference, robot outlines, goal."""
     x0, x1, y0, y1 = _extent(run.traces, with_refs=False)
@@ -150,6 +172,10 @@ def draw_paths(ax, run, snapshots=SNAPSHOTS, legend=True, title=None):
             (h,) = ax.plot(gx[-1], gy[-1], "*", ms=16, mfc="gold", mec="black", zorder=6,
                            ls="none", label=f"goal ({gx[-1]:g}, {gy[-1]:g})")
             handles.append(h)
+
+    h = _draw_collisions(ax, run)
+    if h is not None:
+        handles.append(h)
 
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")

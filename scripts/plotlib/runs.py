@@ -39,8 +39,13 @@ CONTROLLER_LABELS = {
     "sbc": "SBC",
     "ssc": "SSC",
 }
-# Leader controllers that stabilise a posture (drive to a goal) instead of tracking.
+# Leader controllers that only stabilise a posture (drive to a goal), and those
+# that only track a trajectory. "dynamic_feedback" names both a tracking and a
+# posture law; for it (and any name not listed) the reference decides: a
+# posture run has one fixed reference, the goal.
 POSTURE_CONTROLLERS = {"smooth_time_varying", "polar", "dynamic_feedback_posture"}
+TRACKING_CONTROLLERS = {"approximate_linearization", "cascaded", "error_model",
+                        "error_model_linearization"}
 
 
 class RunError(Exception):
@@ -166,6 +171,19 @@ def read_summary(path):
                 if value is not None and not isinstance(value, (int, float)):
                     raise RunError(f"{base}: robots.{name}.{key}.{stat} = "
                                    f"{json.dumps(value)}: must be a number")
+    collisions = summary.get("collisions", [])
+    if not isinstance(collisions, list):
+        raise RunError(f"{base}: collisions must be a list")
+    for i, c in enumerate(collisions):
+        where = f"{base}: collisions[{i}]"
+        if not isinstance(c, dict):
+            raise RunError(f"{where} must be an object")
+        if not isinstance(c.get("t"), (int, float)):
+            raise RunError(f"{where}.t = {json.dumps(c.get('t'))}: must be a number")
+        pair = c.get("robots")
+        if not (isinstance(pair, list) and len(pair) == 2
+                and all(isinstance(r, str) for r in pair)):
+            raise RunError(f"{where}.robots = {json.dumps(pair)}: must be two robot names")
     return summary
 
 
@@ -236,9 +254,8 @@ def _is_posture(leader, robots):
     controller = robots.get(leader.name, {}).get("controller", "")
     if controller in POSTURE_CONTROLLERS:
         return True
-    if controller in CONTROLLER_LABELS:
+    if controller in TRACKING_CONTROLLERS:
         return False
-    # Unknown controller: a posture run has one fixed reference (the goal).
     ref_x, ref_y = leader["ref_x"], leader["ref_y"]
     if len(leader) < 2 or not (np.all(np.isfinite(ref_x)) and np.all(np.isfinite(ref_y))):
         return False

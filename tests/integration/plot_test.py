@@ -235,13 +235,22 @@ class PlotTest(unittest.TestCase):
         # The goal is a gold star (#ffd700).
         self.assertGreater(colour_pixels(path, (1.0, 0.84, 0.0)), 40)
 
-    def test_posture_detected_without_known_controller(self):
-        # An unknown controller name: the fixed reference alone marks a posture run.
-        d = os.path.join(self.tmp, "posture2")
-        synth_run(d, kind="posture", leader_controller="some_new_law")
-        r = self.plot(d)
-        self.assertEqual(r.returncode, 0, r.stderr)
-        self.assertGreater(colour_pixels(os.path.join(d, "path.png"), (1.0, 0.84, 0.0)), 40)
+    def test_posture_told_from_tracking_by_the_reference(self):
+        # "dynamic_feedback" names a tracking and a posture law, and a new law
+        # has no known name: the fixed reference (the goal) marks a posture run.
+        for kind, controller, goal_drawn in (("posture", "dynamic_feedback", True),
+                                             ("posture", "some_new_law", True),
+                                             ("tracking", "dynamic_feedback", False),
+                                             ("tracking", "some_new_law", False)):
+            d = os.path.join(self.tmp, f"{kind}_{controller}")
+            synth_run(d, kind=kind, leader_controller=controller, steps=100)
+            r = self.plot(d)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            gold = colour_pixels(os.path.join(d, "path.png"), (1.0, 0.84, 0.0))
+            if goal_drawn:
+                self.assertGreater(gold, 40, (kind, controller))
+            else:
+                self.assertEqual(gold, 0, (kind, controller))
 
     def test_svg_into_other_directory(self):
         d = os.path.join(self.tmp, "run")
@@ -339,6 +348,26 @@ class PlotTest(unittest.TestCase):
         self.assertIn('summary.json: robots.leader.position_error.mean = "big": must be a number',
                       r.stderr)
 
+    def test_collisions_marked(self):
+        d = os.path.join(self.tmp, "close")
+        summary = synth_run(d, followers=2, steps=100)
+        r = self.plot(d)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(colour_pixels(os.path.join(d, "path.png"), (1.0, 0.0, 0.0), 0.1), 0)
+        summary["collisions"] = [{"t": 5.0, "robots": ["f1", "f2"], "l": 1.5, "limit": 2.0,
+                                  "by": 0.5}]
+        summary["collision_count"] = 1
+        write_text(os.path.join(d, "summary.json"), json.dumps(summary))
+        r = self.plot(d)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertGreater(colour_pixels(os.path.join(d, "path.png"), (1.0, 0.0, 0.0), 0.1), 30)
+        summary["collisions"] = [{"t": 5.0, "robots": ["f1"]}]
+        write_text(os.path.join(d, "summary.json"), json.dumps(summary))
+        r = self.plot(d)
+        self.assertEqual(r.returncode, 1)
+        self.assertIn('summary.json: collisions[0].robots = ["f1"]: must be two robot names',
+                      r.stderr)
+
     def test_no_traces(self):
         r = self.plot(self.tmp)
         self.assertEqual(r.returncode, 1)
@@ -370,9 +399,9 @@ class ReportTest(unittest.TestCase):
         with open(os.path.join(self.scenarios, f"{name}.json"), "w", encoding="utf-8") as f:
             json.dump(spec, f)
 
-    def report(self, out):
+    def report(self, out, *extra):
         return run([PYTHON, REPORT, "--out", out, "--bin", self.bin, "--scenarios",
-                    self.scenarios])
+                    self.scenarios, *extra])
 
     def test_tables_next_to_paper(self):
         offsets = {"approximate_linearization": 2.0, "cascaded": 3.0,
@@ -384,8 +413,13 @@ class ReportTest(unittest.TestCase):
                       followers=1)
         self.scenario("fig14_stv_goal1", kind="posture", controller="smooth_time_varying")
         out = os.path.join(self.tmp, "out")
-        r = self.report(out)
+        figures = os.path.join(self.tmp, "figures")
+        r = self.report(out, "--figures", figures)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        # README selection: Fig. 5 (the dynamic feedback run of Table 2), Fig. 9, the grid.
+        self.assertEqual(sorted(os.listdir(figures)), [
+            "fig09_sbc_eq44_error.png", "fig09_sbc_eq44_path.png", "formations.png",
+            "table2_eq44_dynamic_feedback_error.png", "table2_eq44_dynamic_feedback_path.png"])
 
         with open(os.path.join(out, "tables.json"), encoding="utf-8") as f:
             tables = json.load(f)
