@@ -25,6 +25,10 @@ from .runs import controller_label  # noqa: E402
 FORMATS = ("png", "svg")
 DPI = 120
 SNAPSHOTS = 8  # robot outlines drawn per path
+# Collisions shallower than this are numerically at the limit (Eq. (47) and
+# (49) ask for l_d = 2d exactly): counted in the legend, not marked.
+MARKED_COLLISION_DEPTH = 1e-3  # [m]
+EPISODE_GAP = 1.0  # [s] collisions of one pair closer in time than this are one episode
 MAX_EQUAL_ASPECT = 6.0  # beyond this width/height ratio, x and y get their own scales
 
 _COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -53,13 +57,31 @@ def _extent(traces, with_refs):
     return float(x.min()), float(x.max()), float(y.min()), float(y.max())
 
 
-def _snapshot_indices(t, n):
-    """Indices of n poses at regular times from the first to the last step."""
+def snapshot_times(run, n):
+    """Times at which the robots are drawn: n regular times from the first to the
+    last step; for posture runs, n points evenly spaced along the leader's path
+    (the robot reaches its goal early and would otherwise be drawn there n times)."""
+    tr = run.leader
+    t = tr["t"]
     if len(t) <= n:
-        return list(range(len(t)))
-    times = np.linspace(t[0], t[-1], n)
-    idx = np.searchsorted(t, times).clip(0, len(t) - 1)
-    return sorted(set(int(i) for i in idx))
+        return t.copy()
+    if run.kind == "posture":
+        step = np.hypot(np.diff(tr["x"]), np.diff(tr["y"]))
+        s = np.concatenate([[0.0], np.cumsum(np.nan_to_num(step))])
+        if s[-1] > 0:
+            idx = np.searchsorted(s, np.linspace(0.0, s[-1], n)).clip(0, len(t) - 1)
+            return np.unique(t[idx])
+    return np.linspace(t[0], t[-1], n)
+
+
+def _index_at(tr, t):
+    return min(int(np.searchsorted(tr["t"], t)), len(tr) - 1)
+
+
+def snapshot_text(run, n):
+    if run.kind == "posture":
+        return f"pose at {n} points along\nthe leader's path"
+    return f"pose at {n} regular times"
 
 
 def _triangle(x, y, theta, size):
@@ -72,11 +94,10 @@ def _triangle(x, y, theta, size):
 
 def _draw_links(ax, run, snapshots):
     """Thin lines joining the robots at each snapshot time: the formation's shape."""
-    t = run.leader["t"]
-    for j in _snapshot_indices(t, snapshots):
+    for t in snapshot_times(run, snapshots):
         pts = []
         for tr in run.traces:
-            i = min(int(np.searchsorted(tr["t"], t[j])), len(tr) - 1)
+            i = _index_at(tr, t)
             if np.isfinite(tr["x"][i]) and np.isfinite(tr["y"][i]):
                 pts.append((tr["x"][i], tr["y"][i]))
         for a in range(len(pts)):
@@ -107,29 +128,62 @@ def to_scale_prefix(run, ratio=3.0):
     return run.until(tr["t"][max(n, 1)])
 
 
+def collision_episodes(summary):
+    """summary.json collisions grouped into episodes: consecutive steps of one pair.
+
+    Returns [(t_first, (robot_a, robot_b), steps, deepest "by" [m])].
+    """
+    collisions = (summary or {}).get("collisions", [])
+    dt = (summary or {}).get("dt")
+    dt = dt if isinstance(dt, (int, float)) else None
+    episodes = []
+    last = {}
+    for c in sorted(collisions, key=lambda c: (tuple(c["robots"]), c["t"])):
+        pair = tuple(c["robots"])
+        by = c.get("by") if isinstance(c.get("by"), (int, float)) else float("nan")
+        prev = last.get(pair)
+        gap = max(EPISODE_GAP, 1.5 * dt if dt else 0.0)
+        if prev is not None and c["t"] - prev[0] <= gap:
+            e = episodes[prev[1]]
+            episodes[prev[1]] = (e[0], pair, e[2] + 1, max(e[3], by))
+            last[pair] = (c["t"], prev[1])
+        else:
+            episodes.append((c["t"], pair, 1, by))
+            last[pair] = (c["t"], len(episodes) - 1)
+    return sorted(episodes)
+
+
 def _draw_collisions(ax, run):
-    """Red crosses where two robots came closer than the limit (summary.json collisions)."""
+    """Red crosses where two robots began to come closer than the limit 2d."""
     traces = {tr.name: tr for tr in run.traces}
+    episodes = collision_episodes(run.summary)
+    if not episodes:
+        return None
+    marked = [e for e in episodes if e[3] >= MARKED_COLLISION_DEPTH]
     xs, ys = [], []
-    t_end = run.leader["t"][-1]
-    for c in (run.summary or {}).get("collisions", []):
-        if c["t"] > t_end:
-            continue
-        for name in c["robots"]:
+    for t, pair, _, _ in marked:
+        for name in pair:
             tr = traces.get(name)
-            if tr is None:
+            if tr is None or t > tr["t"][-1]:
                 continue
-            i = min(int(np.searchsorted(tr["t"], c["t"])), len(tr) - 1)
+            i = min(int(np.searchsorted(tr["t"], t)), len(tr) - 1)
             xs.append(tr["x"][i])
             ys.append(tr["y"][i])
+    steps = sum(e[2] for e in episodes)
+    shallow = sum(e[2] for e in episodes if e[3] < MARKED_COLLISION_DEPTH)
+    text = f"closer than 2d: {steps} steps"
+    if marked:
+        text += (f"\nx: start of {len(marked)} episodes deeper than "
+                 f"{MARKED_COLLISION_DEPTH * 1000:g} mm (up to {max(e[3] for e in marked):.2g} m)")
+    if shallow:
+        text += (f"\n{shallow} steps within {MARKED_COLLISION_DEPTH * 1000:g} mm of 2d "
+                 f"(l_d = 2d): not marked")
     if not xs:
-        return None
-    count = len((run.summary or {}).get("collisions", []))
-    return ax.scatter(xs, ys, marker="x", s=36, c="red", lw=1.5, zorder=7,
-                      label=f"too close (l < 2d): {count} steps")
+        return Line2D([], [], ls="none", marker="x", mec="red", label=text)
+    return ax.scatter(xs, ys, marker="x", s=30, c="red", lw=1.2, zorder=7, label=text)
 
 
-def draw_paths(ax, run, snapshots=SNAPSHOTS, legend=True, title=None):
+def draw_paths(ax, run, snapshots=SNAPSHOTS, legend=True, title=None, outside=False):
     """Every robot's path, the leader's reference, robot outlines, goal."""
     x0, x1, y0, y1 = _extent(run.traces, with_refs=False)
     lx0, lx1, ly0, ly1 = _extent([run.leader], with_refs=True)
@@ -151,7 +205,7 @@ def draw_paths(ax, run, snapshots=SNAPSHOTS, legend=True, title=None):
         handles.append(h)
         ax.plot(tr["x"][0], tr["y"][0], "o", ms=5, mfc="none", mec=colour(i), zorder=4)
         if equal:
-            for j in _snapshot_indices(tr["t"], snapshots):
+            for j in sorted({_index_at(tr, t) for t in snapshot_times(run, snapshots)}):
                 if not (np.isfinite(tr["x"][j]) and np.isfinite(tr["y"][j])
                         and np.isfinite(tr["theta"][j])):
                     continue
@@ -162,8 +216,8 @@ def draw_paths(ax, run, snapshots=SNAPSHOTS, legend=True, title=None):
         _draw_links(ax, run, snapshots)
     if equal and snapshots:
         handles.append(Line2D([], [], ls="none", marker=(3, 0, -90), ms=8, mfc="0.6",
-                              mec="black", label=f"pose at {snapshots} regular times"
-                              + (" (dotted: formation)" if run.formation else "")))
+                              mec="black", label=snapshot_text(run, snapshots)
+                              + ("\n(dotted: robots at that time)" if run.formation else "")))
     handles.append(Line2D([], [], ls="none", marker="o", ms=5, mfc="none", mec="0.3",
                           label="start"))
     if run.kind == "posture":
@@ -190,7 +244,10 @@ def draw_paths(ax, run, snapshots=SNAPSHOTS, legend=True, title=None):
     ax.grid(True, lw=0.4, alpha=0.6)
     if title is not None:
         ax.set_title(title)
-    if legend:
+    if legend and outside:
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8,
+                  borderaxespad=0.0)
+    elif legend:
         ax.legend(handles=handles, loc="best", fontsize=8, framealpha=0.85)
     return handles
 
@@ -244,13 +301,14 @@ def plot_run(run, out_dir=None, fmt="png"):
     if is_elongated(run):
         # Long thin paths (Eq. (45)): the whole run at two scales, then its start to scale.
         part = to_scale_prefix(run)
-        fig, (ax_all, ax_part) = plt.subplots(2, 1, figsize=(9.0, 8.0),
+        fig, (ax_all, ax_part) = plt.subplots(2, 1, figsize=(11.0, 8.0),
                                               gridspec_kw={"height_ratios": [1, 1.6]})
-        draw_paths(ax_all, run, title=f"{run.name}: {_kind_text(run)}")
-        draw_paths(ax_part, part, title=f"the first {part.leader['t'][-1]:g} s, to scale")
+        draw_paths(ax_all, run, title=f"{run.name}: {_kind_text(run)}", outside=True)
+        draw_paths(ax_part, part, title=f"the first {part.leader['t'][-1]:g} s, to scale",
+                   outside=True)
     else:
-        fig, ax = plt.subplots(figsize=(7.0, 6.5))
-        draw_paths(ax, run, title=f"{run.name}: {_kind_text(run)}")
+        fig, ax = plt.subplots(figsize=(10.0, 6.5))
+        draw_paths(ax, run, title=f"{run.name}: {_kind_text(run)}", outside=True)
     fig.tight_layout()
     written.append(_save(fig, out_dir, "path", fmt))
 

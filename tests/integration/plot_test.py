@@ -377,6 +377,71 @@ class PlotTest(unittest.TestCase):
         self.assertIn("not a directory", r.stderr)
 
 
+class PlotlibTest(unittest.TestCase):
+    """The helpers behind the figures, called in-process."""
+
+    @classmethod
+    def setUpClass(cls):
+        sys.path.insert(0, os.path.join(SOURCE, "scripts"))
+
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="plotlib_test_")
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def test_collision_episodes(self):
+        from plotlib.figures import collision_episodes
+        c = [{"t": round(1.0 + 0.01 * i, 2), "robots": ["a", "b"], "by": 0.001 * i}
+             for i in range(6)]
+        c += [{"t": 5.0, "robots": ["a", "b"], "by": 0.5}, {"t": 1.02, "robots": ["a", "c"],
+                                                            "by": 0.2}]
+        episodes = collision_episodes({"dt": 0.01, "collisions": c})
+        self.assertEqual([(e[0], e[1], e[2]) for e in episodes],
+                         [(1.0, ("a", "b"), 6), (1.02, ("a", "c"), 1), (5.0, ("a", "b"), 1)])
+        self.assertAlmostEqual(episodes[0][3], 0.005, places=12)
+
+    def test_posture_snapshots_evenly_spaced_along_path(self):
+        import numpy as np
+        from plotlib.figures import snapshot_times
+        from plotlib.runs import load_run
+        d = os.path.join(self.tmp, "posture")
+        synth_run(d, kind="posture", steps=400)
+        run = load_run(d)
+        self.assertEqual(run.kind, "posture")
+        times = snapshot_times(run, 6)
+        tr = run.leader
+        idx = [int(np.searchsorted(tr["t"], t)) for t in times]
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(tr["x"]), np.diff(tr["y"])))])
+        gaps = np.diff(s[idx])
+        # Equal arc length between outlines, to within one step of the path.
+        self.assertLess(float(gaps.max() - gaps.min()), 2 * float(np.max(np.diff(s))))
+        self.assertEqual(times[0], 0.0)
+        # Regular times for a tracking run.
+        synth_run(os.path.join(self.tmp, "track"), steps=400)
+        run = load_run(os.path.join(self.tmp, "track"))
+        np.testing.assert_allclose(np.diff(snapshot_times(run, 5)), 25.0, rtol=1e-12)
+
+    def test_long_thin_path_gets_to_scale_part(self):
+        import numpy as np
+        from plotlib.figures import is_elongated, to_scale_prefix
+        from plotlib.runs import load_run
+        d = os.path.join(self.tmp, "eq45")
+        os.makedirs(d)
+        rows = [{"k": k, "t": 0.1 * k, "x": 0.1 * k, "y": 10 * math.sin(0.1 * k), "theta": 0.0,
+                 "ref_x": 0.1 * k, "ref_y": 10 * math.sin(0.1 * k), "position_error": 0.0}
+                for k in range(5001)]
+        write_trace(d, "leader", rows)
+        run = load_run(d)
+        self.assertTrue(is_elongated(run))
+        part = to_scale_prefix(run, ratio=3.0)
+        w = np.ptp(part.leader["x"])
+        h = np.ptp(part.leader["y"])
+        self.assertLessEqual(w, 3.0 * h + 1e-9)
+        self.assertGreater(w, 3.0 * h - 0.2)  # the longest such start, to within one step
+        self.assertFalse(is_elongated(part))
+
+
 class ReportTest(unittest.TestCase):
     """scripts/report with a stand-in leader: tables beside the paper's, figures, failures."""
 
