@@ -345,10 +345,11 @@ def plot_grid(runs, path, title):
     n = len(runs)
     cols = min(3, n)
     rows = math.ceil(n / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 5.0 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 6.4 * rows), squeeze=False)
     for ax, run in zip(axes.flat, runs):
         handles = draw_paths(ax, run, legend=False, title=run.name)
-        ax.legend(handles=handles, fontsize=6, loc="best", framealpha=0.85)
+        ax.legend(handles=handles, fontsize=6.5, loc="upper center", ncol=2,
+                  bbox_to_anchor=(0.5, -0.12), frameon=False)
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
     fig.suptitle(title)
