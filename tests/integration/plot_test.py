@@ -238,19 +238,24 @@ class PlotTest(unittest.TestCase):
     def test_posture_told_from_tracking_by_the_reference(self):
         # "dynamic_feedback" names a tracking and a posture law, and a new law
         # has no known name: the fixed reference (the goal) marks a posture run.
-        for kind, controller, goal_drawn in (("posture", "dynamic_feedback", True),
-                                             ("posture", "some_new_law", True),
-                                             ("tracking", "dynamic_feedback", False),
-                                             ("tracking", "some_new_law", False)):
+        sys.path.insert(0, os.path.join(SOURCE, "scripts"))
+        from plotlib.runs import load_run
+        for kind, controller in (("posture", "dynamic_feedback"), ("posture", "some_new_law"),
+                                 ("tracking", "dynamic_feedback"), ("tracking", "some_new_law"),
+                                 ("posture", "polar"), ("tracking", "cascaded")):
             d = os.path.join(self.tmp, f"{kind}_{controller}")
-            synth_run(d, kind=kind, leader_controller=controller, steps=100)
+            synth_run(d, kind=kind, leader_controller=controller, steps=50)
+            self.assertEqual(load_run(d).kind, kind, controller)
+        # And the figure shows it: a goal star for posture, none for tracking.
+        for kind, goal_drawn in (("posture", True), ("tracking", False)):
+            d = os.path.join(self.tmp, f"{kind}_dynamic_feedback")
             r = self.plot(d)
             self.assertEqual(r.returncode, 0, r.stderr)
             gold = colour_pixels(os.path.join(d, "path.png"), (1.0, 0.84, 0.0))
             if goal_drawn:
-                self.assertGreater(gold, 40, (kind, controller))
+                self.assertGreater(gold, 40)
             else:
-                self.assertEqual(gold, 0, (kind, controller))
+                self.assertEqual(gold, 0)
 
     def test_svg_into_other_directory(self):
         d = os.path.join(self.tmp, "run")
