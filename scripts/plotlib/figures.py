@@ -20,15 +20,11 @@ import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
-from .runs import controller_label  # noqa: E402
+from .runs import MARKED_COLLISION_DEPTH, collision_episodes, controller_label  # noqa: E402
 
 FORMATS = ("png", "svg")
 DPI = 120
 SNAPSHOTS = 8  # robot outlines drawn per path
-# Collisions shallower than this are numerically at the limit (Eq. (47) and
-# (49) ask for l_d = 2d exactly): counted in the legend, not marked.
-MARKED_COLLISION_DEPTH = 1e-3  # [m]
-EPISODE_GAP = 1.0  # [s] collisions of one pair closer in time than this are one episode
 MAX_EQUAL_ASPECT = 6.0  # beyond this width/height ratio, x and y get their own scales
 
 _COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -126,31 +122,6 @@ def to_scale_prefix(run, ratio=3.0):
     ok = np.nonzero(np.maximum(w, h) <= ratio * np.maximum(np.minimum(w, h), 1e-9))[0]
     n = int(ok[-1]) if ok.size else min(len(tr) - 1, 10)
     return run.until(tr["t"][max(n, 1)])
-
-
-def collision_episodes(summary):
-    """summary.json collisions grouped into episodes: consecutive steps of one pair.
-
-    Returns [(t_first, (robot_a, robot_b), steps, deepest "by" [m])].
-    """
-    collisions = (summary or {}).get("collisions", [])
-    dt = (summary or {}).get("dt")
-    dt = dt if isinstance(dt, (int, float)) else None
-    episodes = []
-    last = {}
-    for c in sorted(collisions, key=lambda c: (tuple(c["robots"]), c["t"])):
-        pair = tuple(c["robots"])
-        by = c.get("by") if isinstance(c.get("by"), (int, float)) else float("nan")
-        prev = last.get(pair)
-        gap = max(EPISODE_GAP, 1.5 * dt if dt else 0.0)
-        if prev is not None and c["t"] - prev[0] <= gap:
-            e = episodes[prev[1]]
-            episodes[prev[1]] = (e[0], pair, e[2] + 1, max(e[3], by))
-            last[pair] = (c["t"], prev[1])
-        else:
-            episodes.append((c["t"], pair, 1, by))
-            last[pair] = (c["t"], len(episodes) - 1)
-    return sorted(episodes)
 
 
 def _draw_collisions(ax, run):

@@ -48,6 +48,12 @@ TRACKING_CONTROLLERS = {"approximate_linearization", "cascaded", "error_model",
                         "error_model_linearization"}
 
 
+# Collisions shallower than this are numerically at the limit (Eq. (47) and
+# (49) ask for l_d = 2d exactly): counted, not marked in figures.
+MARKED_COLLISION_DEPTH = 1e-3  # [m]
+EPISODE_GAP = 1.0  # [s] collisions of one pair closer in time than this are one episode
+
+
 class RunError(Exception):
     """A run directory, trace or summary that breaks the format."""
 
@@ -275,3 +281,28 @@ def load_run(directory):
     summary_path = os.path.join(directory, "summary.json")
     summary = read_summary(summary_path) if os.path.exists(summary_path) else {}
     return Run(directory, summary, traces)
+
+
+def collision_episodes(summary):
+    """summary.json collisions grouped into episodes: consecutive steps of one pair.
+
+    Returns [(t_first, (robot_a, robot_b), steps, deepest "by" [m])].
+    """
+    collisions = (summary or {}).get("collisions", [])
+    dt = (summary or {}).get("dt")
+    dt = dt if isinstance(dt, (int, float)) else None
+    episodes = []
+    last = {}
+    for c in sorted(collisions, key=lambda c: (tuple(c["robots"]), c["t"])):
+        pair = tuple(c["robots"])
+        by = c.get("by") if isinstance(c.get("by"), (int, float)) else float("nan")
+        prev = last.get(pair)
+        gap = max(EPISODE_GAP, 1.5 * dt if dt else 0.0)
+        if prev is not None and c["t"] - prev[0] <= gap:
+            e = episodes[prev[1]]
+            episodes[prev[1]] = (e[0], pair, e[2] + 1, max(e[3], by))
+            last[pair] = (c["t"], prev[1])
+        else:
+            episodes.append((c["t"], pair, 1, by))
+            last[pair] = (c["t"], len(episodes) - 1)
+    return sorted(episodes)
