@@ -333,6 +333,6 @@ def _save(fig, out_dir, stem, fmt):
 
 
 def _save_path(fig, path):
-    fig.savefig(path, dpi=DPI)
+    fig.savefig(path, dpi=DPI, bbox_inches="tight", pad_inches=0.15)
     plt.close(fig)
     return path
