@@ -246,9 +246,15 @@ def draw_errors(fig, run):
     ax_p.set_ylabel("position error [m]")
     ax_p.set_title(("(b) " if run.formation else "") + what)
     ax_p.set_xlabel("t [s]")
+    if run.kind == "posture":
+        # A posture law that stalls near the goal (the paper's polar controller)
+        # differs from one that converges only in the last decades: log scale.
+        ax_p.set_yscale("log")
+        ax_p.set_title(ax_p.get_title() + " (log scale)")
     for ax in axes:
         ax.grid(True, lw=0.4, alpha=0.6)
-        ax.set_ylim(bottom=0.0)
+        if ax.get_yscale() == "linear":
+            ax.set_ylim(bottom=0.0)
         if ax.lines:
             ax.legend(loc="best", fontsize=8, framealpha=0.85)
     return axes
