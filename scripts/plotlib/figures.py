@@ -223,6 +223,47 @@ def draw_paths(ax, run, snapshots=SNAPSHOTS, legend=True, title=None, outside=Fa
     return handles
 
 
+def draw_goal_zoom(ax, run, fraction=0.06, size=0.36):
+    """An inset around the goal of a posture run, in the emptiest corner of ax."""
+    gx, gy = _finite(run.leader["ref_x"]), _finite(run.leader["ref_y"])
+    if not (gx.size and gy.size):
+        return None
+    gx, gy = gx[-1], gy[-1]
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    r = max(fraction * max(x1 - x0, y1 - y0), 1e-3)
+    # Corner of the axes (in axes coordinates) holding the fewest path points.
+    pts = np.concatenate([np.column_stack([(tr["x"] - x0) / (x1 - x0), (tr["y"] - y0) / (y1 - y0)])
+                          for tr in run.traces])
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    corners = [(1 - size - 0.02, 0.02), (0.02, 0.02), (1 - size - 0.02, 1 - size - 0.02),
+               (0.02, 1 - size - 0.02)]
+
+    def crowd(c):
+        inside = ((pts[:, 0] >= c[0] - 0.03) & (pts[:, 0] <= c[0] + size + 0.03)
+                  & (pts[:, 1] >= c[1] - 0.03) & (pts[:, 1] <= c[1] + size + 0.03))
+        goal_inside = (c[0] <= (gx - x0) / (x1 - x0) <= c[0] + size
+                       and c[1] <= (gy - y0) / (y1 - y0) <= c[1] + size)
+        return int(inside.sum()) + (len(pts) if goal_inside else 0)
+
+    corner = min(corners, key=crowd)
+    inset = ax.inset_axes([corner[0], corner[1], size, size])
+    for i, tr in enumerate(run.traces):
+        inset.plot(tr["x"], tr["y"], "-", color=colour(i), lw=1.2)
+        j = len(tr) - 1
+        if np.isfinite(tr["theta"][j]):
+            inset.add_patch(Polygon(_triangle(tr["x"][j], tr["y"][j], tr["theta"][j], 0.1 * r),
+                                    closed=True, fc=colour(i), ec="black", lw=0.5, zorder=5))
+    inset.plot(gx, gy, "*", ms=12, mfc="gold", mec="black", zorder=6)
+    inset.set_xlim(gx - r, gx + r)
+    inset.set_ylim(gy - r, gy + r)
+    inset.set_aspect("equal", adjustable="box")
+    inset.tick_params(labelsize=6)
+    inset.grid(True, lw=0.3, alpha=0.6)
+    inset.set_title(f"near the goal (\u00b1{r:.2g} m), final pose", fontsize=7)
+    return inset
+
+
 def draw_errors(fig, run):
     """Error norms against time: formation error (followers) and position error."""
     if run.formation:
@@ -286,6 +327,9 @@ def plot_run(run, out_dir=None, fmt="png"):
     else:
         fig, ax = plt.subplots(figsize=(10.0, 6.5))
         draw_paths(ax, run, title=f"{run.name}: {_kind_text(run)}", outside=True)
+        if run.kind == "posture":
+            ax.apply_aspect()  # settle the limits the inset's corner is chosen from
+            draw_goal_zoom(ax, run)
     fig.tight_layout()
     written.append(_save(fig, out_dir, "path", fmt))
 
