@@ -343,7 +343,7 @@ def plot_run(run, out_dir=None, fmt="png"):
 
 def plot_overlay(runs, path, title):
     """Leader paths of several runs on one axes (the paper's Figs. 7 and 8)."""
-    fig, ax = plt.subplots(figsize=(7.0, 6.5))
+    fig, ax = plt.subplots(figsize=(9.5, 6.5))
     ref = runs[0].leader
     ax.plot(ref["ref_x"], ref["ref_y"], "--", color="0.25", lw=1.2, label="desired path")
     for i, run in enumerate(runs):
@@ -355,7 +355,7 @@ def plot_overlay(runs, path, title):
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.grid(True, lw=0.4, alpha=0.6)
-    ax.legend(loc="best", fontsize=8, framealpha=0.85)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, borderaxespad=0.0)
     ax.set_title(title)
     fig.tight_layout()
     return _save_path(fig, path)
