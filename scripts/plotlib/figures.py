@@ -142,12 +142,15 @@ def _draw_collisions(ax, run):
             ys.append(tr["y"][i])
     steps = sum(e[2] for e in episodes)
     shallow = sum(e[2] for e in episodes if e[3] < MARKED_COLLISION_DEPTH)
-    text = f"closer than 2d: {steps} steps"
+    def n_steps(n):
+        return f"{n} step" + ("" if n == 1 else "s")
+
+    text = f"closer than 2d: {n_steps(steps)}"
     if marked:
         text += (f"\nx: start of {len(marked)} episodes deeper than "
                  f"{MARKED_COLLISION_DEPTH * 1000:g} mm (up to {max(e[3] for e in marked):.2g} m)")
     if shallow:
-        text += (f"\n{shallow} steps within {MARKED_COLLISION_DEPTH * 1000:g} mm of 2d "
+        text += (f"\n{n_steps(shallow)} within {MARKED_COLLISION_DEPTH * 1000:g} mm of 2d "
                  f"(l_d = 2d): not marked")
     if not xs:
         return Line2D([], [], ls="none", marker="x", mec="red", label=text)
@@ -374,7 +377,7 @@ def plot_grid(runs, path, title):
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
     fig.suptitle(title)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.97))
     return _save_path(fig, path)
 
 
