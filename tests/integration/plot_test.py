@@ -383,7 +383,7 @@ class PlotTest(unittest.TestCase):
 
 
 class PlotlibTest(unittest.TestCase):
-    """The helpers behind the figures, called in-process."""
+    """The functions behind the figures, called in-process."""
 
     @classmethod
     def setUpClass(cls):
