@@ -378,11 +378,13 @@ int frames() {
   FrameDecoder decoder;
   int status = 0;
   std::uint64_t index = 0;
+  std::uint64_t next_start = 0;  // stream offset of the next frame's header
   char buf[1 << 16];
   std::size_t n;
   auto drain = [&] {
     while (auto body = decoder.next()) {
-      const std::uint64_t start = decoder.offset() - body->size() - kFrameHeaderBytes;
+      const std::uint64_t start = next_start;
+      next_start += kFrameHeaderBytes + body->size();
       try {
         print_line(message_to_json(parse_message(*body)));
       } catch (const ParseError& e) {
@@ -394,16 +396,19 @@ int frames() {
       ++index;
     }
   };
-  while ((n = std::fread(buf, 1, sizeof buf, stdin)) > 0) {
-    decoder.feed(std::string_view(buf, n));
-    drain();
+  try {
+    while ((n = std::fread(buf, 1, sizeof buf, stdin)) > 0) {
+      decoder.feed(std::string_view(buf, n));
+      drain();
+    }
+    decoder.finish();  // throws when the stream ended inside a frame
+  } catch (const FrameError& e) {
+    drain();  // frames completed before the bad header are still printed
+    std::fflush(stdout);
+    std::fprintf(stderr, "piconet-acl: %s\n", e.what());
+    return 1;
   }
   std::fflush(stdout);
-  if (decoder.pending_bytes() > 0) {
-    std::fprintf(stderr, "piconet-acl: stream ended inside a frame (%zu bytes pending)\n",
-                 decoder.pending_bytes());
-    status = 1;
-  }
   return status;
 #else
   std::fputs("piconet-acl: frames: this build has no frame decoder (acl/frame.cpp)\n", stderr);

@@ -220,8 +220,8 @@ TEST_F(AclTool, FramesPrintsOneJsonObjectALine) {
   const fs::path in =
       write("capture.bin", frame("(inform :content \"a\")") + frame("(bogus)") + frame("(cancel)"));
   const ToolRun r = run("frames", in);
-  EXPECT_EQ(r.status, 1);  // one bad frame
-  EXPECT_THAT(r.err, HasSubstr("frame 1 at stream offset 26: offset 1: unknown performative"));
+  EXPECT_EQ(r.status, 1);  // one bad frame; the first frame is 4 + 21 bytes long
+  EXPECT_THAT(r.err, HasSubstr("frame 1 at stream offset 25: offset 1: unknown performative"));
   const auto first_newline = r.out.find('\n');
   ASSERT_NE(first_newline, std::string::npos);
   EXPECT_EQ(Json::parse(r.out.substr(0, first_newline))["content"], "a");
