@@ -2,6 +2,7 @@
 // The scenario model: what a run is made of. Read from JSON by
 // common/scenario_json.hpp (every field validated, errors name the JSON path).
 
+#include <cstddef>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -33,8 +34,8 @@ struct ClockSpec {
 
 struct TransportSpec {
   std::string listen = "tcp://127.0.0.1:0";  ///< endpoint URI the leader listens on
-  int max_followers = 7;                      ///< hub limit (RFCOMM: at most 7)
-  double join_timeout = 10.0;                 ///< [s] to wait for every follower to join
+  int max_followers = 7;                     ///< hub limit (RFCOMM: at most 7)
+  double join_timeout = 10.0;                ///< [s] to wait for every follower to join
 };
 
 /// A tracking controller: which law, with its gains.
@@ -42,9 +43,8 @@ using TrackingController =
     std::variant<tracking::ApproximateLinearizationGains, tracking::CascadedGains,
                  tracking::ErrorModelGains, tracking::DynamicFeedbackGains>;
 /// A posture controller: which law, with its gains.
-using PostureController =
-    std::variant<posture::SmoothTimeVaryingGains, posture::PolarGains,
-                 posture::DynamicFeedbackPostureGains>;
+using PostureController = std::variant<posture::SmoothTimeVaryingGains, posture::PolarGains,
+                                       posture::DynamicFeedbackPostureGains>;
 
 struct TrackingTask {
   Trajectory trajectory;
@@ -66,7 +66,7 @@ struct LeaderSpec {
 
 /// A change of the formation parameters at time t (e.g. the bearing switch of Eq. 48).
 struct ScheduleEntry {
-  double t = 0.0;  ///< [s]; applies for every step with t_k >= t
+  double t = 0.0;                    ///< [s]; applies for every step with t_k >= t
   std::optional<double> l_d, phi_d;  ///< SBC
   std::optional<double> l_1d, l_2d;  ///< SSC
 };
@@ -112,8 +112,24 @@ struct Scenario {
   double time(long k) const { return static_cast<double>(k) * dt; }
 };
 
+/// Names of the robots a follower follows, in the order its law takes them
+/// (SBC: the leader; SSC: robot 1, robot 2).
+std::vector<std::string> leaders_of(const FollowerSpec& follower);
+
+/// Indices into `scenario.followers` in an evaluation order of the formation
+/// graph: every follower comes after the robots it follows; among robots whose
+/// leaders are all placed, the lower index comes first (deterministic). The
+/// graph must be acyclic and every leader name known (scenario_from_json checks).
+std::vector<std::size_t> formation_order(const Scenario& scenario);
+
+/// The controller's name as in the scenario file ("dynamic_feedback", "sbc", ...).
+std::string controller_name(const LeaderSpec& leader);
+std::string controller_name(const FollowerSpec& follower);
+
 /// A scenario field that breaks a rule. what() reads
 /// "followers[1].gains.k_1 = -2: must be > 0".
+/// `message` is the text that follows the path: " = -2: must be > 0" or
+/// ": formation graph has a cycle ..."; what() is path + message.
 class ScenarioError : public std::runtime_error {
  public:
   ScenarioError(std::string path, const std::string& message);
