@@ -1,1 +1,53 @@
-# Integration tests run the real executables the way a user would.
+# Integration tests run the real executables the way a user would: through
+# scripts/piconet, or by hand where a test needs a peer that misbehaves.
+# Each is one CTest test with label "integration"; they make no timing
+# assertion in lockstep and wait with generous timeouts (a loaded 2-core
+# machine slows them down, it does not fail them).
+find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter)
+
+set(PICONET_INTEGRATION_STEPS 300 CACHE STRING
+    "Steps of the shortened scenarios of the lockstep integration tests")
+
+set(driver ${CMAKE_CURRENT_SOURCE_DIR}/piconet_integration.py)
+set(work ${CMAKE_CURRENT_BINARY_DIR}/work)
+
+# piconet_integration_test(<name> <test> [args...]): one CTest test.
+function(piconet_integration_test name test)
+  add_test(NAME integration.${name}
+           COMMAND Python3::Interpreter ${driver}
+                   --bin ${PROJECT_BINARY_DIR}
+                   --launcher ${PROJECT_SOURCE_DIR}/scripts/piconet
+                   --source ${PROJECT_SOURCE_DIR}
+                   --work ${work}
+                   --steps ${PICONET_INTEGRATION_STEPS}
+                   ${test} ${ARGN})
+  set_tests_properties(integration.${name} PROPERTIES
+                       LABELS integration
+                       TIMEOUT 900
+                       SKIP_RETURN_CODE 77
+                       # Each test uses its own scratch folder; the realtime
+                       # ones measure time, so they do not share the CPU with
+                       # another integration test.
+                       RESOURCE_LOCK piconet_integration)
+endfunction()
+
+# 1. Every formation scenario of scenarios/paper/ (those with followers).
+file(GLOB paper_scenarios CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/paper/*.json)
+foreach(file IN LISTS paper_scenarios)
+  file(READ ${file} text)
+  string(JSON followers ERROR_VARIABLE no_followers LENGTH "${text}" followers)
+  if(NOT no_followers AND followers GREATER 0)
+    get_filename_component(stem ${file} NAME_WE)
+    piconet_integration_test(paper.${stem} paper_lockstep ${file})
+  endif()
+endforeach()
+
+piconet_integration_test(deep_formation deep_formation)                    # 2.
+piconet_integration_test(realtime realtime)                                # 3.
+piconet_integration_test(piconet_limit piconet_limit)                      # 4.
+piconet_integration_test(netns netns)                                      # 5.
+piconet_integration_test(follower_killed_lockstep follower_killed_lockstep) # 6.
+piconet_integration_test(follower_killed_realtime follower_killed_realtime)
+piconet_integration_test(leader_killed leader_killed)
+piconet_integration_test(bad_peers bad_peers)                              # 7.
+piconet_integration_test(rfcomm rfcomm)                                    # 8.

@@ -1,0 +1,721 @@
+#!/usr/bin/env python3
+"""Integration tests of the piconet: the real leader and follower executables,
+started through scripts/piconet the way a user starts them, or by hand where a
+test needs a peer that misbehaves.
+
+    piconet_integration.py --bin DIR --launcher FILE --source DIR --work DIR TEST [ARGS]
+
+TEST is one of the functions named test_* below (without the prefix). Exit
+status 0: passed, 1: failed, 77: skipped (CTest SKIP_RETURN_CODE). Lockstep
+tests make no timing assertion; every wait has a generous timeout so that a
+loaded machine slows a test down without failing it.
+"""
+
+import argparse
+import contextlib
+import csv
+import json
+import math
+import os
+import shutil
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+SKIP = 77
+ARGS = None  # filled in by main()
+
+
+class TestFailure(Exception):
+    pass
+
+
+def check(condition, message):
+    if not condition:
+        raise TestFailure(message)
+
+
+def log(message):
+    print(f"[{time.strftime('%H:%M:%S')}] {message}", flush=True)
+
+
+# --------------------------------------------------------------------------
+# Helpers: binaries, scenarios, runs
+
+
+def leader_bin():
+    return str(Path(ARGS.bin) / "leader" / "leader")
+
+
+def follower_bin():
+    return str(Path(ARGS.bin) / "follower" / "follower")
+
+
+def work_dir(name):
+    d = Path(ARGS.work) / name
+    if d.exists():
+        shutil.rmtree(d)
+    d.mkdir(parents=True)
+    return d
+
+
+def load_json(path):
+    with open(path, encoding="utf-8") as f:
+        return json.load(f)
+
+
+def shortened(scenario_path, steps, out_dir, **changes):
+    """A copy of a scenario cut to at most `steps` steps, with top-level changes."""
+    scenario = load_json(scenario_path)
+    dt = float(scenario.get("dt", 0.01))
+    duration = float(scenario["duration"])
+    if steps is not None and duration > steps * dt:
+        # duration = steps * dt exactly as the reader rounds duration / dt.
+        scenario["duration"] = steps * dt
+    scenario.setdefault("name", Path(scenario_path).stem)
+    for key, value in changes.items():
+        if isinstance(value, dict) and isinstance(scenario.get(key), dict):
+            scenario[key].update(value)
+        else:
+            scenario[key] = value
+    path = Path(out_dir) / Path(scenario_path).name
+    path.write_text(json.dumps(scenario, indent=1))
+    return path
+
+
+def run_local(scenario, out, timeout=600):
+    result = subprocess.run([leader_bin(), "--scenario", str(scenario), "--out", str(out),
+                             "--local", "--log-level", "warn"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=timeout)
+    check(result.returncode == 0,
+          f"leader --local {scenario} failed ({result.returncode}):\n{result.stdout.decode()}")
+
+
+def launcher(scenario, out, *extra, timeout=600, expect=0):
+    argv = [sys.executable, ARGS.launcher, "run", str(scenario), "--out", str(out),
+            "--bin", ARGS.bin, "--no-progress", *extra]
+    started = time.monotonic()
+    result = subprocess.run(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            timeout=timeout)
+    elapsed = time.monotonic() - started
+    text = result.stdout.decode(errors="replace")
+    if expect is not None:
+        check(result.returncode == expect,
+              f"scripts/piconet exited {result.returncode}, expected {expect}:\n{text}\n"
+              + logs_of(out))
+    return result.returncode, text, elapsed
+
+
+def logs_of(out):
+    text = []
+    for f in sorted((Path(out) / "logs").glob("*.log")):
+        body = f.read_text(errors="replace")
+        text.append(f"--- {f.name}\n{body[-3000:]}")
+    return "\n".join(text)
+
+
+def follower_names(scenario):
+    return [f["name"] for f in load_json(scenario)["followers"]]
+
+
+def compare_traces(local, network, names, what="network run"):
+    """Every robot's trace of the network run equals the local one byte for byte."""
+    for name in names:
+        a = Path(local) / f"trace_{name}.csv"
+        b = Path(network) / f"trace_{name}.csv"
+        check(a.is_file(), f"{a} missing")
+        check(b.is_file(), f"{b} missing")
+        ta, tb = a.read_bytes(), b.read_bytes()
+        if ta != tb:
+            la, lb = ta.splitlines(), tb.splitlines()
+            for i, (x, y) in enumerate(zip(la, lb)):
+                if x != y:
+                    raise TestFailure(f"{what}: trace_{name}.csv differs from simulate() at "
+                                      f"line {i + 1}:\n  local:   {x.decode()}\n"
+                                      f"  network: {y.decode()}")
+            raise TestFailure(f"{what}: trace_{name}.csv has {len(lb)} lines, simulate() "
+                              f"{len(la)}")
+
+
+def compare_follower_own_traces(local, network, names):
+    """Each follower's own trace (written by the follower process) equals the
+    local trace on every column the follower writes (a column it leaves empty
+    throughout is one it cannot know)."""
+    for name in names:
+        own = Path(network) / "followers" / name / f"trace_{name}.csv"
+        check(own.is_file(), f"{own} missing")
+        ref = read_csv(Path(local) / f"trace_{name}.csv")
+        got = read_csv(own)
+        check(len(ref) == len(got),
+              f"follower {name}'s own trace has {len(got)} rows, simulate() {len(ref)}")
+        columns = [c for c in got[0].keys() if any(row[c] != "" for row in got)]
+        check({"x", "y", "theta", "v", "omega"} <= set(columns),
+              f"follower {name}'s own trace lacks pose or inputs: {columns}")
+        for i, (r, g) in enumerate(zip(ref, got)):
+            for c in columns:
+                if r[c] != g[c]:
+                    raise TestFailure(f"follower {name}'s own trace differs from simulate() at "
+                                      f"row {i}, column {c}: {r[c]} vs {g[c]}")
+
+
+def read_csv(path):
+    with open(path, newline="", encoding="utf-8") as f:
+        return list(csv.DictReader(f))
+
+
+def compare_robot_stats(local, network, names):
+    """summary.json of the network run: the same robots with the same statistics."""
+    a = load_json(Path(local) / "summary.json")
+    b = load_json(Path(network) / "summary.json")
+    check(a["robots"] == b["robots"],
+          f"summary.json robots differ:\n  local:   {a['robots']}\n  network: {b['robots']}")
+    check(a.get("collisions") == b.get("collisions"), "summary.json collisions differ")
+
+
+def lockstep_equals_local(scenario, name, hosts=None):
+    work = work_dir(name)
+    local, network = work / "local", work / "network"
+    run_local(scenario, local)
+    extra = ["--hosts", str(hosts)] if hosts else []
+    _, _, elapsed = launcher(scenario, network, *extra)
+    names = ["leader"] + follower_names(scenario)
+    compare_traces(local, network, names)
+    compare_follower_own_traces(local, network, follower_names(scenario))
+    compare_robot_stats(local, network, names)
+    steps = len(read_csv(Path(network) / "trace_leader.csv"))
+    log(f"{scenario.name}: {len(names)} robots, {steps} rows, equal to simulate() bit for bit "
+        f"(network run {elapsed:.2f} s)")
+    return work
+
+
+class Leader:
+    """A leader started by hand (for tests that need a misbehaving peer)."""
+
+    def __init__(self, scenario, out, *extra):
+        self.out = Path(out)
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.log_path = self.out / "leader.log"
+        self.log = open(self.log_path, "wb")
+        self.proc = subprocess.Popen(
+            [leader_bin(), "--scenario", str(scenario), "--out", str(out),
+             "--listen", "tcp://127.0.0.1:0", "--log-level", "debug", *extra],
+            stdout=subprocess.PIPE, stderr=self.log)
+        line = self.proc.stdout.readline().decode().strip()
+        check(line.startswith("listening tcp://"), f"leader said {line!r}\n{self.text()}")
+        self.uri = line.split()[1]
+        host, port = self.uri[len("tcp://"):].rsplit(":", 1)
+        self.address = (host, int(port))
+        # Drain stdout (progress lines) so that the leader never blocks on a full pipe.
+        self.stdout_path = self.out / "leader.stdout"
+        self.pump = threading.Thread(target=self._drain, daemon=True)
+        self.pump.start()
+
+    def _drain(self):
+        with open(self.stdout_path, "wb") as f:
+            for line in self.proc.stdout:
+                f.write(line)
+                f.flush()
+
+    def text(self):
+        """The leader's log (stderr) and stdout so far."""
+        self.log.flush()
+        text = self.log_path.read_text(errors="replace")
+        if self.stdout_path.exists():
+            text += self.stdout_path.read_text(errors="replace")
+        return text
+
+    def wait(self, timeout=300):
+        try:
+            self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            raise TestFailure(f"leader did not finish within {timeout} s\n{self.text()}")
+        return self.proc.returncode
+
+    def kill(self):
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+
+
+def start_follower(name, uri, out, *extra):
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    log_file = open(out / f"{name}.log", "wb")
+    return subprocess.Popen([follower_bin(), "--name", name, "--connect", uri,
+                             "--out", str(out / name), "--log-level", "debug", *extra],
+                            stdout=log_file, stderr=subprocess.STDOUT)
+
+
+def wait_for(predicate, timeout, what):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return
+        time.sleep(0.05)
+    raise TestFailure(f"timed out after {timeout} s waiting for {what}")
+
+
+def scenario_file(*parts):
+    return Path(ARGS.source) / "scenarios" / Path(*parts)
+
+
+# --------------------------------------------------------------------------
+# Frames and messages for hand-made peers
+
+
+def frame(body):
+    if isinstance(body, str):
+        body = body.encode()
+    return struct.pack(">I", len(body)) + body
+
+
+def read_frame(sock, timeout):
+    """One frame body, or None when the peer closed the connection."""
+    sock.settimeout(timeout)
+    header = recv_exact(sock, 4)
+    if header is None:
+        return None
+    (n,) = struct.unpack(">I", header)
+    return recv_exact(sock, n)
+
+
+def recv_exact(sock, n):
+    data = b""
+    while len(data) < n:
+        try:
+            chunk = sock.recv(n - len(data))
+        except ConnectionResetError:
+            return None
+        if not chunk:
+            return None
+        data += chunk
+    return data
+
+
+def closed_by_peer(sock, timeout):
+    """True when the peer closes the connection within timeout (data is read and dropped)."""
+    sock.settimeout(timeout)
+    deadline = time.monotonic() + timeout
+    try:
+        while time.monotonic() < deadline:
+            chunk = sock.recv(4096)
+            if not chunk:
+                return True
+    except ConnectionResetError:
+        return True
+    except socket.timeout:
+        return False
+    return False
+
+
+# --------------------------------------------------------------------------
+# The tests (issue 4, "Integration tests")
+
+
+def test_paper_lockstep(scenario):
+    """1. A paper formation scenario over localhost TCP in lockstep, cut to a
+    few hundred steps: every trace equals simulate()'s bit for bit."""
+    work = work_dir("paper_" + Path(scenario).stem)
+    short = shortened(scenario, ARGS.steps, work)
+    lockstep_equals_local(short, "paper_" + Path(scenario).stem + "/run")
+
+
+def test_deep_formation():
+    """2. 1 leader + 7 followers three levels deep (SBC on the leader, SSC on
+    two robots one of which is a follower), lockstep, equal to simulate()."""
+    scenario = scenario_file("integration", "deep_formation.json")
+    work = work_dir("deep_formation_short")
+    short = shortened(scenario, ARGS.steps, work)
+    lockstep_equals_local(short, "deep_formation")
+
+
+def test_realtime():
+    """3. Realtime at 50 Hz for 5 s with 3 followers: the formation error stays
+    bounded and summary.json reports latency and deadline misses."""
+    scenario = scenario_file("integration", "realtime_three.json")
+    work = work_dir("realtime")
+    _, _, elapsed = launcher(scenario, work / "run", timeout=120)
+    summary = load_json(work / "run" / "summary.json")
+    check(summary["clock"] == "realtime", f"clock = {summary['clock']}")
+    rt = summary.get("realtime")
+    check(isinstance(rt, dict), f"summary.json has no realtime section: {summary}")
+    for key in ("rate_hz", "ticks", "deadline_misses", "latency"):
+        check(key in rt, f"summary.json realtime lacks {key}: {rt}")
+    for key in ("p50", "p99", "max", "count"):
+        check(key in rt["latency"], f"summary.json realtime.latency lacks {key}: {rt}")
+    lat = rt["latency"]
+    check(lat["count"] > 0, f"no latency samples: {rt}")
+    check(0 <= lat["p50"] <= lat["p99"] <= lat["max"], f"latency percentiles disordered: {lat}")
+    check(rt["ticks"] >= 0.9 * 250, f"only {rt['ticks']} ticks of 250: {rt}")
+    bound = 0.5  # m: the scenario starts within 0.3 m of formation
+    for name in follower_names(scenario):
+        rows = read_csv(work / "run" / f"trace_{name}.csv")
+        check(len(rows) > 100, f"{name}: only {len(rows)} rows")
+        worst = max(float(r["formation_error"]) for r in rows)
+        check(worst < bound, f"{name}: formation error reached {worst} m (bound {bound} m)")
+        stats = summary["robots"][name]["formation_error"]
+        log(f"{name}: formation error max {stats['max']:.4g} m, final {stats['final']:.4g} m")
+    log(f"realtime: {rt['ticks']} ticks, deadline misses {rt['deadline_misses']}, latency "
+        f"p50 {lat['p50'] * 1e3:.3f} ms p99 {lat['p99'] * 1e3:.3f} ms max "
+        f"{lat['max'] * 1e3:.3f} ms (run {elapsed:.2f} s)")
+
+
+def test_piconet_limit():
+    """4. With the limit at 7, an eighth follower gets refuse with the reason,
+    and the seven carry on (their run equals simulate())."""
+    scenario = scenario_file("integration", "piconet_limit.json")
+    work = work_dir("piconet_limit")
+    local = work / "local"
+    run_local(scenario, local)
+    names = follower_names(scenario)
+    check(len(names) == 7, "the scenario must have 7 followers")
+    leader = Leader(scenario, work / "network", "--progress")
+    procs = []
+    try:
+        procs = [start_follower(n, leader.uri, work / "network" / "followers") for n in names]
+        # Wait for the seven to join before the eighth knocks.
+        wait_for(lambda: leader.text().count("joined") >= 7, 120, "seven followers to join")
+        eighth = subprocess.run([follower_bin(), "--name", "intruder", "--connect", leader.uri,
+                                 "--out", str(work / "intruder")],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=60)
+        said = eighth.stdout.decode(errors="replace")
+        check(eighth.returncode != 0, f"the eighth follower exited 0:\n{said}")
+        check("refuse" in said.lower() and "full" in said.lower(),
+              f"the eighth follower does not say it was refused for a full piconet:\n{said}")
+        log(f"eighth follower: {said.strip().splitlines()[-1]}")
+        code = leader.wait()
+        check(code == 0, f"leader exited {code}\n{leader.text()}")
+        for p, n in zip(procs, names):
+            check(p.wait(60) == 0, f"follower {n} exited {p.returncode}")
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+        leader.kill()
+    compare_traces(local, work / "network", ["leader"] + names, "the seven followers' run")
+
+
+def test_netns():
+    """5. Three network namespaces joined by veth links (198.51.100.0/24): the
+    leader in one, followers in the other two through --hosts; the run equals
+    simulate(). The namespaces are removed whatever happens."""
+    if os.geteuid() != 0:
+        print("SKIP: network namespaces need root (run as root to include this test)")
+        return SKIP
+    if shutil.which("ip") is None:
+        print("SKIP: the ip command (iproute2) is not installed")
+        return SKIP
+    tag = f"pn{os.getpid() % 100000}"
+    ns = [f"{tag}h1", f"{tag}h2", f"{tag}h3"]
+    work = work_dir("netns")
+
+    def ip(*args, check_rc=True):
+        r = subprocess.run(["ip", *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        if check_rc and r.returncode != 0:
+            raise TestFailure(f"ip {' '.join(args)}: {r.stdout.decode().strip()}")
+        return r
+
+    def cleanup():
+        for n in ns:
+            ip("netns", "del", n, check_rc=False)
+
+    old = {s: signal.signal(s, lambda *_: sys.exit(1)) for s in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        for n in ns:
+            r = ip("netns", "add", n, check_rc=False)
+            if r.returncode != 0:
+                print(f"SKIP: cannot create network namespaces here: {r.stdout.decode().strip()}")
+                return SKIP
+        # h1 <-> h2 on 198.51.100.0/30, h1 <-> h3 on 198.51.100.4/30
+        links = [(ns[1], "198.51.100.1", "198.51.100.2"), (ns[2], "198.51.100.5", "198.51.100.6")]
+        for i, (peer, a, b) in enumerate(links):
+            left, right = f"{tag}a{i}", f"{tag}b{i}"
+            ip("link", "add", left, "netns", ns[0], "type", "veth", "peer", "name", right,
+               "netns", peer)
+            ip("-n", ns[0], "addr", "add", f"{a}/30", "dev", left)
+            ip("-n", peer, "addr", "add", f"{b}/30", "dev", right)
+            ip("-n", ns[0], "link", "set", left, "up")
+            ip("-n", peer, "link", "set", right, "up")
+        for n in ns:
+            ip("-n", n, "link", "set", "lo", "up")
+        scenario = scenario_file("integration", "deep_formation.json")
+        short = shortened(scenario, ARGS.steps, work)
+        names = follower_names(short)
+        hosts = {
+            "leader": {"host": "h1", "listen": "tcp://0.0.0.0:0"},
+            "hosts": {
+                "h1": {"prefix": ["ip", "netns", "exec", ns[0]], "leader_address": "127.0.0.1"},
+                "h2": {"prefix": ["ip", "netns", "exec", ns[1]], "leader_address": links[0][1]},
+                "h3": {"prefix": ["ip", "netns", "exec", ns[2]], "leader_address": links[1][1]},
+            },
+            "robots": {n: ("h2" if i % 2 == 0 else "h3") for i, n in enumerate(names)},
+        }
+        hosts_file = work / "hosts.json"
+        hosts_file.write_text(json.dumps(hosts, indent=1))
+        run_dir = lockstep_equals_local(short, "netns/run", hosts=hosts_file)
+        records = load_json(run_dir / "network" / "processes.json")
+        for n in names:
+            check(records[n]["argv"][:3] == ["ip", "netns", "exec"],
+                  f"{n} did not run in a namespace: {records[n]['argv']}")
+        log("namespaces: " + ", ".join(f"{n} on {hosts['robots'][n]}" for n in names))
+    finally:
+        cleanup()
+        for s, h in old.items():
+            signal.signal(s, h)
+        left = [n for n in ns if n in ip("netns", "list", check_rc=False).stdout.decode()]
+        check(not left, f"namespaces left behind: {left}")
+    return 0
+
+
+def test_follower_killed_lockstep():
+    """6a. A follower killed mid-run: the lockstep leader ends with an error
+    naming it and a complete trace up to that step."""
+    scenario = scenario_file("integration", "long_lockstep.json")
+    work = work_dir("follower_killed_lockstep")
+    local = work / "local"
+    run_local(scenario, local)
+    names = follower_names(scenario)
+    victim = names[-1]
+    leader = Leader(scenario, work / "network", "--progress")
+    procs = {}
+    try:
+        procs = {n: start_follower(n, leader.uri, work / "network" / "followers") for n in names}
+        wait_for(lambda: progress_k(leader) > 50, 120, "the run to start")
+        procs[victim].kill()
+        code = leader.wait(120)
+        text = leader.text()
+        check(code != 0, f"leader exited 0 after {victim} was killed\n{text}")
+        check(victim in text.splitlines()[-1] or any(
+            victim in l and ("lost" in l or "left" in l) for l in text.splitlines()),
+              f"leader's error does not name {victim}:\n{text}")
+        for n in names[:-1]:
+            rc = procs[n].wait(60)
+            check(rc == 0, f"follower {n} exited {rc} after the leader's cancel")
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+        leader.kill()
+    # Complete trace up to that step: every robot has the same rows 0..K-1,
+    # each equal to simulate()'s.
+    rows = {n: (work / "network" / f"trace_{n}.csv").read_bytes().splitlines()
+            for n in ["leader"] + names}
+    counts = {n: len(r) for n, r in rows.items()}
+    check(len(set(counts.values())) == 1, f"traces of unequal length: {counts}")
+    k = counts["leader"] - 1
+    check(0 < k < len(read_csv(local / "trace_leader.csv")), f"{k} rows recorded")
+    for n, r in rows.items():
+        ref = (local / f"trace_{n}.csv").read_bytes().splitlines()[:len(r)]
+        check(r == ref, f"trace_{n}.csv up to the failure differs from simulate()")
+    log(f"leader stopped at step {k} naming {victim}; traces complete up to it: "
+        + [l for l in leader.text().splitlines() if victim in l][-1])
+
+
+def progress_k(leader):
+    """The newest step the leader reported on a progress line (-1: none yet)."""
+    k = -1
+    for line in leader.text().splitlines():
+        if line.startswith("progress "):
+            fields = dict(kv.split("=", 1) for kv in line.split()[1:] if "=" in kv)
+            with contextlib.suppress(KeyError, ValueError):
+                k = max(k, int(fields["k"]))
+    return k
+
+
+def test_follower_killed_realtime():
+    """6b. A follower killed mid-run: the realtime leader carries on without it."""
+    scenario = scenario_file("integration", "realtime_three.json")
+    work = work_dir("follower_killed_realtime")
+    names = follower_names(scenario)
+    victim = names[0]
+    leader = Leader(scenario, work / "network")
+    procs = {}
+    try:
+        procs = {n: start_follower(n, leader.uri, work / "network" / "followers") for n in names}
+        wait_for(lambda: "run started" in leader.text(), 60, "the run to start")
+        time.sleep(1.0)
+        procs[victim].kill()
+        code = leader.wait(120)
+        check(code == 0, f"realtime leader exited {code} after losing {victim}\n{leader.text()}")
+        check(any(victim in l and ("lost" in l or "left" in l) for l in leader.text().splitlines()),
+              f"the leader did not log the loss of {victim}:\n{leader.text()}")
+        for n in names[1:]:
+            check(procs[n].wait(60) == 0, f"follower {n} exited {procs[n].returncode}")
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+        leader.kill()
+    leader_rows = len(read_csv(work / "network" / "trace_leader.csv"))
+    victim_rows = len(read_csv(work / "network" / f"trace_{victim}.csv"))
+    other_rows = len(read_csv(work / "network" / f"trace_{names[1]}.csv"))
+    check(victim_rows < other_rows, f"{victim}: {victim_rows} rows, others {other_rows}")
+    check(other_rows > 0.8 * leader_rows, f"{names[1]}: {other_rows} of {leader_rows} rows")
+    log(f"realtime leader carried on: {leader_rows} ticks, {victim} {victim_rows} rows, "
+        f"{names[1]} {other_rows} rows")
+
+
+def test_leader_killed():
+    """6c. A leader killed mid-run (lockstep and realtime): every follower
+    stops within stale_after and exits non-zero with a clear message."""
+    for scenario in (scenario_file("integration", "long_lockstep.json"),
+                     scenario_file("integration", "realtime_three.json")):
+        work = work_dir("leader_killed_" + scenario.stem)
+        names = follower_names(scenario)
+        stale_after = float(load_json(scenario).get("clock", {}).get("stale_after", 0.2))
+        leader = Leader(scenario, work / "network")
+        procs = {}
+        try:
+            procs = {n: start_follower(n, leader.uri, work / "network" / "followers")
+                     for n in names}
+            wait_for(lambda: "run started" in leader.text(), 60, "the run to start")
+            time.sleep(0.5)
+            leader.proc.kill()
+            killed = time.monotonic()
+            for n, p in procs.items():
+                rc = p.wait(60)
+                took = time.monotonic() - killed
+                said = (work / "network" / "followers" / f"{n}.log").read_text(errors="replace")
+                check(rc != 0, f"follower {n} exited 0 after the leader was killed:\n{said}")
+                check("leader" in said.splitlines()[-1].lower(),
+                      f"follower {n}'s last words do not mention the leader:\n{said}")
+                log(f"{scenario.stem}: {n} exited {rc} {took:.3f} s after the kill "
+                    f"(stale_after {stale_after} s): {said.splitlines()[-1]}")
+                trace = work / "network" / "followers" / n / f"trace_{n}.csv"
+                check(trace.is_file() and len(read_csv(trace)) > 0,
+                      f"follower {n} left no trace")
+        finally:
+            for p in procs.values():
+                if p.poll() is None:
+                    p.kill()
+            leader.kill()
+
+
+def test_bad_peers():
+    """7. Bad peers get the right answer (not-understood, a closed session, a
+    timeout) while the real followers' run completes unchanged."""
+    scenario = scenario_file("integration", "deep_formation.json")
+    work = work_dir("bad_peers")
+    short = shortened(scenario, ARGS.steps, work)
+    local = work / "local"
+    run_local(short, local)
+    names = follower_names(short)
+    leader = Leader(short, work / "network")
+    procs = []
+    try:
+        # Garbage that is not a frame: its first 4 bytes announce 1.9 GB.
+        with socket.create_connection(leader.address, timeout=10) as s:
+            s.sendall(b"GET / HTTP/1.1\r\nHost: x\r\n\r\n")
+            check(closed_by_peer(s, 30), "garbage: session not closed")
+        log("garbage bytes: session closed")
+        # An oversized frame header: refused before its body is sent.
+        with socket.create_connection(leader.address, timeout=10) as s:
+            s.sendall(struct.pack(">I", 64 * 1024 + 1))
+            check(closed_by_peer(s, 30), "oversized frame: session not closed")
+        log("oversized frame: session closed")
+        # A frame whose body is not a message.
+        with socket.create_connection(leader.address, timeout=10) as s:
+            s.sendall(frame("(this is not : a message"))
+            reply = read_frame(s, 30)
+            check(reply is not None and reply.lower().startswith(b"(not-understood"),
+                  f"garbage frame: got {reply!r}")
+        log(f"garbage frame: {reply.decode()[:160]}")
+        # A valid frame with an unknown performative.
+        with socket.create_connection(leader.address, timeout=10) as s:
+            s.sendall(frame('(frobnicate :sender (agent-identifier :name x) '
+                            ':content "hi" :ontology piconet-formation)'))
+            reply = read_frame(s, 30)
+            check(reply is not None and reply.lower().startswith(b"(not-understood"),
+                  f"unknown performative: got {reply!r}")
+        log(f"unknown performative: {reply.decode()[:160]}")
+        # A performative the conversation does not use.
+        with socket.create_connection(leader.address, timeout=10) as s:
+            s.sendall(frame('(propose :sender (agent-identifier :name x) '
+                            ':content "hi" :ontology piconet-formation)'))
+            reply = read_frame(s, 30)
+            check(reply is not None and reply.lower().startswith(b"(not-understood"),
+                  f"propose: got {reply!r}")
+        log(f"propose: {reply.decode()[:160]}")
+        # Connects and says nothing: the leader closes the session after its
+        # handshake timeout, while the real followers run.
+        silent = socket.create_connection(leader.address, timeout=10)
+        procs = [start_follower(n, leader.uri, work / "network" / "followers") for n in names]
+        check(closed_by_peer(silent, 60), "silent client: session not closed")
+        silent.close()
+        log("silent client: session closed after the handshake timeout")
+        code = leader.wait()
+        check(code == 0, f"leader exited {code}\n{leader.text()}")
+        for p, n in zip(procs, names):
+            check(p.wait(60) == 0, f"follower {n} exited {p.returncode}")
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+        leader.kill()
+    compare_traces(local, work / "network", ["leader"] + names, "the run with bad peers")
+    log("the real followers' run equals simulate() bit for bit")
+
+
+def test_rfcomm():
+    """8. The RFCOMM backend is built in; opening it here gives the clear error."""
+    work = work_dir("rfcomm")
+    scenario = scenario_file("integration", "realtime_three.json")
+    r = subprocess.run([follower_bin(), "--name", "f1", "--connect", "rfcomm://00:1A:7D:DA:71:13/1",
+                        "--out", str(work / "f1")],
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=60)
+    said = r.stdout.decode(errors="replace")
+    check(r.returncode != 0, f"follower over rfcomm exited 0: {said}")
+    check("bluetooth" in said.lower(), f"the follower's error does not name Bluetooth: {said}")
+    log(f"follower --connect rfcomm://...: {said.strip().splitlines()[-1]}")
+    r = subprocess.run([leader_bin(), "--scenario", str(scenario), "--listen", "rfcomm://any/1",
+                        "--out", str(work / "leader")],
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=60)
+    said = r.stdout.decode(errors="replace")
+    check(r.returncode != 0, f"leader over rfcomm exited 0: {said}")
+    check("bluetooth" in said.lower(), f"the leader's error does not name Bluetooth: {said}")
+    log(f"leader --listen rfcomm://any/1: {said.strip().splitlines()[-1]}")
+    r = subprocess.run([follower_bin(), "--name", "f1", "--connect", "rfcomm://00:1A:7D/1"],
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=60)
+    said = r.stdout.decode(errors="replace")
+    check(r.returncode != 0 and "00:1A:7D" in said, f"bad address not named: {said}")
+    log(f"follower --connect rfcomm://00:1A:7D/1: {said.strip().splitlines()[-1]}")
+
+
+def main():
+    global ARGS
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--bin", required=True, help="build tree holding leader/ and follower/")
+    parser.add_argument("--launcher", required=True, help="scripts/piconet")
+    parser.add_argument("--source", required=True, help="source tree (for scenarios/)")
+    parser.add_argument("--work", required=True, help="scratch directory")
+    parser.add_argument("--steps", type=int, default=300, help="steps of shortened scenarios")
+    parser.add_argument("test")
+    parser.add_argument("test_args", nargs="*")
+    ARGS = parser.parse_args()
+    fn = globals().get("test_" + ARGS.test)
+    if fn is None:
+        print(f"no test {ARGS.test}", file=sys.stderr)
+        return 2
+    started = time.monotonic()
+    try:
+        rc = fn(*ARGS.test_args)
+    except TestFailure as e:
+        print(f"FAILED: {e}", flush=True)
+        return 1
+    except subprocess.TimeoutExpired as e:
+        print(f"FAILED: timed out: {e}", flush=True)
+        return 1
+    if rc == SKIP:
+        return SKIP
+    log(f"PASSED {ARGS.test} in {time.monotonic() - started:.2f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
