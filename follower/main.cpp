@@ -1,6 +1,58 @@
-// follower: the piconet master.
-#include <cstdio>
-int main() {
-  std::fputs("follower: not built yet\n", stderr);
-  return 2;
+// follower: a piconet slave. Joins the leader at --connect, learns its
+// formation parameters from the leader's agree, and runs its own kinematics.
+//
+//   follower --name NAME --connect URI [--out DIR] [--adapter hciN] [--log-level L]
+#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <exception>
+#include <string>
+
+#include "follower/follower_run.hpp"
+#include "net/endpoint.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "follower: one robot of a piconet formation. Joins the leader, computes its SBC or SSC "
+      "input from the states the leader relays, integrates its kinematics and answers each step."};
+  piconet::follower::Options options;
+  std::string log_level = "info";
+  double connect_timeout = 10.0;
+  double leader_timeout = 60.0;
+  app.add_option("--name", options.name, "the robot's name in the scenario")->required();
+  app.add_option("--connect", options.connect,
+                 "the leader's endpoint: tcp://HOST:PORT or rfcomm://BDADDR/CHANNEL")
+      ->required();
+  app.add_option("--out", options.out, "directory for this robot's trace_NAME.csv (default: none)");
+  app.add_option("--adapter", options.adapter,
+                 "rfcomm only: the local Bluetooth adapter to connect from (hciN)");
+  app.add_option("--connect-timeout", connect_timeout, "seconds to wait for the connection")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--leader-timeout", leader_timeout,
+                 "seconds of silence from the leader before giving up")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
+      ->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  auto logger = spdlog::stderr_color_mt("follower");
+  spdlog::set_default_logger(logger);
+  spdlog::set_level(spdlog::level::from_str(log_level));
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ %v");
+  options.connect_timeout = std::chrono::milliseconds(static_cast<long>(connect_timeout * 1e3));
+  options.leader_timeout = std::chrono::milliseconds(static_cast<long>(leader_timeout * 1e3));
+
+  try {
+    return piconet::follower::run(options);
+  } catch (const piconet::net::EndpointError& e) {
+    spdlog::error("--connect {}", e.what());
+    return piconet::follower::kExitError;
+  } catch (const std::exception& e) {
+    spdlog::error("{}: {}", options.name, e.what());
+    return piconet::follower::kExitError;
+  }
 }
