@@ -18,6 +18,7 @@
 #include "acl/ontology.hpp"
 #include "common/robot_model.hpp"
 #include "common/trace.hpp"
+#include "common/unicycle.hpp"
 #include "net/endpoint.hpp"
 #include "net/session.hpp"
 #include "net/socket.hpp"
@@ -242,9 +243,12 @@ class Follower {
   /// the steps it did not hear about.
   void act_realtime(const std::string& reply_with, const ont::Step& step) {
     if (step.k < next_k_) return;  // older than what we acted on
-    while (next_k_ < step.k) {
-      model_->coast(braking_input_ ? Twist{} : last_input_);
-      ++next_k_;
+    if (step.k > model_->step()) {
+      // The steps in between passed with the input held (or braked).
+      const Twist held = braking_input_ ? Twist{} : last_input_;
+      Pose pose = model_->pose();
+      for (long j = model_->step(); j < step.k; ++j) pose = integrate(pose, held, assignment_->dt);
+      model_->restart(step.k, pose);
     }
     braking_input_ = false;
     act(reply_with, step);
@@ -262,15 +266,23 @@ class Follower {
       leaders.push_back({it->pose, it->twist});
     }
     const Pose pose = model_->pose();
-    const FollowerStep result = model_->step(step.k, leaders);
-    last_input_ = result.row.twist;
-    rows_.push_back(result.row);
+    const Twist input = model_->compute(static_cast<long>(step.k), leaders);
+    last_input_ = input;
+    // The row as simulate() writes it, but for the position error: that
+    // needs where the robots ahead would be on the mission reference, which
+    // only the leader knows (its trace has it).
+    std::vector<Pose> poses;
+    for (const auto& l : leaders) poses.push_back(l.pose);
+    TraceRow row = model_->row(poses);
+    row.position_error.reset();
+    rows_.push_back(row);
+    if (step.k < assignment_->steps) model_->advance();
     ont::StepReply reply;
     reply.k = step.k;
     reply.t = step.t;
     reply.status = ont::FollowerStatus::kTracking;
-    reply.robot = ont::RobotReport{options_.name, pose, result.row.twist};
-    reply.next = model_->pose();
+    reply.robot = ont::RobotReport{options_.name, pose, input};
+    if (step.k < assignment_->steps) reply.next = model_->pose();
     reply.sent = wall_seconds();
     send(reply, "", reply_with);
     next_k_ = step.k + 1;

@@ -23,6 +23,7 @@
 #include "acl/ontology.hpp"
 #include "common/robot_model.hpp"
 #include "common/trace.hpp"
+#include "common/formation/collision.hpp"
 #include "common/unicycle.hpp"
 #include "net/endpoint.hpp"
 #include "net/hub.hpp"
@@ -63,6 +64,7 @@ struct Slot {
   ont::Envelope envelope;  ///< addressing of the conversation with it (from its subscribe)
   bool lost = false;
   std::vector<TraceRow> rows;
+  std::vector<Pose> ideal;  ///< ideal pose per recorded row (position error downstream)
   // Newest state reported: pose at t_k and input over step k.
   std::optional<formation::RobotState> state;
   std::int64_t state_k = -1;
@@ -89,7 +91,7 @@ class NetworkRun {
         step_timer_(io),
         progress_timer_(io),
         linger_timer_(io),
-        leader_model_(scenario) {
+        leader_model_(scenario.leader, scenario.dt) {
     self_.name = scenario.leader.name;
     slots_.resize(scenario.followers.size());
     for (std::size_t i = 0; i < scenario.followers.size(); ++i) {
@@ -97,7 +99,9 @@ class NetworkRun {
       slots_[i].spec = &scenario.followers[i];
       slots_[i].leaders = leaders_of(scenario.followers[i]);
       by_name_[scenario.followers[i].name] = i;
+      observers_.emplace_back(scenario.followers[i], scenario.dt);
     }
+    leader_ideal_.reserve(static_cast<std::size_t>(steps_) + 1);
     for (std::size_t i : formation_order(scenario)) {
       int level = 1;
       for (const auto& l : slots_[i].leaders) {
@@ -413,12 +417,11 @@ class NetworkRun {
   // Lockstep ------------------------------------------------------------
   void start_step() {
     if (finished_) return;
-    if (k_ >= steps_) {
+    if (k_ > steps_) {
       complete("run complete");
       return;
     }
-    leader_row_ = leader_model_.step(k_);
-    leader_state_ = {leader_row_.pose, leader_row_.twist};
+    compute_leader();
     level_ = 1;
     send_level();
   }
@@ -475,19 +478,61 @@ class NetworkRun {
 
   void complete_step() {
     leader_rows_.push_back(leader_row_);
-    record_followers(k_);
+    record_followers();
+    if (k_ < steps_) leader_model_.advance();
     ++k_;
     // The next step starts from the io_context, not from this call stack.
     asio::post(io_, [this] { start_step(); });
   }
 
-  /// Every follower's trace row at step k_ from the states known at t_k.
-  void record_followers(std::int64_t k) {
-    std::vector<formation::RobotState> states(slots_.size());
-    for (std::size_t i = 0; i < slots_.size(); ++i) states[i] = *slots_[i].state;
-    auto rows = observer_.rows(k, leader_state_, states);
-    for (std::size_t i = 0; i < slots_.size(); ++i) slots_[i].rows.push_back(std::move(rows[i]));
-    observer_.check_collisions(k, leader_state_, states, collisions_);
+  /// The leader's own step k_: its input from its state at t_k.
+  void compute_leader() {
+    leader_model_.compute(k_);
+    leader_row_ = leader_model_.row();
+    leader_state_ = leader_model_.state();
+    leader_ideal_.push_back(leader_model_.desired_pose());
+  }
+
+  /// Every follower's trace row at step k_ and the collisions of every link,
+  /// from the states the followers reported for t_k: the same calls in the
+  /// same order as simulate().
+  void record_followers() {
+    const long k = k_;
+    std::vector<formation::RobotState> given;
+    std::vector<Pose> given_ideal;
+    for (std::size_t i : order_) {
+      Slot& slot = slots_[i];
+      given.clear();
+      given_ideal.clear();
+      for (const auto& name : slot.leaders) {
+        given.push_back(state_of(name));
+        given_ideal.push_back(ideal_of(name, k));
+      }
+      FollowerModel& f = observers_[i];
+      f.observe(k, slot.state->pose, slot.state->twist, given);
+      slot.ideal.push_back(f.ideal_pose(given_ideal));
+      slot.rows.push_back(f.row(given_ideal));
+    }
+    const double t = scenario_.time(k);
+    for (std::size_t i = 0; i < slots_.size(); ++i) {
+      for (const auto& name : slots_[i].leaders) {
+        const auto v = formation::check_collision(name, state_of(name).pose, slots_[i].spec->name,
+                                                  slots_[i].state->pose, observers_[i].d());
+        if (v) collisions_.add(k, t, v->robot_a, v->robot_b, v->l, v->limit);
+      }
+    }
+  }
+
+  /// Where robot `name` would be at t_k if every robot ahead of it were on
+  /// the mission reference (its newest one at or before k, realtime).
+  Pose ideal_of(const std::string& name, long k) const {
+    if (name == scenario_.leader.name) {
+      return leader_ideal_[static_cast<std::size_t>(std::min<long>(
+          k, static_cast<long>(leader_ideal_.size()) - 1))];
+    }
+    const Slot& s = slots_[by_name_.at(name)];
+    if (s.ideal.empty()) return s.spec->initial_pose;
+    return s.ideal.back();
   }
 
   // Realtime ------------------------------------------------------------
@@ -506,13 +551,13 @@ class NetworkRun {
         if (s.peer && !s.lost && s.sent.contains(k_ - 1) && s.replied_k < k_ - 1) ++late_replies_;
       }
     }
-    if (k_ >= steps_) {
+    if (k_ > steps_) {
       complete("run complete");
       return;
     }
-    leader_row_ = leader_model_.step(k_);
-    leader_state_ = {leader_row_.pose, leader_row_.twist};
+    compute_leader();
     leader_rows_.push_back(leader_row_);
+    if (k_ < steps_) leader_model_.advance();
     const double t = scenario_.time(k_);
     for (std::size_t i : order_) {
       Slot& slot = slots_[i];
@@ -556,8 +601,12 @@ class NetworkRun {
     slot.replied_k = reply.k;
     slot.state = formation::RobotState{reply.robot.pose, reply.robot.twist};
     slot.state_k = reply.k;
-    slot.rows.push_back(observer_.row(slot.index, reply.k, it->second.leaders, reply.robot.pose,
-                                      reply.robot.twist));
+    std::vector<Pose> given_ideal;
+    for (const auto& name : slot.leaders) given_ideal.push_back(ideal_of(name, reply.k));
+    FollowerModel& f = observers_[slot.index];
+    f.observe(reply.k, reply.robot.pose, reply.robot.twist, it->second.leaders);
+    slot.ideal.push_back(f.ideal_pose(given_ideal));
+    slot.rows.push_back(f.row(given_ideal));
     slot.sent.erase(slot.sent.begin(), std::next(it));
   }
 
@@ -658,7 +707,7 @@ class NetworkRun {
     for (const auto& s : slots_) {
       summary.robots.push_back(summarize_robot(s.spec->name, controller_name(*s.spec), s.rows));
     }
-    summary.collisions = collisions_;
+    summary.collisions = collisions_.records();
     nlohmann::json network = {{"listen", bound_},
                               {"followers", slots_.size()},
                               {"levels", max_level_},
@@ -731,11 +780,14 @@ class NetworkRun {
   std::size_t joined_ = 0;
 
   LeaderModel leader_model_;
-  FormationObserver observer_{scenario_};
+  /// One model per follower, fed the state each follower reports: its trace
+  /// row and ideal pose come from the same code as simulate()'s.
+  std::vector<FollowerModel> observers_;
   TraceRow leader_row_;
   formation::RobotState leader_state_;
+  std::vector<Pose> leader_ideal_;  ///< desired pose per step
   std::vector<TraceRow> leader_rows_;
-  std::vector<CollisionRecord> collisions_;
+  CollisionLog collisions_;
 
   bool running_ = false;
   bool finished_ = false;
