@@ -7,7 +7,9 @@
 #include <boost/asio/signal_set.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <csignal>
+#include <algorithm>
 #include <exception>
+#include <fstream>
 #include <memory>
 #include <optional>
 #include <string>
@@ -20,6 +22,7 @@
 #include "common/trace.hpp"
 #include "common/unicycle.hpp"
 #include "net/endpoint.hpp"
+#include "net/timestamp.hpp"
 #include "net/session.hpp"
 #include "net/socket.hpp"
 
@@ -30,10 +33,8 @@ namespace asio = boost::asio;
 namespace ont = acl::ontology;
 using Clock = std::chrono::steady_clock;
 
-double wall_seconds() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
+/// Wall-clock seconds since the Unix epoch (the messages' :sent).
+double wall_seconds() { return static_cast<double>(net::wall_clock_us()) * 1e-6; }
 
 std::chrono::steady_clock::duration seconds(double s) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));

@@ -26,6 +26,7 @@
 #include "common/formation/collision.hpp"
 #include "common/unicycle.hpp"
 #include "net/endpoint.hpp"
+#include "net/timestamp.hpp"
 #include "net/hub.hpp"
 
 namespace piconet::leader {
@@ -35,10 +36,8 @@ namespace asio = boost::asio;
 namespace ont = acl::ontology;
 using Clock = std::chrono::steady_clock;
 
-double wall_seconds() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
+/// Wall-clock seconds since the Unix epoch (the messages' :sent).
+double wall_seconds() { return static_cast<double>(net::wall_clock_us()) * 1e-6; }
 
 Clock::duration seconds(double s) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
