@@ -353,18 +353,19 @@ class Follower {
     if (finished_) return;
     finished_ = true;
     exit_code_ = code;
-    if (!why.empty()) spdlog::error("{}: {}", options_.name, why);
     silence_timer_.cancel();
     stale_timer_.cancel();
     signals_.cancel();
     write_trace_file();
+    // The reason is the last line the follower writes.
+    if (!why.empty()) spdlog::error("{}: {}", options_.name, why);
     if (session_ && !leaving_) session_->stop();
     // A cancel queued by close_after_send goes out, then the session closes
     // and the io_context runs out of work.
   }
 
   void write_trace_file() {
-    if (options_.out.empty()) return;
+    if (options_.out.empty() || !model_) return;  // no trace before the agree
     try {
       std::filesystem::create_directories(options_.out);
       const auto path = options_.out / ("trace_" + options_.name + ".csv");

@@ -17,6 +17,7 @@ import csv
 import json
 import math
 import os
+import re
 import shutil
 import signal
 import socket
@@ -200,18 +201,24 @@ class Leader:
         self.out = Path(out)
         self.out.mkdir(parents=True, exist_ok=True)
         self.log_path = self.out / "leader.log"
+        self.stdout_path = self.out / "leader.stdout"
         self.log = open(self.log_path, "wb")
         self.proc = subprocess.Popen(
             [leader_bin(), "--scenario", str(scenario), "--out", str(out),
              "--listen", "tcp://127.0.0.1:0", "--log-level", "debug", *extra],
             stdout=subprocess.PIPE, stderr=self.log)
-        line = self.proc.stdout.readline().decode().strip()
-        check(line.startswith("listening tcp://"), f"leader said {line!r}\n{self.text()}")
+        said = []
+        while True:  # the first line is the bound address
+            line = self.proc.stdout.readline().decode().strip()
+            if not line or line.startswith("listening "):
+                break
+            said.append(line)
+        check(line.startswith("listening tcp://"),
+              f"leader said {said + [line]!r}\n{self.log_path.read_text(errors='replace')}")
         self.uri = line.split()[1]
         host, port = self.uri[len("tcp://"):].rsplit(":", 1)
         self.address = (host, int(port))
         # Drain stdout (progress lines) so that the leader never blocks on a full pipe.
-        self.stdout_path = self.out / "leader.stdout"
         self.pump = threading.Thread(target=self._drain, daemon=True)
         self.pump.start()
 
@@ -597,58 +604,90 @@ def test_leader_killed():
             leader.kill()
 
 
+def subscribe_text(name, ontology="piconet-formation"):
+    return (f'(subscribe :sender (agent-identifier :name {name}) '
+            f':receiver (set (agent-identifier :name leader)) '
+            f':content "(join :robot {name} :version 1)" :language fipa-sl '
+            f':ontology {ontology} :protocol fipa-subscribe '
+            f':conversation-id formation-{name} :reply-with join-{name})')
+
+
+def expect_reply(sock, head, reason, what):
+    reply = read_frame(sock, 30)
+    check(reply is not None, f"{what}: the leader closed without answering")
+    text = reply.decode(errors="replace")
+    check(text.lower().startswith("(" + head) and reason in text,
+          f"{what}: expected {head} with {reason}, got {text}")
+    said = re.search(r":reason ([^ )]+)", text)
+    log(f"{what}: {head} {said.group(1) if said else text[:120]}")
+    return text
+
+
 def test_bad_peers():
-    """7. Bad peers get the right answer (not-understood, a closed session, a
-    timeout) while the real followers' run completes unchanged."""
+    """7. Bad peers get the right answer (not-understood, refuse, a closed
+    session, a timeout) while the real followers' run completes unchanged."""
     scenario = scenario_file("integration", "deep_formation.json")
     work = work_dir("bad_peers")
     short = shortened(scenario, ARGS.steps, work)
     local = work / "local"
     run_local(short, local)
     names = follower_names(short)
-    leader = Leader(short, work / "network")
+    leader = Leader(short, work / "network", "--handshake-timeout", "2")
     procs = []
     try:
-        # Garbage that is not a frame: its first 4 bytes announce 1.9 GB.
+        # Connects and says nothing: closed after the handshake timeout.
+        started = time.monotonic()
+        with socket.create_connection(leader.address, timeout=10) as s:
+            check(closed_by_peer(s, 60), "silent client: session not closed")
+        check("has not joined within" in leader.text(),
+              f"silent client: closed, but not by the handshake timeout:\n{leader.text()}")
+        log(f"silent client: closed after {time.monotonic() - started:.2f} s "
+            f"(handshake timeout 2 s)")
+        # Garbage that is not a frame: its first 4 bytes announce 1.2 GB.
         with socket.create_connection(leader.address, timeout=10) as s:
             s.sendall(b"GET / HTTP/1.1\r\nHost: x\r\n\r\n")
             check(closed_by_peer(s, 30), "garbage: session not closed")
-        log("garbage bytes: session closed")
+        log("garbage bytes (HTTP request): session closed")
         # An oversized frame header: refused before its body is sent.
         with socket.create_connection(leader.address, timeout=10) as s:
             s.sendall(struct.pack(">I", 64 * 1024 + 1))
             check(closed_by_peer(s, 30), "oversized frame: session not closed")
-        log("oversized frame: session closed")
-        # A frame whose body is not a message.
+        log("oversized frame header (65537 bytes): session closed")
         with socket.create_connection(leader.address, timeout=10) as s:
+            # A frame whose body is not a message.
             s.sendall(frame("(this is not : a message"))
-            reply = read_frame(s, 30)
-            check(reply is not None and reply.lower().startswith(b"(not-understood"),
-                  f"garbage frame: got {reply!r}")
-        log(f"garbage frame: {reply.decode()[:160]}")
-        # A valid frame with an unknown performative.
-        with socket.create_connection(leader.address, timeout=10) as s:
-            s.sendall(frame('(frobnicate :sender (agent-identifier :name x) '
-                            ':content "hi" :ontology piconet-formation)'))
-            reply = read_frame(s, 30)
-            check(reply is not None and reply.lower().startswith(b"(not-understood"),
-                  f"unknown performative: got {reply!r}")
-        log(f"unknown performative: {reply.decode()[:160]}")
-        # A performative the conversation does not use.
-        with socket.create_connection(leader.address, timeout=10) as s:
-            s.sendall(frame('(propose :sender (agent-identifier :name x) '
-                            ':content "hi" :ontology piconet-formation)'))
-            reply = read_frame(s, 30)
-            check(reply is not None and reply.lower().startswith(b"(not-understood"),
-                  f"propose: got {reply!r}")
-        log(f"propose: {reply.decode()[:160]}")
-        # Connects and says nothing: the leader closes the session after its
-        # handshake timeout, while the real followers run.
-        silent = socket.create_connection(leader.address, timeout=10)
+            expect_reply(s, "not-understood", "bad-message", "garbage frame")
+            # A valid frame with an unknown performative.
+            s.sendall(frame('(frobnicate :sender (agent-identifier :name x) :content "hi")'))
+            expect_reply(s, "not-understood", "bad-message", "unknown performative")
+            # A well-formed message with a performative the conversation does not use.
+            s.sendall(frame(subscribe_text("x").replace("(subscribe", "(propose", 1)))
+            expect_reply(s, "not-understood", "unexpected", "propose")
+            # A step before joining.
+            s.sendall(frame(subscribe_text("x").replace("(subscribe", "(inform", 1)))
+            expect_reply(s, "not-understood", "unexpected", "inform before joining")
+        # Subscribes that are refused (each closes its session).
+        for text, reason, what in [
+                (subscribe_text("f1", ontology="weather"), "bad-ontology", "wrong ontology"),
+                (subscribe_text("f1").replace("fipa-subscribe", "fipa-request"), "bad-protocol",
+                 "wrong protocol"),
+                (subscribe_text("nobody"), "unknown-robot", "unknown robot")]:
+            with socket.create_connection(leader.address, timeout=10) as s:
+                s.sendall(frame(text))
+                expect_reply(s, "refuse", reason, what)
+                check(closed_by_peer(s, 30), f"{what}: session not closed after the refuse")
+        # A duplicate name: a hand-made f1 joins, a second f1 is refused, the
+        # hand-made one leaves before the run and frees its place.
+        with socket.create_connection(leader.address, timeout=10) as first:
+            first.sendall(frame(subscribe_text("f1")))
+            expect_reply(first, "agree", "assignment", "hand-made f1")
+            with socket.create_connection(leader.address, timeout=10) as second:
+                second.sendall(frame(subscribe_text("f1")))
+                expect_reply(second, "refuse", "duplicate-robot", "second f1")
+        wait_for(lambda: "left before the run started" in leader.text(), 30,
+                 "the leader to free f1's place")
+        # The real followers: their run is the one simulate() computes.
         procs = [start_follower(n, leader.uri, work / "network" / "followers") for n in names]
-        check(closed_by_peer(silent, 60), "silent client: session not closed")
-        silent.close()
-        log("silent client: session closed after the handshake timeout")
         code = leader.wait()
         check(code == 0, f"leader exited {code}\n{leader.text()}")
         for p, n in zip(procs, names):
