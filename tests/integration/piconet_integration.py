@@ -70,14 +70,32 @@ def load_json(path):
         return json.load(f)
 
 
+def real(value):
+    """A scenario real: a number or an expression such as "2*pi*40"."""
+    if isinstance(value, (int, float)):
+        return float(value)
+    text = str(value)
+    if not re.fullmatch(r"[0-9.eE+\-*/() pi]*", text):
+        raise TestFailure(f"cannot read the real {text!r}")
+    return float(eval(text, {"__builtins__": {}}, {"pi": math.pi}))  # checked characters only
+
+
 def shortened(scenario_path, steps, out_dir, **changes):
-    """A copy of a scenario cut to at most `steps` steps, with top-level changes."""
+    """A copy of a scenario cut to at most `steps` steps, with top-level
+    changes. Schedule entries later than the cut are moved inside it (to
+    half of it, in their order), so that the copy still switches."""
     scenario = load_json(scenario_path)
-    dt = float(scenario.get("dt", 0.01))
-    duration = float(scenario["duration"])
+    dt = real(scenario.get("dt", 0.01))
+    duration = real(scenario["duration"])
     if steps is not None and duration > steps * dt:
-        # duration = steps * dt exactly as the reader rounds duration / dt.
-        scenario["duration"] = steps * dt
+        duration = steps * dt
+        scenario["duration"] = duration
+    for f in scenario.get("followers", []):
+        moved = 0
+        for entry in f.get("schedule", []):
+            if real(entry["t"]) >= duration:
+                entry["t"] = duration / 2 + moved * dt
+                moved += 1
     scenario.setdefault("name", Path(scenario_path).stem)
     for key, value in changes.items():
         if isinstance(value, dict) and isinstance(scenario.get(key), dict):
@@ -583,6 +601,19 @@ def test_leader_killed():
                      for n in names}
             wait_for(lambda: "run started" in leader.text(), 60, "the run to start")
             time.sleep(0.5)
+            realtime = load_json(scenario).get("clock", {}).get("mode") == "realtime"
+            if realtime:
+                # A leader that hangs (no FIN): every follower brakes after stale_after.
+                leader.proc.send_signal(signal.SIGSTOP)
+                logs = [work / "network" / "followers" / f"{n}.log" for n in names]
+                try:
+                    wait_for(lambda: all("braking" in f.read_text(errors="replace")
+                                         for f in logs), 60, "every follower to brake")
+                finally:
+                    leader.proc.send_signal(signal.SIGCONT)
+                log(f"{scenario.stem}: leader stopped (SIGSTOP): every follower braked: "
+                    + [l for l in logs[0].read_text().splitlines() if "braking" in l][0])
+                time.sleep(0.3)
             leader.proc.kill()
             killed = time.monotonic()
             for n, p in procs.items():
@@ -621,6 +652,58 @@ def expect_reply(sock, head, reason, what):
     said = re.search(r":reason ([^ )]+)", text)
     log(f"{what}: {head} {said.group(1) if said else text[:120]}")
     return text
+
+
+def test_interrupt():
+    """6d. Ctrl-C on scripts/piconet stops every process it started; the
+    leader ends the run cleanly (cancel to every follower) and writes every
+    completed step; the launcher exits non-zero."""
+    scenario = scenario_file("integration", "long_lockstep.json")
+    work = work_dir("interrupt")
+    out = work / "run"
+    argv = [sys.executable, ARGS.launcher, "run", str(scenario), "--out", str(out),
+            "--bin", ARGS.bin, "--no-progress"]
+    launcher_log = open(work / "launcher.log", "wb")
+    proc = subprocess.Popen(argv, stdout=launcher_log, stderr=subprocess.STDOUT)
+    try:
+        progress = out / "logs" / "leader.stdout"
+        def steps_done():
+            if not progress.exists():
+                return -1
+            k = -1
+            for line in progress.read_text(errors="replace").splitlines():
+                m = re.search(r" k=(\d+)", line)
+                if m:
+                    k = int(m.group(1))
+            return k
+        wait_for(lambda: steps_done() > 100, 120, "the run to pass step 100")
+        proc.send_signal(signal.SIGINT)
+        rc = proc.wait(120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    said = (work / "launcher.log").read_text(errors="replace")
+    check(rc != 0, f"scripts/piconet exited 0 after SIGINT:\n{said}")
+    records = load_json(out / "processes.json")
+    for name, r in records.items():
+        check(r["exit_code"] is not None, f"{name} still running: {r}")
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(r["pid"], 0)
+            raise TestFailure(f"{name} (pid {r['pid']}) is still alive")
+    leader_log = (out / "logs" / "leader.log").read_text(errors="replace")
+    check("SIGTERM received" in leader_log, f"the leader did not end on the signal:\n{leader_log}")
+    summary = load_json(out / "summary.json")
+    done = summary["network"]["completed_steps"]
+    for n in ["leader"] + follower_names(scenario):
+        rows = read_csv(out / f"trace_{n}.csv")
+        check(len(rows) == done, f"trace_{n}.csv has {len(rows)} rows, {done} steps completed")
+    for n in follower_names(scenario):
+        flog = (out / "logs" / f"{n}.log").read_text(errors="replace")
+        check("the leader ended the run early (shutdown" in flog,
+              f"follower {n} did not get the leader's cancel:\n{flog}")
+    log(f"interrupted at step {done}: every process ended ("
+        + ", ".join(f"{n} {r['exit_code']}" for n, r in records.items())
+        + f"), launcher {rc}, traces complete up to the last step")
 
 
 def test_bad_peers():
