@@ -12,6 +12,7 @@
 #include <fstream>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -38,6 +39,16 @@ double wall_seconds() { return static_cast<double>(net::wall_clock_us()) * 1e-6;
 
 std::chrono::steady_clock::duration seconds(double s) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+
+/// N of "hciN". Throws std::invalid_argument naming the option.
+int adapter_number(const std::string& adapter) {
+  const std::string digits = adapter.size() > 3 ? adapter.substr(3) : "";
+  if (adapter.rfind("hci", 0) != 0 || digits.empty() || digits.size() > 3 ||
+      digits.find_first_not_of("0123456789") != std::string::npos) {
+    throw std::invalid_argument("--adapter " + adapter + ": must be a local adapter hciN");
+  }
+  return std::stoi(digits);
 }
 
 class Follower {
@@ -72,8 +83,12 @@ class Follower {
         throw std::invalid_argument("--adapter " + options_.adapter +
                                     ": only for rfcomm:// endpoints, not " + options_.connect);
       }
-      connect_options.local =
-          net::Endpoint::parse("rfcomm://" + options_.adapter + "/0");
+      // Bind to the adapter on channel 0: the kernel picks the local channel.
+      net::RfcommEndpoint local;
+      local.kind = net::RfcommEndpoint::Kind::kAdapter;
+      local.adapter = adapter_number(options_.adapter);
+      local.channel = 0;
+      connect_options.local = net::Endpoint(local);
     }
     spdlog::info("{}: connecting to {}", options_.name, remote.to_string());
     net::async_connect(io_.get_executor(), remote, connect_options,
