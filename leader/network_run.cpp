@@ -631,9 +631,10 @@ class NetworkRun {
   void print_progress() {
     std::size_t connected = 0;
     for (const auto& s : slots_) connected += (s.peer && !s.lost) ? 1 : 0;
-    std::printf("progress t=%.3f duration=%s k=%lld steps=%ld connected=%zu expected=%zu\n",
-                scenario_.time(k_), format_number(scenario_.duration).c_str(),
-                static_cast<long long>(k_), steps_, connected, slots_.size());
+    const long k = std::min<long>(k_, steps_);  // k_ = steps + 1 once the last step is done
+    std::printf("progress t=%.3f duration=%s k=%ld steps=%ld connected=%zu expected=%zu\n",
+                scenario_.time(k), format_number(scenario_.duration).c_str(), k, steps_,
+                connected, slots_.size());
     std::fflush(stdout);
   }
 
