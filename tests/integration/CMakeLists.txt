@@ -45,6 +45,7 @@ endforeach()
 piconet_integration_test(deep_formation deep_formation)                    # 2.
 piconet_integration_test(realtime realtime)                                # 3.
 piconet_integration_test(piconet_limit piconet_limit)                      # 4.
+piconet_integration_test(join_timeout join_timeout)
 piconet_integration_test(netns netns)                                      # 5.
 piconet_integration_test(follower_killed_lockstep follower_killed_lockstep) # 6.
 piconet_integration_test(follower_killed_realtime follower_killed_realtime)

@@ -426,6 +426,34 @@ def test_piconet_limit():
     compare_traces(local, work / "network", ["leader"] + names, "the seven followers' run")
 
 
+def test_join_timeout():
+    """4b. A follower that never comes: the leader fails after the join
+    timeout naming it, and tells the followers that joined."""
+    scenario = scenario_file("integration", "realtime_three.json")
+    work = work_dir("join_timeout")
+    short = shortened(scenario, None, work, transport={"join_timeout": 2.0})
+    names = follower_names(short)
+    leader = Leader(short, work / "network")
+    procs = []
+    try:
+        procs = [start_follower(n, leader.uri, work / "network" / "followers")
+                 for n in names[:-1]]
+        code = leader.wait(120)
+        text = leader.text()
+        check(code != 0, f"leader exited 0 without {names[-1]}\n{text}")
+        last = [l for l in text.splitlines() if "join timeout" in l]
+        check(last and f"missing: {names[-1]}" in last[0],
+              f"the leader's error does not name {names[-1]}:\n{text}")
+        for p, n in zip(procs, names):
+            check(p.wait(60) == 0, f"follower {n} exited {p.returncode} after the cancel")
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+        leader.kill()
+    log(f"leader: {last[0].split('leader: ', 1)[1]}")
+
+
 def test_netns():
     """5. Three network namespaces joined by veth links (198.51.100.0/24): the
     leader in one, followers in the other two through --hosts; the run equals
