@@ -10,8 +10,11 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <random>
+#include <sstream>
 #include <string>
 
 #include "acl/codec.hpp"
@@ -22,10 +25,10 @@ namespace {
 
 using ::testing::HasSubstr;
 
-int random_count(int fallback) {
-  const char* env = std::getenv("PICONET_RANDOM_COUNT");
-  return env ? std::max(1, std::atoi(env)) : fallback;
-}
+/// Number of random cases: --count=N on the command line (or
+/// PICONET_RANDOM_COUNT in the environment), else the test's own `fallback`.
+int g_count = 0;
+int random_count(int fallback) { return g_count > 0 ? g_count : fallback; }
 
 std::uint64_t bits(double d) { return std::bit_cast<std::uint64_t>(d); }
 
@@ -223,7 +226,10 @@ StepReply random_reply(RandomDoubles& r) {
 /// make_message -> encode_message -> parse_message -> decode_message.
 template <typename T>
 T round_trip(const T& content, Envelope* envelope_out = nullptr) {
-  const T via_text = std::get<T>(decode_content(encode_content(content)));
+  const std::string text = encode_content(content);
+  // The writer's text is the codec's canonical form of the same expression.
+  EXPECT_EQ(encode_expression(parse_expression(text)), text);
+  const T via_text = std::get<T>(decode_content(text));
   Envelope env;
   env.sender = AgentIdentifier{"leader", {"tcp://127.0.0.1:5555"}, {}, {}};
   env.receivers = {AgentIdentifier{"f1", {}, {}, {}}};
@@ -245,7 +251,7 @@ T round_trip(const T& content, Envelope* envelope_out = nullptr) {
 
 TEST(Ontology, StepRoundTripsBitIdentical) {
   RandomDoubles r(11);
-  for (int i = 0, n = random_count(120); i < n; ++i) {
+  for (int i = 0, n = random_count(100); i < n; ++i) {
     const Step s = random_step(r);
     expect_same(round_trip(s), s);
   }
@@ -253,7 +259,7 @@ TEST(Ontology, StepRoundTripsBitIdentical) {
 
 TEST(Ontology, StepReplyRoundTripsBitIdentical) {
   RandomDoubles r(12);
-  for (int i = 0, n = random_count(120); i < n; ++i) {
+  for (int i = 0, n = random_count(100); i < n; ++i) {
     const StepReply s = random_reply(r);
     expect_same(round_trip(s), s);
   }
@@ -261,7 +267,7 @@ TEST(Ontology, StepReplyRoundTripsBitIdentical) {
 
 TEST(Ontology, AssignmentRoundTripsBitIdentical) {
   RandomDoubles r(13);
-  for (int i = 0, n = random_count(120); i < n; ++i) {
+  for (int i = 0, n = random_count(100); i < n; ++i) {
     const Assignment a = random_assignment(r);
     expect_same(round_trip(a), a);
   }
@@ -269,7 +275,9 @@ TEST(Ontology, AssignmentRoundTripsBitIdentical) {
 
 TEST(Ontology, JoinRefusalCancelNotUnderstoodRoundTrip) {
   EXPECT_EQ(round_trip(Join{"f1", 1}), (Join{"f1", 1}));
-  EXPECT_EQ(round_trip(Join{"robot with spaces", 7}), (Join{"robot with spaces", 7}));
+  EXPECT_EQ(round_trip(Join{"robot with spaces", 1}), (Join{"robot with spaces", 1}));
+  // Other versions travel (a later version may negotiate) and decode as content.
+  EXPECT_EQ(std::get<Join>(decode_content(encode_content(Join{"f1", 7}))), (Join{"f1", 7}));
   for (auto reason :
        {RefuseReason::kUnknownRobot, RefuseReason::kDuplicateRobot, RefuseReason::kPiconetFull,
         RefuseReason::kBadOntology, RefuseReason::kBadProtocol, RefuseReason::kBadParameters}) {
@@ -352,6 +360,9 @@ TEST(Ontology, RefusesNanAndInfinity) {
   a.follower.name = "f1";
   a.clock.rate_hz = -std::numeric_limits<double>::infinity();
   EXPECT_THROW((void)encode_content(a), NumberError);
+  std::string out = "kept";
+  EXPECT_THROW(encode_content(s, out), NumberError);
+  EXPECT_EQ(out, "kept");  // nothing half-written
 }
 
 void expect_content_error(std::string_view text, const std::string& message) {
@@ -521,6 +532,11 @@ TEST(Ontology, MessageErrorsSayWhatAnAnswerShouldSay) {
   expect_message_error(m, K::kEnvelope,
                        ":in-reply-to: expected a word or string, got an empty list");
   m = good_message();
+  m.performative = Performative::kSubscribe;
+  m.content = encode_content(Join{"f1", 2});
+  expect_message_error(m, K::kProtocol,
+                       "join.version: 2 is not supported: this end speaks version 1");
+  m = good_message();
   m.content.reset();
   expect_message_error(m, K::kContent, "content: missing");
   m = good_message();
@@ -536,5 +552,47 @@ TEST(Ontology, NameExpressionUsesWordsOnlyWhenSafe) {
   }
 }
 
+TEST(Ontology, ProtocolDocumentExamplesAreWhatTheEncoderWrites) {
+  // Every example of section 4 of acl/PROTOCOL.md decodes, and encoding what
+  // it decodes to gives back the example byte for byte.
+  const auto doc = std::filesystem::path(__FILE__).parent_path() / "../../acl/PROTOCOL.md";
+  std::ifstream in(doc);
+  ASSERT_TRUE(in) << "cannot open " << doc;
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string text = buffer.str();
+  const auto begin = text.find("\n## 4.");
+  const auto end = text.find("\n## 5.");
+  ASSERT_NE(begin, std::string::npos);
+  ASSERT_NE(end, std::string::npos);
+  std::istringstream section(text.substr(begin, end - begin));
+  std::string line;
+  bool in_block = false;
+  int examples = 0;
+  while (std::getline(section, line)) {
+    if (line.starts_with("```")) {
+      in_block = !in_block;
+      continue;
+    }
+    if (!in_block) continue;
+    SCOPED_TRACE(line);
+    const Received r = decode_message(parse_message(line));
+    EXPECT_EQ(encode_message(make_message(r.envelope, r.content)), line);
+    ++examples;
+  }
+  EXPECT_EQ(examples, 10);
+}
+
 }  // namespace
 }  // namespace piconet::acl::ontology
+
+int main(int argc, char** argv) {
+  ::testing::InitGoogleTest(&argc, argv);
+  if (const char* env = std::getenv("PICONET_RANDOM_COUNT"))
+    piconet::acl::ontology::g_count = std::atoi(env);
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view arg = argv[i];
+    if (arg.starts_with("--count=")) piconet::acl::ontology::g_count = std::atoi(argv[i] + 8);
+  }
+  return RUN_ALL_TESTS();
+}

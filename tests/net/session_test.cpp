@@ -1,5 +1,7 @@
 #include "net/session.hpp"
 
+#include <sys/socket.h>
+
 #include <optional>
 #include <random>
 #include <string>
@@ -165,11 +167,41 @@ TEST_F(SessionTest, OversizedHeaderEndsTheSessionBeforeItsBody) {
   server->start([&](std::string) { ++got; }, [&](const SessionEnd& e) { end = e; });
   // 65537 bytes announced: one over the maximum; no body follows.
   const std::string header{'\x00', '\x01', '\x00', '\x01'};
-  boost::asio::write(*client_socket_, boost::asio::buffer(frame_bytes("ok") + header));
+  boost::asio::write(*client_socket_, boost::asio::buffer(frame_bytes("ok")));
+  ASSERT_TRUE(run_until([&] { return got == 1; }));
+  boost::asio::write(*client_socket_, boost::asio::buffer(header));
   ASSERT_TRUE(run_until([&] { return end.has_value(); }));
   EXPECT_EQ(got, 1);
   EXPECT_EQ(end->ec, boost::system::errc::bad_message);
   EXPECT_THAT(end->what, HasSubstr(": bad frame: "));
+}
+
+TEST_F(SessionTest, FramesBeforeAnOversizedHeaderInTheSameChunkAreDelivered) {
+  auto server = Session::create(std::move(*server_socket_));
+  std::optional<SessionEnd> end;
+  std::vector<std::string> got;
+  server->start([&](std::string b) { got.push_back(std::move(b)); },
+                [&](const SessionEnd& e) { end = e; });
+  const std::string header{'\xff', '\xff', '\xff', '\xff'};
+  boost::asio::write(*client_socket_,
+                     boost::asio::buffer(frame_bytes("a") + frame_bytes("b") + header));
+  ASSERT_TRUE(run_until([&] { return end.has_value(); }));
+  EXPECT_EQ(got, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(end->ec, boost::system::errc::bad_message);
+  // The decoder names the header's byte offset: after two 5-byte frames.
+  EXPECT_THAT(end->what,
+              HasSubstr("bad frame: frame header at byte 10 announces 4294967295 bytes"));
+}
+
+TEST_F(SessionTest, PeerClosingInsideAFrameIsNamed) {
+  auto server = Session::create(std::move(*server_socket_));
+  std::optional<SessionEnd> end;
+  server->start([](std::string) {}, [&](const SessionEnd& e) { end = e; });
+  boost::asio::write(*client_socket_, boost::asio::buffer(frame_bytes("hello").substr(0, 6)));
+  client_socket_->close();
+  ASSERT_TRUE(run_until([&] { return end.has_value(); }));
+  EXPECT_EQ(end->ec, boost::asio::error::eof);
+  EXPECT_THAT(end->what, HasSubstr(": peer closed the connection inside a frame: "));
 }
 
 TEST_F(SessionTest, PeerCloseIsReported) {
@@ -271,6 +303,28 @@ TEST_F(SessionTest, LinkLayerSitsBetweenFramingAndSocket) {
   EXPECT_EQ(at_server, (std::vector<std::string>{"seen:0", "seen:2", "seen:4"}));
   client->stop();
   server->stop();
+}
+
+// The session knows only generic::stream_protocol: a Unix stream socket pair
+// carries it as TCP and RFCOMM do (the protocol value is the only difference).
+TEST(SessionProtocol, AnyStreamSocketCarriesFrames) {
+  boost::asio::io_context io;
+  int fds[2];
+  ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, fds), 0);
+  const Protocol unix_stream(AF_UNIX, 0);
+  auto a = Session::create(Protocol::socket(io, unix_stream, fds[0]));
+  auto b = Session::create(Protocol::socket(io, unix_stream, fds[1]));
+  EXPECT_EQ(a->peer(), "(unknown peer)");
+  std::vector<std::string> at_b;
+  a->start([](std::string) {}, {});
+  b->start([&](std::string m) { at_b.push_back(std::move(m)); }, {});
+  a->send("(inform :k 0)");
+  a->send("(inform :k 1)");
+  while (at_b.size() < 2 && io.run_one_for(std::chrono::seconds(2)) > 0) {
+  }
+  EXPECT_EQ(at_b, (std::vector<std::string>{"(inform :k 0)", "(inform :k 1)"}));
+  a->stop();
+  b->stop();
 }
 
 }  // namespace
