@@ -606,6 +606,15 @@ class NetworkRun {
     f.observe(reply.k, reply.robot.pose, reply.robot.twist, it->second.leaders);
     slot.ideal.push_back(f.ideal_pose(given_ideal));
     slot.rows.push_back(f.row(given_ideal));
+    // Collisions against the robots as they were relayed for that step.
+    for (std::size_t j = 0; j < slot.leaders.size(); ++j) {
+      const auto v = formation::check_collision(slot.leaders[j], it->second.leaders[j].pose,
+                                                slot.spec->name, reply.robot.pose, f.d());
+      if (v) {
+        collisions_.add(reply.k, scenario_.time(reply.k), v->robot_a, v->robot_b, v->l,
+                        v->limit);
+      }
+    }
     slot.sent.erase(slot.sent.begin(), std::next(it));
   }
 
