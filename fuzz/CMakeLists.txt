@@ -1,10 +1,27 @@
 # libFuzzer targets, built with clang (preset "fuzz"); run with scripts/fuzz.
+# A target named <layer>_<what>_fuzz takes its seed corpus from
+# fuzz/corpus/<what>/ (and a dictionary from fuzz/<target>.dict if present).
 
-# frame_decoder_fuzz: the streaming frame decoder (acl/frame.cpp, compiled in
-# with coverage) on arbitrary byte streams split at arbitrary places.
-# Seed corpus: fuzz/corpus/frames/.
-add_executable(frame_decoder_fuzz frame_decoder_fuzz.cpp ${PROJECT_SOURCE_DIR}/acl/frame.cpp)
-target_include_directories(frame_decoder_fuzz PRIVATE ${PROJECT_SOURCE_DIR})
-target_compile_features(frame_decoder_fuzz PRIVATE cxx_std_20)
-target_compile_options(frame_decoder_fuzz PRIVATE -fsanitize=fuzzer,address,undefined -g)
-target_link_options(frame_decoder_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+set(PICONET_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined
+                       -fno-omit-frame-pointer)
+# The code under test gets coverage instrumentation and the sanitizers too.
+target_compile_options(piconet_acl PRIVATE ${PICONET_FUZZ_FLAGS} -fsanitize=fuzzer-no-link)
+
+add_custom_target(fuzzers)
+function(piconet_add_fuzzer name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE ${ARGN})
+  piconet_target_options(${name})
+  target_compile_options(${name} PRIVATE ${PICONET_FUZZ_FLAGS} -fsanitize=fuzzer)
+  target_link_options(${name} PRIVATE ${PICONET_FUZZ_FLAGS} -fsanitize=fuzzer)
+  add_dependencies(fuzzers ${name})
+endfunction()
+
+# acl_parse_fuzz: parse_message / parse_expression on arbitrary bytes, and the
+# round trip of whatever parses (corpus: fuzz/corpus/parse).
+piconet_add_fuzzer(acl_parse_fuzz acl_parse_fuzz.cpp piconet::acl)
+
+# acl_frames_fuzz: the streaming frame decoder on arbitrary byte streams split
+# at arbitrary places, cross-checked against an independent walk of the frames
+# (corpus: fuzz/corpus/frames).
+piconet_add_fuzzer(acl_frames_fuzz acl_frames_fuzz.cpp piconet::acl)
