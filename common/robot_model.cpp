@@ -165,6 +165,23 @@ void FollowerModel::advance() {
   ++k_;
 }
 
+void FollowerModel::restart(long k, const Pose& pose) {
+  k_ = k;
+  pose_ = pose;
+  computed_ = false;
+}
+
+void FollowerModel::observe(long k, const Pose& pose, const Twist& twist,
+                            std::span<const formation::RobotState> leaders) {
+  assert(leaders.size() == leaders_.size());
+  k_ = k;
+  pose_ = pose;
+  twist_ = twist;
+  leader_poses_.clear();
+  for (const auto& l : leaders) leader_poses_.push_back(l.pose);
+  computed_ = true;
+}
+
 Point FollowerModel::formation_point(std::span<const Pose> leaders) const {
   assert(leaders.size() == leaders_.size());
   const double t = static_cast<double>(k_) * dt_;

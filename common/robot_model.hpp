@@ -86,6 +86,17 @@ class FollowerModel {
   Twist compute(long k, std::span<const formation::RobotState> leaders);
   void advance();
 
+  /// Continues from `pose` at t_k: the next compute() is step k. For a
+  /// realtime follower that held its input (or braked) over steps it was
+  /// not commanded.
+  void restart(long k, const Pose& pose);
+  /// Takes what this follower computed in another process for step k, as
+  /// if compute(k, leaders) had given it: its pose at t_k, its input and the
+  /// followed robots' states. row() and ideal_pose() then describe that step
+  /// (the leader's trace of a follower process).
+  void observe(long k, const Pose& pose, const Twist& twist,
+               std::span<const formation::RobotState> leaders);
+
   const std::string& name() const { return spec_.name; }
   const FollowerSpec& spec() const { return spec_; }
   long step() const { return k_; }

@@ -2,12 +2,12 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <csignal>
-#include <algorithm>
 #include <exception>
 #include <fstream>
 #include <memory>
@@ -23,9 +23,9 @@
 #include "common/trace.hpp"
 #include "common/unicycle.hpp"
 #include "net/endpoint.hpp"
-#include "net/timestamp.hpp"
 #include "net/session.hpp"
 #include "net/socket.hpp"
+#include "net/timestamp.hpp"
 
 namespace piconet::follower {
 namespace {
@@ -107,8 +107,7 @@ class Follower {
                     [this](const net::SessionEnd& why) { on_end(why); });
     spdlog::info("{}: connected to {}; asking to join", options_.name, session_->peer());
     conversation_ = "formation-" + options_.name;
-    send(ont::Join{options_.name, ont::kProtocolVersion}, ont::join_reply_with(options_.name),
-         "");
+    send(ont::Join{options_.name, ont::kProtocolVersion}, ont::join_reply_with(options_.name), "");
     arm_silence_timer();
   }
 
@@ -165,15 +164,14 @@ class Follower {
     model_.emplace(assignment.follower, assignment.dt);
     rows_.reserve(static_cast<std::size_t>(std::max<std::int64_t>(assignment.steps, 0)) + 1);
     spdlog::info("{}: joined: {} law following {}, dt {} s, {} steps, {} clock", options_.name,
-                 controller_name(assignment.follower),
-                 fmt_leaders(assignment.follower), assignment.dt, assignment.steps,
-                 realtime_ ? "realtime" : "lockstep");
+                 controller_name(assignment.follower), fmt_leaders(assignment.follower),
+                 assignment.dt, assignment.steps, realtime_ ? "realtime" : "lockstep");
   }
 
   void on_content(const ont::Received& received, ont::Refusal& refusal) {
     (void)received;
-    finish(kExitRefused, "the leader refused to let '" + options_.name + "' join: " +
-                             std::string(ont::to_string(refusal.reason)) +
+    finish(kExitRefused, "the leader refused to let '" + options_.name +
+                             "' join: " + std::string(ont::to_string(refusal.reason)) +
                              (refusal.text.empty() ? "" : ": " + refusal.text));
   }
 
@@ -233,10 +231,10 @@ class Follower {
   }
 
   void unexpected(const ont::Received& received, const std::string& what) {
-    spdlog::warn("{}: {} from {} has no place here; answering not-understood", options_.name,
-                 what, received.envelope.sender.name);
-    send(ont::NotUnderstood{ont::NotUnderstoodReason::kUnexpected, what + " has no place here"},
-         "", received.envelope.reply_with);
+    spdlog::warn("{}: {} from {} has no place here; answering not-understood", options_.name, what,
+                 received.envelope.sender.name);
+    send(ont::NotUnderstood{ont::NotUnderstoodReason::kUnexpected, what + " has no place here"}, "",
+         received.envelope.reply_with);
   }
 
   void on_end(const net::SessionEnd& why) {
@@ -248,8 +246,8 @@ class Follower {
   /// Lockstep: every step in order, none skipped.
   void act_lockstep(const std::string& reply_with, const ont::Step& step) {
     if (step.k != next_k_) {
-      finish(kExitLeaderLost, "the leader sent step " + std::to_string(step.k) +
-                                  " where step " + std::to_string(next_k_) + " was due");
+      finish(kExitLeaderLost, "the leader sent step " + std::to_string(step.k) + " where step " +
+                                  std::to_string(next_k_) + " was due");
       return;
     }
     act(reply_with, step);
@@ -357,8 +355,8 @@ class Follower {
       envelope.receivers = {leader_};
       envelope.conversation_id = conversation_;
       session_->close_after_send(acl::encode_message(ont::make_message(
-          envelope, ont::Cancellation{ont::CancelReason::kShutdown,
-                                      std::string(name) + " received"})));
+          envelope,
+          ont::Cancellation{ont::CancelReason::kShutdown, std::string(name) + " received"})));
       leaving_ = true;
     }
     finish(kExitInterrupted, "");

@@ -2,9 +2,9 @@
 // formation parameters from the leader's agree, and runs its own kinematics.
 //
 //   follower --name NAME --connect URI [--out DIR] [--adapter hciN] [--log-level L]
-#include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include <exception>
 #include <string>

@@ -21,13 +21,13 @@
 
 #include "acl/codec.hpp"
 #include "acl/ontology.hpp"
+#include "common/formation/collision.hpp"
 #include "common/robot_model.hpp"
 #include "common/trace.hpp"
-#include "common/formation/collision.hpp"
 #include "common/unicycle.hpp"
 #include "net/endpoint.hpp"
-#include "net/timestamp.hpp"
 #include "net/hub.hpp"
+#include "net/timestamp.hpp"
 
 namespace piconet::leader {
 namespace {
@@ -137,13 +137,11 @@ class NetworkRun {
     signals_.async_wait([this](const boost::system::error_code& ec, int signo) {
       if (!ec) on_signal(signo);
     });
-    hub_->start({.on_connect = [this](const net::Peer& p) { on_connect(p); },
-                 .on_frame = [this](const net::Peer& p, std::string body) {
-                   on_frame(p, std::move(body));
-                 },
-                 .on_disconnect = [this](const net::Peer& p, const net::SessionEnd& why) {
-                   on_disconnect(p, why);
-                 }});
+    hub_->start(
+        {.on_connect = [this](const net::Peer& p) { on_connect(p); },
+         .on_frame = [this](const net::Peer& p, std::string body) { on_frame(p, std::move(body)); },
+         .on_disconnect = [this](const net::Peer& p,
+                                 const net::SessionEnd& why) { on_disconnect(p, why); }});
     join_timer_.expires_after(seconds(scenario_.transport.join_timeout));
     join_timer_.async_wait([this](const boost::system::error_code& ec) {
       if (!ec) on_join_timeout();
@@ -221,9 +219,10 @@ class NetworkRun {
                       const ont::OntologyError& e) {
     using Kind = ont::OntologyError::Kind;
     if (message.performative == acl::Performative::kSubscribe && peer.name.empty()) {
-      const ont::RefuseReason reason = e.kind() == Kind::kOntology   ? ont::RefuseReason::kBadOntology
-                                       : e.kind() == Kind::kProtocol ? ont::RefuseReason::kBadProtocol
-                                                                     : ont::RefuseReason::kBadParameters;
+      const ont::RefuseReason reason = e.kind() == Kind::kOntology ? ont::RefuseReason::kBadOntology
+                                       : e.kind() == Kind::kProtocol
+                                           ? ont::RefuseReason::kBadProtocol
+                                           : ont::RefuseReason::kBadParameters;
       refuse(peer, message, reason, e.what());
       return;
     }
@@ -292,9 +291,9 @@ class NetworkRun {
               const std::string& text) {
     spdlog::warn("leader: refused {} ({}) from {}: {}: {}", received.envelope.sender.name,
                  "subscribe", peer.address, ont::to_string(reason), text);
-    hub_->send_and_close(peer.id, acl::encode_message(ont::make_message(
-                                      reply_envelope(received.envelope),
-                                      ont::Refusal{reason, text})));
+    hub_->send_and_close(peer.id,
+                         acl::encode_message(ont::make_message(reply_envelope(received.envelope),
+                                                               ont::Refusal{reason, text})));
   }
 
   void refuse(const net::Peer& peer, const acl::Message& message, ont::RefuseReason reason,
@@ -350,8 +349,8 @@ class NetworkRun {
     }
     slot.lost = true;
     if (realtime_) {
-      spdlog::warn("leader: {} lost at step {} ({}); carrying on without it", slot.spec->name,
-                   k_, why);
+      spdlog::warn("leader: {} lost at step {} ({}); carrying on without it", slot.spec->name, k_,
+                   why);
       return;
     }
     fail("follower " + slot.spec->name + " lost at step " + std::to_string(k_) + " (" + why +
@@ -526,8 +525,8 @@ class NetworkRun {
   /// the mission reference (its newest one at or before k, realtime).
   Pose ideal_of(const std::string& name, long k) const {
     if (name == scenario_.leader.name) {
-      return leader_ideal_[static_cast<std::size_t>(std::min<long>(
-          k, static_cast<long>(leader_ideal_.size()) - 1))];
+      return leader_ideal_[static_cast<std::size_t>(
+          std::min<long>(k, static_cast<long>(leader_ideal_.size()) - 1))];
     }
     const Slot& s = slots_[by_name_.at(name)];
     if (s.ideal.empty()) return s.spec->initial_pose;
@@ -586,8 +585,7 @@ class NetworkRun {
 
   void on_realtime_reply(Slot& slot, const ont::StepReply& reply) {
     if (reply.status == ont::FollowerStatus::kBraking) {
-      spdlog::warn("leader: {} reports braking to (0, 0) after step {}", slot.spec->name,
-                   reply.k);
+      spdlog::warn("leader: {} reports braking to (0, 0) after step {}", slot.spec->name, reply.k);
       slot.state = formation::RobotState{reply.robot.pose, Twist{}};
       slot.state_k = std::max(slot.state_k, reply.k);
       return;
@@ -611,8 +609,7 @@ class NetworkRun {
       const auto v = formation::check_collision(slot.leaders[j], it->second.leaders[j].pose,
                                                 slot.spec->name, reply.robot.pose, f.d());
       if (v) {
-        collisions_.add(reply.k, scenario_.time(reply.k), v->robot_a, v->robot_b, v->l,
-                        v->limit);
+        collisions_.add(reply.k, scenario_.time(reply.k), v->robot_a, v->robot_b, v->l, v->limit);
       }
     }
     slot.sent.erase(slot.sent.begin(), std::next(it));
@@ -642,8 +639,8 @@ class NetworkRun {
     for (const auto& s : slots_) connected += (s.peer && !s.lost) ? 1 : 0;
     const long k = std::min<long>(k_, steps_);  // k_ = steps + 1 once the last step is done
     std::printf("progress t=%.3f duration=%s k=%ld steps=%ld connected=%zu expected=%zu\n",
-                scenario_.time(k), format_number(scenario_.duration).c_str(), k, steps_,
-                connected, slots_.size());
+                scenario_.time(k), format_number(scenario_.duration).c_str(), k, steps_, connected,
+                slots_.size());
     std::fflush(stdout);
   }
 
@@ -682,8 +679,8 @@ class NetworkRun {
       if (!s.peer) continue;
       ont::Envelope e = s.envelope;
       e.in_reply_to.clear();
-      hub_->send_and_close(*s.peer, acl::encode_message(ont::make_message(
-                                        e, ont::Cancellation{reason, why})));
+      hub_->send_and_close(
+          *s.peer, acl::encode_message(ont::make_message(e, ont::Cancellation{reason, why})));
     }
     write_outputs();
     if (hub_->joined() == 0) {
@@ -711,8 +708,8 @@ class NetworkRun {
     summary.duration = scenario_.duration;
     summary.steps = steps_;
     summary.clock = realtime_ ? "realtime" : "lockstep";
-    summary.robots.push_back(summarize_robot(scenario_.leader.name,
-                                             controller_name(scenario_.leader), leader_rows_));
+    summary.robots.push_back(
+        summarize_robot(scenario_.leader.name, controller_name(scenario_.leader), leader_rows_));
     for (const auto& s : slots_) {
       summary.robots.push_back(summarize_robot(s.spec->name, controller_name(*s.spec), s.rows));
     }
@@ -754,8 +751,8 @@ class NetworkRun {
     for (const auto& s : slots_) traces.push_back({s.spec->name, s.rows});
     try {
       write_run_directory(options_.out, traces, summary);
-      spdlog::info("leader: wrote {} steps of {} robots to {}", leader_rows_.size(),
-                   traces.size(), options_.out.string());
+      spdlog::info("leader: wrote {} steps of {} robots to {}", leader_rows_.size(), traces.size(),
+                   options_.out.string());
     } catch (const std::exception& e) {
       spdlog::error("leader: {}", e.what());
       if (exit_code_ == kExitOk) exit_code_ = kExitRunFailed;

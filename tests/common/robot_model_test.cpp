@@ -178,5 +178,43 @@ TEST(FollowerModel, SscFormationPointIsAtBothSeparations) {
   EXPECT_NEAR(*row.position_error, *row.formation_error, 0.0);  // leaders on their ideal
 }
 
+TEST(FollowerModel, ObserveReproducesTheRowOfAComputedStep) {
+  // The leader process records a follower that runs elsewhere by observe():
+  // given the pose, input and leaders' states that follower had, row() and
+  // ideal_pose() are those of the follower's own model, bit for bit.
+  const double dt = 0.01;
+  LeaderModel leader(line_leader(tracking::DynamicFeedbackGains{}), dt);
+  FollowerModel follower(sbc_follower({-2.5, 0.7, 0.2}, 2.5), dt);
+  FollowerModel observer(sbc_follower({0.0, 0.0, 0.0}, 2.5), dt);
+  for (long k = 0; k < 50; ++k) {
+    leader.compute(k);
+    const std::vector<formation::RobotState> given = {leader.state()};
+    const std::vector<Pose> ideal = {leader.desired_pose()};
+    follower.compute(k, given);
+    observer.observe(k, follower.pose(), follower.twist(), given);
+    EXPECT_EQ(observer.row(ideal), follower.row(ideal)) << "k = " << k;
+    EXPECT_EQ(observer.ideal_pose(ideal), follower.ideal_pose(ideal)) << "k = " << k;
+    leader.advance();
+    follower.advance();
+  }
+}
+
+TEST(FollowerModel, RestartContinuesFromTheGivenPose) {
+  const double dt = 0.01;
+  FollowerModel follower(sbc_follower({-2.5, 0.7, 0.2}, 2.5), dt);
+  const Pose there{1.0, -1.0, 0.5};
+  follower.restart(7, there);
+  EXPECT_EQ(follower.step(), 7);
+  EXPECT_EQ(follower.pose(), there);
+  const std::vector<formation::RobotState> given = {{{3.0, 0.0, 0.0}, {1.0, 0.0}}};
+  const Twist u = follower.compute(7, given);
+  follower.advance();
+  const Pose expected = integrate(there, u, dt);
+  EXPECT_NEAR(follower.pose().x, expected.x, 1e-15);
+  EXPECT_NEAR(follower.pose().y, expected.y, 1e-15);
+  EXPECT_NEAR(follower.pose().theta, expected.theta, 1e-15);
+  EXPECT_EQ(follower.step(), 8);
+}
+
 }  // namespace
 }  // namespace piconet
