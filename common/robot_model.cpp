@@ -158,21 +158,28 @@ Twist FollowerModel::compute(long k, std::span<const formation::RobotState> lead
   return twist_;
 }
 
-void FollowerModel::observe(long k, const formation::RobotState& self,
-                            std::span<const Pose> leaders) {
-  assert(leaders.size() == leaders_.size());
-  k_ = k;
-  pose_ = self.pose;
-  twist_ = self.twist;
-  leader_poses_.assign(leaders.begin(), leaders.end());
-  computed_ = true;
-}
-
 void FollowerModel::advance() {
   assert(computed_ && "advance() after compute()");
   pose_ = integrate(pose_, twist_, dt_);
   computed_ = false;
   ++k_;
+}
+
+void FollowerModel::restart(long k, const Pose& pose) {
+  k_ = k;
+  pose_ = pose;
+  computed_ = false;
+}
+
+void FollowerModel::observe(long k, const Pose& pose, const Twist& twist,
+                            std::span<const formation::RobotState> leaders) {
+  assert(leaders.size() == leaders_.size());
+  k_ = k;
+  pose_ = pose;
+  twist_ = twist;
+  leader_poses_.clear();
+  for (const auto& l : leaders) leader_poses_.push_back(l.pose);
+  computed_ = true;
 }
 
 Point FollowerModel::formation_point(std::span<const Pose> leaders) const {

@@ -86,13 +86,16 @@ class FollowerModel {
   Twist compute(long k, std::span<const formation::RobotState> leaders);
   void advance();
 
-  /// For a process that records this follower without running it (the
-  /// leader's traces hold every robot): takes the follower's reported state
-  /// at step k (its pose at t_k and the input it holds) and its leaders' poses
-  /// at t_k, in leaders() order; row() and ideal_pose() then describe step k
-  /// as if compute() had run. advance() must not follow; call observe() for
-  /// the next step instead.
-  void observe(long k, const formation::RobotState& self, std::span<const Pose> leaders);
+  /// Continues from `pose` at t_k: the next compute() is step k. For a
+  /// realtime follower that held its input (or braked) over steps it was
+  /// not commanded.
+  void restart(long k, const Pose& pose);
+  /// Takes what this follower computed in another process for step k, as
+  /// if compute(k, leaders) had given it: its pose at t_k, its input and the
+  /// followed robots' states. row() and ideal_pose() then describe that step
+  /// (the leader's trace of a follower process).
+  void observe(long k, const Pose& pose, const Twist& twist,
+               std::span<const formation::RobotState> leaders);
 
   const std::string& name() const { return spec_.name; }
   const FollowerSpec& spec() const { return spec_; }
