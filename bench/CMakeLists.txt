@@ -5,3 +5,10 @@
 add_executable(acl_codec_bench acl_codec_bench.cpp)
 target_link_libraries(acl_codec_bench PRIVATE piconet::acl benchmark::benchmark)
 piconet_target_options(acl_codec_bench)
+
+# raw_round_baseline: one process, N forked echo children over loopback TCP;
+# per round a 300-byte frame to each and N 200-byte replies back. The floor
+# scripts/bench compares the piconet's lockstep step rate with. Plain POSIX
+# (no Google Benchmark: the measurement spans N + 1 processes).
+add_executable(raw_round_baseline raw_round_baseline.cpp)
+piconet_target_options(raw_round_baseline)
