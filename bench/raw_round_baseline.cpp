@@ -128,8 +128,9 @@ Options parse(int argc, char** argv) {
     } else if (arg == "--reply-bytes") {
       o.reply_bytes = value();
     } else {
-      throw std::invalid_argument(arg + ": unknown option (--followers, --rounds, "
-                                        "--request-bytes, --reply-bytes)");
+      throw std::invalid_argument(arg +
+                                  ": unknown option (--followers, --rounds, "
+                                  "--request-bytes, --reply-bytes)");
     }
   }
   return o;

@@ -108,13 +108,14 @@ class Follower {
     spdlog::info("{}: connected to {}; asking to join", options_.name, session_->peer());
     conversation_ = "formation-" + options_.name;
     send(ont::Join{options_.name, ont::kProtocolVersion}, ont::join_reply_with(options_.name), "");
+    last_heard_ = Clock::now();
     arm_silence_timer();
   }
 
   // ------------------------------------------------------------- receiving
   void on_frame(std::string body) {
     if (finished_) return;
-    arm_silence_timer();
+    last_heard_ = Clock::now();
     acl::Message message;
     try {
       message = acl::parse_message(body);
@@ -320,10 +321,14 @@ class Follower {
     });
   }
 
+  /// One timer for the whole run, not re-armed per frame (that costs a
+  /// timerfd_settime and an aborted wait per step): when it fires, it waits
+  /// again until the deadline counted from the newest frame.
   void arm_silence_timer() {
-    silence_timer_.expires_after(options_.leader_timeout);
+    silence_timer_.expires_at(last_heard_ + options_.leader_timeout);
     silence_timer_.async_wait([this](const boost::system::error_code& ec) {
       if (ec || finished_) return;
+      if (Clock::now() < last_heard_ + options_.leader_timeout) return arm_silence_timer();
       finish(kExitLeaderLost,
              "the leader has been silent for " +
                  std::to_string(std::chrono::duration<double>(options_.leader_timeout).count()) +
@@ -403,6 +408,7 @@ class Follower {
   Options options_;
   asio::signal_set signals_;
   asio::steady_timer silence_timer_;
+  Clock::time_point last_heard_;  ///< newest frame from the leader (silence timer)
   asio::steady_timer stale_timer_;
   std::shared_ptr<net::Session> session_;
   acl::AgentIdentifier self_, leader_;

@@ -441,9 +441,25 @@ class NetworkRun {
       pending_.insert(i);
       send(slot, step, ont::step_reply_with(k_));
     }
-    step_timer_.expires_after(seconds(options_.reply_timeout));
-    step_timer_.async_wait([this, k = k_, level = level_](const boost::system::error_code& ec) {
-      if (ec || finished_ || k != k_ || level != level_ || pending_.empty()) return;
+    level_deadline_ = Clock::now() + seconds(options_.reply_timeout);
+    if (!reply_timer_armed_) arm_reply_timer();
+  }
+
+  /// Lockstep: one timer for the whole run, not re-armed per level (that
+  /// costs a timerfd_settime and an aborted wait per step): when it fires
+  /// before the running level's deadline, it waits again until then.
+  void arm_reply_timer() {
+    reply_timer_armed_ = true;
+    step_timer_.expires_at(level_deadline_);
+    step_timer_.async_wait([this](const boost::system::error_code& ec) {
+      reply_timer_armed_ = false;
+      if (ec || finished_) return;
+      const auto now = Clock::now();
+      if (pending_.empty() || now < level_deadline_) {
+        if (level_deadline_ <= now) level_deadline_ = now + seconds(options_.reply_timeout);
+        arm_reply_timer();
+        return;
+      }
       std::string late;
       for (std::size_t i : pending_) late += (late.empty() ? "" : ", ") + slots_[i].spec->name;
       fail("no reply to step " + std::to_string(k_) + " within " +
@@ -468,7 +484,6 @@ class NetworkRun {
     slot.state_k = reply.k;
     pending_.erase(slot.index);
     if (pending_.empty()) {
-      step_timer_.cancel();
       ++level_;
       send_level();
     }
@@ -802,6 +817,8 @@ class NetworkRun {
   std::int64_t k_ = 0;
   int level_ = 1;
   std::set<std::size_t> pending_;
+  Clock::time_point level_deadline_;  ///< lockstep: replies of the running level due by then
+  bool reply_timer_armed_ = false;
   Clock::time_point run_started_;
   Clock::duration period_{};
   long ticks_ = 0;
