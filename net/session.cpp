@@ -4,7 +4,6 @@
 
 #include <boost/asio/buffer.hpp>
 #include <boost/asio/error.hpp>
-#include <boost/asio/post.hpp>
 #include <boost/asio/write.hpp>
 
 namespace piconet::net {
@@ -44,8 +43,8 @@ Session::~Session() { close_now(); }
 void Session::start(FrameHandler on_frame, EndHandler on_end) {
   if (started_ || ended_) return;
   started_ = true;
-  // Non-blocking, so that reads after a readiness wait and writes on an idle
-  // socket are single syscalls (see do_read and transmit).
+  // Non-blocking, so that a write on an idle socket can be done at once
+  // (see transmit).
   boost::system::error_code ignored;
   socket_.non_blocking(true, ignored);
   on_frame_ = std::move(on_frame);
@@ -85,7 +84,7 @@ void Session::transmit(std::string frame) {
     if (ended_) return;
     if (in_flight_.empty() && write_queue_.empty() && socket_.non_blocking()) {
       // Idle socket: write at once. A completed async_write would post its
-      // handler, which costs the reactor another epoll_wait per frame. What
+      // handler, one more trip through the scheduler per frame. What
       // does not fit (or an error) goes the queued way, so errors are still
       // reported from a handler, never from inside send().
       boost::system::error_code ec;
@@ -121,31 +120,17 @@ void Session::deliver(std::string body) {
 
 // --- reading ----------------------------------------------------------------
 
-// Wait for readability, then one non-blocking read: one recv per arrival
-// (async_read_some first tries a read that fails with EAGAIN, then waits).
 void Session::do_read() {
-  socket_.async_wait(
-      Protocol::socket::wait_read,
-      [self = shared_from_this()](const boost::system::error_code& ec) { self->on_readable(ec); });
-}
-
-void Session::on_readable(const boost::system::error_code& ec) {
-  if (ended_) return;
-  if (ec) return on_read(ec, 0);
-  boost::system::error_code read_ec;
-  const std::size_t n = socket_.read_some(boost::asio::buffer(read_buffer_), read_ec);
-  if (read_ec == boost::asio::error::would_block || read_ec == boost::asio::error::try_again) {
-    return do_read();
-  }
-  on_read(read_ec, n);
+  socket_.async_read_some(boost::asio::buffer(read_buffer_),
+                          [self = shared_from_this()](const boost::system::error_code& ec,
+                                                      std::size_t n) { self->on_read(ec, n); });
 }
 
 void Session::on_read(const boost::system::error_code& ec, std::size_t n) {
   if (ended_) return;
   if (draining_) {
     if (ec) return end({{}, kClosedAfterSend});
-    if (n == read_buffer_.size()) return read_on();  // discard, and read on
-    return do_read();                                // discard
+    return do_read();  // discard
   }
   if (ec) {
     if (ec != boost::asio::error::eof) return fail(ec, "read failed: " + ec.message());
@@ -171,16 +156,7 @@ void Session::on_read(const boost::system::error_code& ec, std::size_t n) {
     return fail(boost::system::errc::make_error_code(boost::system::errc::bad_message),
                 "bad frame: " + frame_error);
   }
-  // A full buffer: more may be waiting, for which no new readiness comes.
-  if (n == read_buffer_.size()) return read_on();
   do_read();
-}
-
-// After a read that filled the buffer: read again without waiting (no new
-// readiness comes for bytes already there), from the executor, not from this
-// call stack.
-void Session::read_on() {
-  boost::asio::post(socket_.get_executor(), [self = shared_from_this()] { self->on_readable({}); });
 }
 
 void Session::arm_read_timer() {

@@ -108,8 +108,6 @@ class Session : public std::enable_shared_from_this<Session> {
   void deliver(std::string body);
 
   void do_read();
-  void on_readable(const boost::system::error_code& ec);
-  void read_on();
   void on_read(const boost::system::error_code& ec, std::size_t n);
   void do_write();
   void on_write(const boost::system::error_code& ec);

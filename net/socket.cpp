@@ -31,6 +31,26 @@ void tune_socket(Protocol::socket& socket) {
 
 namespace {
 
+/// Gives a connected socket a fresh reactor registration. Asio adds EPOLLOUT
+/// to a socket's epoll events for async_connect and never removes it, so
+/// every ACK from the peer would wake the process for nothing (one extra
+/// epoll_wait and context switch per lockstep step, seen with strace -c).
+/// The descriptor is kept; on any error the socket is left as it was.
+void reregister(Protocol::socket& socket) {
+  boost::system::error_code ec;
+  const auto protocol = socket.local_endpoint(ec).protocol();
+  if (ec) return;
+  Protocol::socket fresh(socket.get_executor());
+  const auto fd = socket.release(ec);
+  if (ec) return;
+  fresh.assign(protocol, fd, ec);
+  if (ec) {
+    socket.assign(protocol, fd, ec);
+    return;
+  }
+  socket = std::move(fresh);
+}
+
 struct Connector : std::enable_shared_from_this<Connector> {
   Connector(const boost::asio::any_io_executor& ex, Endpoint remote_, ConnectOptions options_,
             std::function<void(ConnectResult)> handler_)
@@ -92,6 +112,7 @@ struct Connector : std::enable_shared_from_this<Connector> {
     }
     if (!ec) {
       timer.cancel();
+      reregister(socket);
       tune_socket(socket);
       return finish({}, {});
     }
