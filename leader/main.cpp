@@ -1,6 +1,7 @@
 // leader: the piconet master.
 //
-//   leader --scenario FILE [--listen URI] [--out DIR] [--log-level L] [--progress]
+//   leader --scenario FILE [--listen URI] [--adapter hciN] [--out DIR] [--log-level L]
+//          [--progress]
 //       listens (prints "listening URI" on stdout and writes OUT/endpoint.txt),
 //       lets the scenario's followers join and runs the formation over the
 //       network (leader/network_run.hpp);
@@ -38,6 +39,10 @@ int main(int argc, char** argv) {
                  "endpoint to listen on, overriding the scenario's transport.listen: "
                  "tcp://HOST:PORT (port 0: the OS chooses), rfcomm://hciN/CHANNEL or "
                  "rfcomm://any/CHANNEL");
+  std::string adapter;
+  app.add_option("--adapter", adapter,
+                 "rfcomm only: listen on this local Bluetooth adapter (hciN) only, on the "
+                 "channel of --listen or of the scenario's transport.listen");
   app.add_flag("--progress", network.progress,
                "print a progress line on stdout four times a second (for scripts/piconet)");
   app.add_option("--handshake-timeout", network.handshake_timeout,
@@ -65,6 +70,24 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (out_dir.empty()) out_dir = "runs/" + scenario.name;
+  if (!adapter.empty()) {
+    // rfcomm://any/1 (or rfcomm://hci0/1) with --adapter hci2 becomes rfcomm://hci2/1.
+    const std::string base = listen.empty() ? scenario.transport.listen : listen;
+    try {
+      const auto endpoint = piconet::net::Endpoint::parse(base);
+      if (!endpoint.is_rfcomm()) {
+        std::fprintf(stderr, "leader: --adapter %s: only for rfcomm:// endpoints, not %s\n",
+                     adapter.c_str(), base.c_str());
+        return 2;
+      }
+      listen = piconet::net::Endpoint::parse("rfcomm://" + adapter + "/" +
+                                             std::to_string(endpoint.rfcomm().channel))
+                   .to_string();
+    } catch (const piconet::net::EndpointError& e) {
+      std::fprintf(stderr, "leader: --adapter %s: %s\n", adapter.c_str(), e.what());
+      return 2;
+    }
+  }
   try {
     if (!local) {
       if (!listen.empty()) network.listen = listen;

@@ -83,3 +83,23 @@ if(Python3_Interpreter_FOUND)
                    ${CMAKE_CURRENT_BINARY_DIR}/paper_runs)
   set_tests_properties(paper_scenarios PROPERTIES LABELS "integration;slow" TIMEOUT 900)
 endif()
+
+# --- scripts/test-bluetooth (RFCOMM over virtual controllers in a qemu guest) ---
+# The leader and its followers, each its own process, over real RFCOMM sockets
+# between btvirt's emulated controllers in a Linux guest (software emulation:
+# the host kernel needs no Bluetooth). Release build only: label `slow` keeps
+# it out of the sanitizer run (-LE slow), and the guest gets the release
+# binaries. Without qemu, busybox-static or the Debian packages it fails and
+# says so; it does not skip. Its scratch folder (guest image, the downloaded
+# kernel and BlueZ packages, results) is build/bluetooth of the source tree.
+if(CMAKE_BUILD_TYPE STREQUAL "Release")
+  add_test(NAME integration.bluetooth
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/test-bluetooth
+                   --bin ${PROJECT_BINARY_DIR})
+  set_tests_properties(integration.bluetooth PROPERTIES
+                       LABELS "integration;bluetooth;slow"
+                       TIMEOUT 900
+                       # Realtime runs measure time; the guest wants a CPU.
+                       RESOURCE_LOCK piconet_integration)
+endif()
+# --- end of scripts/test-bluetooth ----------------------------------------------

@@ -23,7 +23,7 @@ def main():
 
     help_run = subprocess.run([leader, "--help"], capture_output=True, text=True)
     check(help_run.returncode == 0, "--help exits 0")
-    for option in ("--scenario", "--out", "--local", "--log-level"):
+    for option in ("--scenario", "--out", "--local", "--log-level", "--adapter"):
         check(option in help_run.stdout, f"--help lists {option}")
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -43,6 +43,20 @@ def main():
         run = subprocess.run([leader, "--scenario", bad_file, "--local"], capture_output=True,
                              text=True)
         check(run.returncode == 2 and "dt = 0: must be > 0" in run.stderr, "dt = 0 exits 2")
+
+        # --adapter picks the listening adapter: rfcomm only, hciN only.
+        run = subprocess.run([leader, "--scenario", example, "--adapter", "hci0",
+                              "--listen", "tcp://127.0.0.1:0"], capture_output=True, text=True)
+        check(run.returncode == 2 and
+              "--adapter hci0: only for rfcomm:// endpoints, not tcp://127.0.0.1:0" in run.stderr,
+              f"--adapter with tcp:// exits 2 naming both (got {run.returncode}: "
+              f"{run.stderr.strip()})")
+        run = subprocess.run([leader, "--scenario", example, "--adapter", "hcix",
+                              "--listen", "rfcomm://any/1"], capture_output=True, text=True)
+        check(run.returncode == 2 and "--adapter hcix: rfcomm://hcix/1" in run.stderr and
+              "must be hciN" in run.stderr,
+              f"--adapter hcix exits 2 naming the rule (got {run.returncode}: "
+              f"{run.stderr.strip()})")
 
         out = os.path.join(tmp, "run")
         run = subprocess.run([leader, "--scenario", example, "--out", out, "--local",
