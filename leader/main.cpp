@@ -50,7 +50,8 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--reply-timeout", network.reply_timeout,
-                 "lockstep: seconds to wait for a step's replies before the run fails")
+                 "lockstep: seconds to wait for a step's replies before the run fails; "
+                 "realtime: seconds of silence after which a follower is dropped as lost")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")

@@ -75,6 +75,7 @@ struct Slot {
   };
   std::map<std::int64_t, Sent> sent;
   std::int64_t replied_k = -1;  ///< newest step answered
+  Clock::time_point heard;      ///< realtime: the newest reply (or the run's start)
 };
 
 class NetworkRun {
@@ -377,6 +378,7 @@ class NetworkRun {
     running_ = true;
     join_timer_.cancel();
     run_started_ = Clock::now();
+    for (auto& s : slots_) s.heard = run_started_;
     spdlog::info("leader: run started: {} followers in {} levels, {} steps, {} clock",
                  slots_.size(), max_level_, steps_, realtime_ ? "realtime" : "lockstep");
     if (realtime_) {
@@ -553,6 +555,13 @@ class NetworkRun {
       complete("run complete");
       return;
     }
+    // A link can die without a word (a radio link that is out of range or
+    // whose adapter is gone closes only after its supervision timeout).
+    for (auto& s : slots_) {
+      if (s.peer && !s.lost && now - s.heard > seconds(options_.reply_timeout)) {
+        on_follower_lost(s, "no reply for " + format_number(options_.reply_timeout) + " s");
+      }
+    }
     compute_leader();
     leader_rows_.push_back(leader_row_);
     if (k_ < steps_) leader_model_.advance();
@@ -584,6 +593,7 @@ class NetworkRun {
   }
 
   void on_realtime_reply(Slot& slot, const ont::StepReply& reply) {
+    slot.heard = Clock::now();
     if (reply.status == ont::FollowerStatus::kBraking) {
       spdlog::warn("leader: {} reports braking to (0, 0) after step {}", slot.spec->name, reply.k);
       slot.state = formation::RobotState{reply.robot.pose, Twist{}};

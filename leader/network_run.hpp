@@ -32,6 +32,7 @@ struct NetworkOptions {
   /// Close a connection that has not joined within this long [s].
   double handshake_timeout = 5.0;
   /// Lockstep: end the run when a level's replies take longer than this [s].
+  /// Realtime: a follower that has not replied for this long is lost.
   double reply_timeout = 60.0;
 };
 
