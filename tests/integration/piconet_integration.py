@@ -614,6 +614,41 @@ def test_follower_killed_realtime():
         f"{names[1]} {other_rows} rows")
 
 
+def test_follower_silent_realtime():
+    """6b'. A follower that falls silent with its connection open (stopped; a
+    radio link out of range looks the same until its supervision timeout):
+    the realtime leader with --reply-timeout 1 names it lost and carries on."""
+    scenario = scenario_file("integration", "realtime_three.json")
+    work = work_dir("follower_silent_realtime")
+    names = follower_names(scenario)
+    victim = names[2]
+    leader = Leader(scenario, work / "network", "--reply-timeout", "1")
+    procs = {}
+    try:
+        procs = {n: start_follower(n, leader.uri, work / "network" / "followers") for n in names}
+        wait_for(lambda: "run started" in leader.text(), 60, "the run to start")
+        time.sleep(1.0)
+        procs[victim].send_signal(signal.SIGSTOP)
+        code = leader.wait(120)
+        check(code == 0, f"realtime leader exited {code} after {victim} fell silent\n"
+                         f"{leader.text()}")
+        check(re.search(rf"{victim} lost at step \d+ \(no reply for 1 s\); carrying on",
+                        leader.text()) is not None,
+              f"the leader did not name {victim} lost after 1 s of silence:\n{leader.text()}")
+        summary = load_json(work / "network" / "summary.json")
+        check(summary["network"]["lost"] == [victim],
+              f"summary.json network.lost = {summary['network']['lost']}")
+        for n in names[:2]:
+            check(procs[n].wait(60) == 0, f"follower {n} exited {procs[n].returncode}")
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGCONT)
+                p.kill()
+        leader.kill()
+    log(f"realtime leader dropped the silent {victim} and carried on")
+
+
 def test_leader_killed():
     """6c. A leader killed mid-run (lockstep and realtime): every follower
     stops within stale_after and exits non-zero with a clear message."""
