@@ -740,7 +740,9 @@ std::string encode_expression(const Expression& e) {
 }
 
 void encode_message(const Message& m, std::string& out) {
-  out.reserve(out.size() + 256 + (m.content ? m.content->size() : 0));
+  // One allocation for typical messages: content plus ~64 bytes an agent-identifier.
+  out.reserve(out.size() + 192 + (m.content ? m.content->size() : 0) +
+              64 * (m.receivers.size() + m.reply_to.size()));
   out += '(';
   out += to_string(m.performative);
   if (m.sender) {
