@@ -3,6 +3,7 @@
 #include <array>
 #include <charconv>
 #include <cstdint>
+#include <cstring>
 #include <iterator>
 #include <string>
 #include <utility>
@@ -198,14 +199,37 @@ class Parser {
   void leave() { --depth_; }
 
   /// The maximal run of non-delimiter bytes at pos_ (may be empty).
+  /// run_has_high_ tells whether it holds a byte >= 0x80.
   std::string_view run() {
     const std::size_t start = pos_;
     const std::size_t n = in_.size();
     const char* d = in_.data();
     std::size_t i = pos_;
-    while (i < n && !is_delimiter(static_cast<unsigned char>(d[i]))) ++i;
+    unsigned high = 0;
+    while (i < n) {
+      const auto c = static_cast<unsigned char>(d[i]);
+      if (is_delimiter(c)) break;
+      high |= c;
+      ++i;
+    }
     pos_ = i;
+    run_has_high_ = (high & 0x80) != 0;
     return in_.substr(start, i - start);
+  }
+
+  /// classify_atom() for the run just read: it holds no delimiter by
+  /// construction, and UTF-8 needs checking only when a high byte was seen.
+  AtomKind classify_run(std::string_view tok) const {
+    if (tok.empty()) return AtomKind::kInvalid;
+    const char c0 = tok.front();
+    if (is_digit(c0) || c0 == '+' || c0 == '-' || c0 == '.') {
+      if (is_number_token(tok)) return AtomKind::kNumber;
+      if (is_date_time_token(tok)) return AtomKind::kDateTime;
+      if (c0 != '+' && c0 != '.') return AtomKind::kInvalid;
+    }
+    if (c0 == '#' || c0 == '@' || c0 == '"') return AtomKind::kInvalid;
+    if (run_has_high_ && !is_valid_utf8(tok)) return AtomKind::kInvalid;
+    return AtomKind::kWord;
   }
 
   /// Fails with the reason why `tok` (at `start`) is not a word.
@@ -253,7 +277,7 @@ class Parser {
   Expression atom() {
     const std::size_t start = pos_;
     const std::string_view tok = run();
-    switch (classify_atom(tok)) {
+    switch (classify_run(tok)) {
       case AtomKind::kWord:
         return Expression::word(std::string(tok));
       case AtomKind::kNumber:
@@ -293,33 +317,32 @@ class Parser {
     return e;
   }
 
-  /// StringLiteral at pos_ (which is '"'); the only escape is \".
+  /// StringLiteral at pos_ (which is '"'); the only escape is \". The
+  /// closing quote is found with memchr: a quote right after a backslash is
+  /// the escape, any other backslash is itself.
   std::string quoted_string() {
     const std::size_t open = pos_;
-    ++pos_;
-    std::string out;
     const char* d = in_.data();
     const std::size_t n = in_.size();
-    std::size_t chunk = pos_;
-    std::size_t i = pos_;
+    std::string out;
+    std::size_t chunk = open + 1;
     for (;;) {
-      if (i >= n) fail(open, "unterminated string: no closing '\"'");
-      const char c = d[i];
-      if (c == '"') {
-        out.append(d + chunk, i - chunk);
-        pos_ = i + 1;
-        return out;
+      const void* q = std::memchr(d + chunk, '"', n - chunk);
+      const std::size_t end = q ? static_cast<std::size_t>(static_cast<const char*>(q) - d) : n;
+      if (const void* nul = std::memchr(d + chunk, '\0', end - chunk)) {
+        fail(static_cast<std::size_t>(static_cast<const char*>(nul) - d),
+             "NUL byte in a quoted string (only a byte-length string may hold one)");
       }
-      if (c == '\\' && i + 1 < n && d[i + 1] == '"') {
-        out.append(d + chunk, i - chunk);
+      if (!q) fail(open, "unterminated string: no closing '\"'");
+      if (d[end - 1] == '\\') {  // \" : an escaped quote, the string goes on
+        out.append(d + chunk, end - 1 - chunk);
         out += '"';
-        i += 2;
-        chunk = i;
+        chunk = end + 1;
         continue;
       }
-      if (c == '\0')
-        fail(i, "NUL byte in a quoted string (only a byte-length string may hold one)");
-      ++i;
+      out.append(d + chunk, end - chunk);
+      pos_ = end + 1;
+      return out;
     }
   }
 
@@ -374,7 +397,7 @@ class Parser {
       fail(pos_, "expected a word after " + std::string(where) + ", found " + found());
     }
     const std::string_view tok = run();
-    if (classify_atom(tok) != AtomKind::kWord) fail_not_word(tok, start, where);
+    if (classify_run(tok) != AtomKind::kWord) fail_not_word(tok, start, where);
     return std::string(tok);
   }
 
@@ -482,7 +505,7 @@ class Parser {
       if (c == '(') fail(pos_, "expected a URL in :addresses, found '('");
       const std::size_t start = pos_;
       const std::string_view tok = run();
-      if (classify_atom(tok) != AtomKind::kWord) fail_not_word(tok, start, ":addresses");
+      if (classify_run(tok) != AtomKind::kWord) fail_not_word(tok, start, ":addresses");
       out.emplace_back(tok);
     }
   }
@@ -584,6 +607,7 @@ class Parser {
   const ParseLimits& limits_;
   std::size_t pos_ = 0;
   std::size_t depth_ = 0;
+  bool run_has_high_ = false;
   std::vector<Expression>& scratch_;
 
   /// The list-item stack keeps its capacity from one parse to the next on
