@@ -1,27 +1,34 @@
 # libFuzzer targets, built with clang (preset "fuzz"); run with scripts/fuzz.
-# A target named <layer>_<what>_fuzz takes its seed corpus from
-# fuzz/corpus/<what>/ (and a dictionary from fuzz/<target>.dict if present).
-
-set(PICONET_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined
-                       -fno-omit-frame-pointer)
-# The code under test gets coverage instrumentation and the sanitizers too.
-target_compile_options(piconet_acl PRIVATE ${PICONET_FUZZ_FLAGS} -fsanitize=fuzzer-no-link)
+# One block per target. Each block registers its target and seed corpus with
+# piconet_register_fuzzer(); scripts/fuzz runs what is listed in
+# build/fuzz/fuzz/targets.txt.
 
 add_custom_target(fuzzers)
-function(piconet_add_fuzzer name source)
-  add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE ${ARGN})
-  piconet_target_options(${name})
-  target_compile_options(${name} PRIVATE ${PICONET_FUZZ_FLAGS} -fsanitize=fuzzer)
-  target_link_options(${name} PRIVATE ${PICONET_FUZZ_FLAGS} -fsanitize=fuzzer)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/targets.txt "")
+function(piconet_register_fuzzer name corpus)
   add_dependencies(fuzzers ${name})
+  file(APPEND ${CMAKE_CURRENT_BINARY_DIR}/targets.txt "${name} ${corpus}\n")
 endfunction()
 
 # acl_parse_fuzz: parse_message / parse_expression on arbitrary bytes, and the
-# round trip of whatever parses (corpus: fuzz/corpus/parse).
-piconet_add_fuzzer(acl_parse_fuzz acl_parse_fuzz.cpp piconet::acl)
+# round trip of whatever parses. The acl library is compiled with coverage and
+# the sanitizers. Seed corpus: fuzz/corpus/parse/; dictionary acl_parse_fuzz.dict.
+set(PICONET_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined
+                       -fno-omit-frame-pointer)
+target_compile_options(piconet_acl PRIVATE ${PICONET_FUZZ_FLAGS} -fsanitize=fuzzer-no-link)
+add_executable(acl_parse_fuzz acl_parse_fuzz.cpp)
+target_link_libraries(acl_parse_fuzz PRIVATE piconet::acl)
+piconet_target_options(acl_parse_fuzz)
+target_compile_options(acl_parse_fuzz PRIVATE ${PICONET_FUZZ_FLAGS} -fsanitize=fuzzer)
+target_link_options(acl_parse_fuzz PRIVATE ${PICONET_FUZZ_FLAGS} -fsanitize=fuzzer)
+piconet_register_fuzzer(acl_parse_fuzz fuzz/corpus/parse)
 
-# acl_frames_fuzz: the streaming frame decoder on arbitrary byte streams split
-# at arbitrary places, cross-checked against an independent walk of the frames
-# (corpus: fuzz/corpus/frames).
-piconet_add_fuzzer(acl_frames_fuzz acl_frames_fuzz.cpp piconet::acl)
+# acl_frames_fuzz: the streaming frame decoder (acl/frame.cpp, compiled in
+# with coverage) on arbitrary byte streams split at arbitrary places.
+# Seed corpus: fuzz/corpus/frames/.
+add_executable(acl_frames_fuzz acl_frames_fuzz.cpp ${PROJECT_SOURCE_DIR}/acl/frame.cpp)
+target_include_directories(acl_frames_fuzz PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_features(acl_frames_fuzz PRIVATE cxx_std_20)
+target_compile_options(acl_frames_fuzz PRIVATE -fsanitize=fuzzer,address,undefined -g)
+target_link_options(acl_frames_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+piconet_register_fuzzer(acl_frames_fuzz fuzz/corpus/frames)

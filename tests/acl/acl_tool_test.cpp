@@ -6,6 +6,7 @@
 
 #include <sys/wait.h>
 #include <unistd.h>
+#include <algorithm>
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
@@ -203,7 +204,7 @@ TEST_F(AclTool, EncodeErrorsNameTheJsonPath) {
   }
 }
 
-[[maybe_unused]] std::string frame(const std::string& body) {
+std::string frame(const std::string& body) {
   const auto n = static_cast<std::uint32_t>(body.size());
   std::string out;
   out += static_cast<char>(n >> 24);
@@ -214,19 +215,31 @@ TEST_F(AclTool, EncodeErrorsNameTheJsonPath) {
 }
 
 TEST_F(AclTool, FramesPrintsOneJsonObjectALine) {
-#ifndef PICONET_ACL_HAVE_FRAMES
-  GTEST_SKIP() << "this build has no frame decoder (acl/frame.cpp)";
-#else
+  // Frame 0 is 4 + 21 bytes long, so frame 1 starts at stream offset 25.
   const fs::path in =
       write("capture.bin", frame("(inform :content \"a\")") + frame("(bogus)") + frame("(cancel)"));
   const ToolRun r = run("frames", in);
-  EXPECT_EQ(r.status, 1);  // one bad frame; the first frame is 4 + 21 bytes long
+  EXPECT_EQ(r.status, 1);  // one bad frame, the others still printed
   EXPECT_THAT(r.err, HasSubstr("frame 1 at stream offset 25: offset 1: unknown performative"));
   const auto first_newline = r.out.find('\n');
   ASSERT_NE(first_newline, std::string::npos);
   EXPECT_EQ(Json::parse(r.out.substr(0, first_newline))["content"], "a");
   EXPECT_EQ(Json::parse(r.out.substr(first_newline + 1))["performative"], "cancel");
-#endif
+}
+
+TEST_F(AclTool, FramesOfAGoodCaptureExitZero) {
+  const ToolRun r = run("frames", write("ok.bin", frame("(agree)") + frame("(cancel)")));
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 2);
+}
+
+TEST_F(AclTool, FramesStreamEndingInsideAFrameExitsOne) {
+  const std::string whole = frame("(agree)");
+  const ToolRun r = run("frames", write("cut.bin", whole + whole.substr(0, 6)));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1);  // the whole frame still printed
+  EXPECT_NE(r.err, "");
 }
 
 }  // namespace
