@@ -393,37 +393,53 @@ def test_realtime():
 
 def test_piconet_limit():
     """4. With the limit at 7, an eighth follower gets refuse with the reason,
-    and the seven carry on (their run equals simulate())."""
-    scenario = scenario_file("integration", "piconet_limit.json")
+    and the seven carry on (their run equals simulate()). The eighth knocks
+    while the run is held: one of the seven is stopped (SIGSTOP) after it
+    joined, so the lockstep leader waits for it; it resumes afterwards."""
     work = work_dir("piconet_limit")
+    scenario = shortened(scenario_file("integration", "deep_formation.json"), 1000, work,
+                         name="piconet_limit", transport={"max_followers": 7})
     local = work / "local"
     run_local(scenario, local)
     names = follower_names(scenario)
     check(len(names) == 7, "the scenario must have 7 followers")
-    leader = Leader(scenario, work / "network", "--progress")
+    leader = Leader(scenario, work / "network")
     procs = []
+    held = None
     try:
         procs = [start_follower(n, leader.uri, work / "network" / "followers") for n in names]
-        # Wait for the seven to join before the eighth knocks.
-        wait_for(lambda: leader.text().count("joined") >= 7, 120, "seven followers to join")
+        held = procs[-1]
+        held_log = work / "network" / "followers" / f"{names[-1]}.log"
+        wait_for(lambda: held_log.exists() and "joined:" in held_log.read_text(), 120,
+                 f"{names[-1]} to join")
+        held.send_signal(signal.SIGSTOP)
+        wait_for(lambda: leader.text().count(" joined from ") >= 7, 120,
+                 "the leader to count seven followers")
+        check("run complete" not in leader.text(), "the run ended before the eighth knocked")
         eighth = subprocess.run([follower_bin(), "--name", "intruder", "--connect", leader.uri,
                                  "--out", str(work / "intruder")],
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=60)
         said = eighth.stdout.decode(errors="replace")
-        check(eighth.returncode != 0, f"the eighth follower exited 0:\n{said}")
-        check("refuse" in said.lower() and "full" in said.lower(),
+        check(eighth.returncode == 3, f"the eighth follower exited {eighth.returncode}, "
+                                      f"expected 3 (refused):\n{said}")
+        check("refuse" in said.lower() and "piconet-full" in said,
               f"the eighth follower does not say it was refused for a full piconet:\n{said}")
         log(f"eighth follower: {said.strip().splitlines()[-1]}")
+        held.send_signal(signal.SIGCONT)
+        held = None
         code = leader.wait()
         check(code == 0, f"leader exited {code}\n{leader.text()}")
         for p, n in zip(procs, names):
             check(p.wait(60) == 0, f"follower {n} exited {p.returncode}")
     finally:
+        if held is not None:
+            held.send_signal(signal.SIGCONT)
         for p in procs:
             if p.poll() is None:
                 p.kill()
         leader.kill()
     compare_traces(local, work / "network", ["leader"] + names, "the seven followers' run")
+    log("the seven followers' run equals simulate() bit for bit")
 
 
 def test_join_timeout():
@@ -529,8 +545,8 @@ def test_netns():
 def test_follower_killed_lockstep():
     """6a. A follower killed mid-run: the lockstep leader ends with an error
     naming it and a complete trace up to that step."""
-    scenario = scenario_file("integration", "long_lockstep.json")
     work = work_dir("follower_killed_lockstep")
+    scenario = shortened(scenario_file("integration", "long_lockstep.json"), 5000, work)
     local = work / "local"
     run_local(scenario, local)
     names = follower_names(scenario)
