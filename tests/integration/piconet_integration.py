@@ -117,7 +117,7 @@ def run_local(scenario, out, timeout=600):
 
 def launcher(scenario, out, *extra, timeout=600, expect=0):
     argv = [sys.executable, ARGS.launcher, "run", str(scenario), "--out", str(out),
-            "--bin", ARGS.bin, "--no-progress", *extra]
+            "--bin", ARGS.bin, "--no-progress", "--no-plot", *extra]
     started = time.monotonic()
     result = subprocess.run(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             timeout=timeout)
