@@ -29,6 +29,31 @@ TEST(Polar, ReachesMinusTenTenFromMinusTenMinusTen) {
   EXPECT_LT(run_to_goal(Pose{-10, -10, 0}, Pose{-10, 10, 0}, 20.0), 1e-2);
 }
 
+// Eq. (17) as printed: mu = atan(y/x) - theta + pi, phi = mu + theta, with
+// atan in place of atan2 and no wrapping (x, y: the robot in the goal frame).
+// It loses the quadrant of the vector to the goal; this is the evidence for
+// the README's explanation of why the paper reports that the polar law does
+// not reach (-10, 10).
+Twist polar_as_printed(const Pose& p, const Pose& goal, const PolarGains& g) {
+  const double x = p.x - goal.x;
+  const double y = p.y - goal.y;
+  const double psi = std::hypot(x, y);
+  const double mu = std::atan(y / x) - p.theta + kPi;
+  const double phi = mu + p.theta;
+  const double sinc_mu = std::abs(mu) < 1e-9 ? 1.0 : std::sin(mu) / mu;
+  return {g.k_1 * psi * std::cos(mu),
+          g.k_2 * mu + g.k_1 * sinc_mu * std::cos(mu) * (mu + g.k_3 * phi)};
+}
+
+TEST(Polar, TheLiteralEq17MissesBothGoalsWhereTheCorrectedLawReachesThem) {
+  for (const Pose goal : {Pose{0, 0, 0}, Pose{-10, 10, 0}}) {
+    Pose p{-10, -10, 0};
+    for (long k = 0; k < 6000; ++k) p = integrate(p, polar_as_printed(p, goal, {}), 0.01);
+    EXPECT_GT(std::hypot(p.x - goal.x, p.y - goal.y), 1.0) << goal.x << "," << goal.y;
+    EXPECT_LT(run_to_goal(Pose{-10, -10, 0}, goal, 60.0), 1e-6);
+  }
+}
+
 TEST(Polar, ReachesAGoalWithAHeadingAlsoInThatHeading) {
   const double dt = 0.01;
   const Pose goal{2.0, -1.0, 2.5};
