@@ -501,6 +501,12 @@ def test_netns():
             if r.returncode != 0:
                 print(f"SKIP: cannot create network namespaces here: {r.stdout.decode().strip()}")
                 return SKIP
+        # Entering a namespace remounts /sys, which fails where / is no mount point
+        # (a chroot): then the hosts of this test cannot be made here.
+        r = ip("-n", ns[0], "link", "show", "lo", check_rc=False)
+        if r.returncode != 0:
+            print(f"SKIP: cannot enter network namespaces here: {r.stdout.decode().strip()}")
+            return SKIP
         # h1 <-> h2 on 198.51.100.0/30, h1 <-> h3 on 198.51.100.4/30
         links = [(ns[1], "198.51.100.1", "198.51.100.2"), (ns[2], "198.51.100.5", "198.51.100.6")]
         for i, (peer, a, b) in enumerate(links):

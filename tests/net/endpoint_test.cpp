@@ -1,5 +1,6 @@
 #include "net/endpoint.hpp"
 
+#include <netdb.h>
 #include <sys/socket.h>
 
 #include <cstring>
@@ -192,6 +193,13 @@ TEST(SocketAddress, TcpLiteralsRoundTrip) {
 }
 
 TEST(SocketAddress, LocalhostResolves) {
+  addrinfo hints{};
+  hints.ai_socktype = SOCK_STREAM;
+  addrinfo* found = nullptr;
+  if (getaddrinfo("localhost", "4000", &hints, &found) != 0) {
+    GTEST_SKIP() << "this system does not resolve 'localhost' (no /etc/hosts entry)";
+  }
+  freeaddrinfo(found);
   const auto addresses = to_socket_endpoints(Endpoint::parse("tcp://localhost:4000"));
   ASSERT_FALSE(addresses.empty());
   for (const auto& a : addresses) EXPECT_EQ(from_socket_endpoint(a).tcp().port, 4000);
