@@ -9,8 +9,8 @@
 
 namespace piconet::leader {
 
-void run_local(const Scenario& scenario, const std::filesystem::path& out_dir,
-               std::ostream& table) {
+SimulationResult run_local(const Scenario& scenario, const std::filesystem::path& out_dir,
+                           std::ostream& table) {
   spdlog::info("scenario {}: {} robots, {} steps of dt = {} s", scenario.name,
                1 + scenario.followers.size(), scenario.steps(), scenario.dt);
   const auto start = std::chrono::steady_clock::now();
@@ -34,6 +34,7 @@ void run_local(const Scenario& scenario, const std::filesystem::path& out_dir,
   table << "scenario " << scenario.name << " (" << result.summary.steps
         << " steps, dt = " << format_number(scenario.dt) << " s)\n"
         << error_table(result.summary);
+  return result;
 }
 
 }  // namespace piconet::leader

@@ -6,11 +6,14 @@
 #include <ostream>
 
 #include "common/scenario.hpp"
+#include "common/simulate.hpp"
 
 namespace piconet::leader {
 
 /// Simulates `scenario`, writes `out_dir` and prints the error table to
-/// `table`. Throws std::runtime_error when the directory cannot be written.
-void run_local(const Scenario& scenario, const std::filesystem::path& out_dir, std::ostream& table);
+/// `table`, and returns the run (for the live view's replay). Throws
+/// std::runtime_error when the directory cannot be written.
+SimulationResult run_local(const Scenario& scenario, const std::filesystem::path& out_dir,
+                           std::ostream& table);
 
 }  // namespace piconet::leader

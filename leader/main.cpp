@@ -6,10 +6,18 @@
 //       network (leader/network_run.hpp);
 //   leader --scenario FILE --out DIR --local
 //       runs the whole formation in this process (leader/local_run.hpp).
+//   --view PORT  serves the live view on http://127.0.0.1:PORT/ (0: the OS
+//       chooses; the address is printed as "view URL" on stdout). A network
+//       run is shown as it runs; a --local run is replayed after it is
+//       computed, at --view-speed simulated seconds per second.
+#include <chrono>
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <memory>
+#include <optional>
 #include <string>
+#include <thread>
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -18,7 +26,9 @@
 #include "common/scenario_json.hpp"
 #include "leader/local_run.hpp"
 #include "leader/network_run.hpp"
+#include "leader/view_feed.hpp"
 #include "net/endpoint.hpp"
+#include "net/live_view.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"piconet leader: runs a formation scenario (paper section 7 and others)"};
@@ -48,6 +58,21 @@ int main(int argc, char** argv) {
                  "lockstep: seconds to wait for a step's replies before the run fails")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  std::optional<int> view_port;
+  double view_speed = 1.0;
+  double view_hold = 0.0;
+  app.add_option("--view", view_port,
+                 "serve the live view on http://127.0.0.1:PORT/ (0: the OS chooses; printed "
+                 "as 'view URL' on stdout)")
+      ->check(CLI::Range(0, 65535));
+  app.add_option("--view-speed", view_speed,
+                 "--local --view: replay speed [simulated s per wall s]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--view-hold", view_hold,
+                 "with --view: keep serving the view this long after the run ends [s]")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
@@ -66,12 +91,32 @@ int main(int argc, char** argv) {
   }
   if (out_dir.empty()) out_dir = "runs/" + scenario.name;
   try {
+    std::unique_ptr<piconet::net::LiveView> view;
+    if (view_port) {
+      const char* clock = local                                                        ? "local"
+                          : scenario.clock.mode == piconet::ClockSpec::Mode::kRealtime ? "realtime"
+                                                                                       : "lockstep";
+      view = std::make_unique<piconet::net::LiveView>(piconet::net::scene_of(scenario, clock),
+                                                      static_cast<std::uint16_t>(*view_port));
+      std::printf("view %s\n", view->url().c_str());
+      std::fflush(stdout);
+      spdlog::info("leader: live view on {}", view->url());
+    }
+    const auto hold = [&] {
+      if (view && view_hold > 0)
+        std::this_thread::sleep_for(std::chrono::duration<double>(view_hold));
+    };
     if (!local) {
       if (!listen.empty()) network.listen = listen;
       network.out = out_dir;
-      return piconet::leader::run_network(scenario, network);
+      network.view = view.get();
+      const int code = piconet::leader::run_network(scenario, network);
+      hold();
+      return code;
     }
-    piconet::leader::run_local(scenario, out_dir, std::cout);
+    const auto result = piconet::leader::run_local(scenario, out_dir, std::cout);
+    if (view) piconet::leader::replay(result, *view, view_speed);
+    hold();
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 1;

@@ -25,8 +25,10 @@
 #include "common/robot_model.hpp"
 #include "common/trace.hpp"
 #include "common/unicycle.hpp"
+#include "leader/view_feed.hpp"
 #include "net/endpoint.hpp"
 #include "net/hub.hpp"
+#include "net/live_view.hpp"
 #include "net/timestamp.hpp"
 
 namespace piconet::leader {
@@ -90,6 +92,7 @@ class NetworkRun {
         step_timer_(io),
         progress_timer_(io),
         linger_timer_(io),
+        view_timer_(io),
         leader_model_(scenario.leader, scenario.dt) {
     self_.name = scenario.leader.name;
     slots_.resize(scenario.followers.size());
@@ -147,6 +150,7 @@ class NetworkRun {
       if (!ec) on_join_timeout();
     });
     if (options_.progress) do_progress();
+    if (options_.view) do_view();
     if (slots_.empty()) asio::post(io_, [this] { start_run(); });
   }
 
@@ -644,6 +648,40 @@ class NetworkRun {
     std::fflush(stdout);
   }
 
+  // ------------------------------------------------------------ live view
+  /// At the view's rate, while it asks: the newest recorded step of every
+  /// robot (a timer on this io_context; the step code is not touched).
+  void do_view() {
+    if (options_.view->wants())
+      options_.view->publish(view_snapshot(running_ ? "running" : "waiting"));
+    view_timer_.expires_after(std::chrono::microseconds(1'000'000 / net::LiveView::kRateHz));
+    view_timer_.async_wait([this](const boost::system::error_code& ec) {
+      if (!ec && !finished_) do_view();
+    });
+  }
+
+  net::ViewSnapshot view_snapshot(const char* phase) const {
+    net::ViewSnapshot s;
+    s.phase = phase;
+    if (!leader_rows_.empty()) {
+      s.k = leader_rows_.back().k;
+      s.t = leader_rows_.back().t;
+      s.robots.push_back(view_robot(scenario_.leader.name, leader_rows_.back(), "running"));
+    } else {
+      s.robots.push_back(
+          {scenario_.leader.name, scenario_.leader.initial_pose, {}, {}, {}, {}, "running"});
+    }
+    for (const auto& slot : slots_) {
+      const char* link = slot.lost ? "lost" : slot.peer ? "connected" : "waiting";
+      if (!slot.rows.empty()) {
+        s.robots.push_back(view_robot(slot.spec->name, slot.rows.back(), link));
+      } else {
+        s.robots.push_back({slot.spec->name, slot.spec->initial_pose, {}, {}, {}, {}, link});
+      }
+    }
+    return s;
+  }
+
   // --------------------------------------------------------------- ending
   void on_signal(int signo) {
     const char* name = signo == SIGINT ? "SIGINT" : "SIGTERM";
@@ -672,6 +710,8 @@ class NetworkRun {
     join_timer_.cancel();
     step_timer_.cancel();
     progress_timer_.cancel();
+    view_timer_.cancel();
+    if (options_.view) options_.view->publish(view_snapshot(code == kExitOk ? "done" : "failed"));
     signals_.cancel();
     handshakes_.clear();
     if (options_.progress) print_progress();
@@ -773,6 +813,7 @@ class NetworkRun {
   asio::steady_timer step_timer_;
   asio::steady_timer progress_timer_;
   asio::steady_timer linger_timer_;
+  asio::steady_timer view_timer_;
   std::unique_ptr<net::Hub> hub_;
   std::string bound_;
   acl::AgentIdentifier self_;

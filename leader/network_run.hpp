@@ -23,6 +23,10 @@
 
 #include "common/scenario.hpp"
 
+namespace piconet::net {
+class LiveView;
+}
+
 namespace piconet::leader {
 
 struct NetworkOptions {
@@ -33,6 +37,9 @@ struct NetworkOptions {
   double handshake_timeout = 5.0;
   /// Lockstep: end the run when a level's replies take longer than this [s].
   double reply_timeout = 60.0;
+  /// The live view to feed (`--view`), or none. Fed from a timer on the
+  /// run's io_context at the view's rate, never from the step itself.
+  net::LiveView* view = nullptr;
 };
 
 /// Process exit codes of a network run.
