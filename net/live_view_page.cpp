@@ -20,14 +20,14 @@ const std::string& live_view_page() {
   html, body { margin: 0; height: 100%; background: #fafafa; color: #222;
                font: 14px/1.35 sans-serif; }
   body { display: flex; }
-  #side { width: 330px; padding: 12px 14px; box-sizing: border-box; overflow-y: auto;
+  #side { width: 400px; padding: 12px 14px; box-sizing: border-box; overflow-y: auto;
           border-right: 1px solid #ccc; background: #fff; }
   #side h1 { font-size: 18px; margin: 0 0 4px 0; }
   #side .sub { color: #555; margin-bottom: 10px; }
   #main { flex: 1; position: relative; }
   canvas { position: absolute; left: 0; top: 0; width: 100%; height: 100%; }
-  table { border-collapse: collapse; width: 100%; margin-top: 8px; }
-  th, td { text-align: left; padding: 2px 4px; border-bottom: 1px solid #eee; }
+  table { border-collapse: collapse; width: 100%; margin-top: 10px; font-size: 13px; }
+  th, td { text-align: left; padding: 2px 4px; border-bottom: 1px solid #eee; white-space: nowrap; }
   td.num { text-align: right; font-variant-numeric: tabular-nums; }
   .stat { display: flex; justify-content: space-between; font-variant-numeric: tabular-nums; }
   .swatch { display: inline-block; width: 10px; height: 10px; border-radius: 2px;
@@ -48,9 +48,11 @@ const std::string& live_view_page() {
   <div class="stat"><span>followers connected</span><span id="followers">-</span></div>
   <div class="stat"><span>states received</span><span id="messages">0</span></div>
   <table>
-    <thead><tr><th>robot</th><th>law</th><th>link</th><th>pos. err [m]</th><th>form. err [m]</th></tr></thead>
+    <thead><tr><th>robot</th><th>law</th><th>link</th><th title="position error [m]">e<sub>pos</sub></th><th title="formation error [m]">e<sub>form</sub></th></tr></thead>
     <tbody id="robots"></tbody>
   </table>
+  <div class="sub" style="margin-top:6px">e<sub>pos</sub>: position error, e<sub>form</sub>: formation error [m].
+  Dashed: reference path; circles: each robot's reference or formation point.</div>
 </div>
 <div id="main"><canvas id="view"></canvas></div>
 <script>
@@ -63,6 +65,10 @@ const canvas = document.getElementById("view");
 const ctx = canvas.getContext("2d");
 const $ = (id) => document.getElementById(id);
 const fmt = (v, n) => (v === null || v === undefined) ? "" : Number(v).toFixed(n);
+// Errors: fixed point, small ones in exponent form (a converged formation
+// sits at 1e-9 m, not at 0).
+const err = (v) => (v === null || v === undefined) ? ""
+  : (Math.abs(v) < 1e-3 && v !== 0) ? Number(v).toExponential(1) : Number(v).toFixed(3);
 
 function grow(x, y) {
   if (!box) { box = [x, y, x, y]; return; }
@@ -86,7 +92,7 @@ function onScene(s) {
   s.robots.forEach((r, i) => {
     const tr = document.createElement("tr");
     tr.innerHTML = `<td><span class="swatch" style="background:${colors[i % colors.length]}"></span>${r.name}</td>` +
-      `<td>${r.controller}</td><td id="link-${i}">-</td><td class="num" id="pe-${i}"></td>` +
+      `<td>${r.controller.replace("_", " ")}</td><td id="link-${i}">-</td><td class="num" id="pe-${i}"></td>` +
       `<td class="num" id="fe-${i}"></td>`;
     body.appendChild(tr);
   });
@@ -97,6 +103,7 @@ function onState(s) {
   messages += 1;
   s.robots.forEach((r, i) => {
     grow(r.x, r.y);
+    if (r.ref) grow(r.ref[0], r.ref[1]);
     if (!trails[i]) trails[i] = [];
     const t = trails[i], last = t[t.length - 1];
     if (!last || Math.hypot(last[0] - r.x, last[1] - r.y) > 1e-6) t.push([r.x, r.y]);
@@ -114,8 +121,8 @@ function onState(s) {
     const link = $("link-" + i);
     if (link) { link.textContent = r.link; link.className = r.link; }
     const pe = $("pe-" + i), fe = $("fe-" + i);
-    if (pe) pe.textContent = fmt(r.position_error, 3);
-    if (fe) fe.textContent = fmt(r.formation_error, 3);
+    if (pe) pe.textContent = err(r.position_error);
+    if (fe) fe.textContent = err(r.formation_error);
   });
   $("followers").textContent = connected + " / " + followers;
   requestDraw();
@@ -138,7 +145,7 @@ function draw() {
   ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
   ctx.clearRect(0, 0, w, h);
   if (!scene || !box) return;
-  const margin = 40;
+  const margin = 50;
   const bw = Math.max(box[2] - box[0], 1), bh = Math.max(box[3] - box[1], 1);
   const scale = Math.min((w - 2 * margin) / bw, (h - 2 * margin) / bh);
   const cx = (box[0] + box[2]) / 2, cy = (box[1] + box[3]) / 2;

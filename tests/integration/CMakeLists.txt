@@ -83,3 +83,19 @@ if(Python3_Interpreter_FOUND)
                    ${CMAKE_CURRENT_BINARY_DIR}/paper_runs)
   set_tests_properties(paper_scenarios PROPERTIES LABELS "integration;slow" TIMEOUT 900)
 endif()
+
+# --- the live view (leader --view) in headless Chromium ------------------------
+# A --local replay, a lockstep and a realtime piconet, each watched by
+# Debian's chromium: the page must have received states and drawn every
+# robot; screenshots are left in the work folder. Skips (77) without chromium.
+add_test(NAME integration.live_view
+         COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/live_view_test.py
+                 --bin ${PROJECT_BINARY_DIR}
+                 --source ${PROJECT_SOURCE_DIR}
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/live_view)
+set_tests_properties(integration.live_view PROPERTIES
+                     LABELS "integration;chromium"
+                     TIMEOUT 600
+                     SKIP_RETURN_CODE 77
+                     RESOURCE_LOCK piconet_integration)
+# --- end of the live view --------------------------------------------------------
