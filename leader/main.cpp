@@ -26,6 +26,7 @@
 #include "common/scenario_json.hpp"
 #include "leader/local_run.hpp"
 #include "leader/network_run.hpp"
+#include "leader/terminal_progress.hpp"
 #include "leader/view_feed.hpp"
 #include "net/endpoint.hpp"
 #include "net/live_view.hpp"
@@ -49,7 +50,9 @@ int main(int argc, char** argv) {
                  "tcp://HOST:PORT (port 0: the OS chooses), rfcomm://hciN/CHANNEL or "
                  "rfcomm://any/CHANNEL");
   app.add_flag("--progress", network.progress,
-               "print a progress line on stdout four times a second (for scripts/piconet)");
+               "print machine-readable progress lines on stdout four times a second (for "
+               "scripts/piconet); without it, a leader whose stderr is a terminal draws a "
+               "progress line there once the run has lasted 2 s");
   app.add_option("--handshake-timeout", network.handshake_timeout,
                  "seconds a connection may take to join before it is closed")
       ->check(CLI::PositiveNumber)
@@ -110,6 +113,7 @@ int main(int argc, char** argv) {
       if (!listen.empty()) network.listen = listen;
       network.out = out_dir;
       network.view = view.get();
+      network.terminal_progress = !network.progress && piconet::leader::is_terminal(stderr);
       const int code = piconet::leader::run_network(scenario, network);
       hold();
       return code;

@@ -25,6 +25,7 @@
 #include "common/robot_model.hpp"
 #include "common/trace.hpp"
 #include "common/unicycle.hpp"
+#include "leader/terminal_progress.hpp"
 #include "leader/view_feed.hpp"
 #include "net/endpoint.hpp"
 #include "net/hub.hpp"
@@ -149,7 +150,7 @@ class NetworkRun {
     join_timer_.async_wait([this](const boost::system::error_code& ec) {
       if (!ec) on_join_timeout();
     });
-    if (options_.progress) do_progress();
+    if (options_.progress || options_.terminal_progress) do_progress();
     if (options_.view) do_view();
     if (slots_.empty()) asio::post(io_, [this] { start_run(); });
   }
@@ -642,6 +643,11 @@ class NetworkRun {
     std::size_t connected = 0;
     for (const auto& s : slots_) connected += (s.peer && !s.lost) ? 1 : 0;
     const long k = std::min<long>(k_, steps_);  // k_ = steps + 1 once the last step is done
+    if (options_.terminal_progress) {
+      terminal_.update(
+          {scenario_.time(k), scenario_.duration, k, steps_, connected, slots_.size()});
+    }
+    if (!options_.progress) return;
     std::printf("progress t=%.3f duration=%s k=%ld steps=%ld connected=%zu expected=%zu\n",
                 scenario_.time(k), format_number(scenario_.duration).c_str(), k, steps_, connected,
                 slots_.size());
@@ -714,7 +720,8 @@ class NetworkRun {
     if (options_.view) options_.view->publish(view_snapshot(code == kExitOk ? "done" : "failed"));
     signals_.cancel();
     handshakes_.clear();
-    if (options_.progress) print_progress();
+    if (options_.progress || options_.terminal_progress) print_progress();
+    terminal_.done();
     for (auto& s : slots_) {
       if (!s.peer) continue;
       ont::Envelope e = s.envelope;
@@ -814,6 +821,7 @@ class NetworkRun {
   asio::steady_timer progress_timer_;
   asio::steady_timer linger_timer_;
   asio::steady_timer view_timer_;
+  TerminalProgress terminal_;
   std::unique_ptr<net::Hub> hub_;
   std::string bound_;
   acl::AgentIdentifier self_;

@@ -33,6 +33,9 @@ struct NetworkOptions {
   std::optional<std::string> listen;  ///< overrides the scenario's transport.listen
   std::filesystem::path out;          ///< run directory (endpoint.txt, traces, summary.json)
   bool progress = false;              ///< progress lines on stdout for scripts/piconet
+  /// A progress line on stderr for a person (leader/terminal_progress.hpp):
+  /// main() sets it when stderr is a terminal.
+  bool terminal_progress = false;
   /// Close a connection that has not joined within this long [s].
   double handshake_timeout = 5.0;
   /// Lockstep: end the run when a level's replies take longer than this [s].

@@ -130,7 +130,7 @@ struct LiveView::Impl {
   std::list<std::weak_ptr<WsSession>> sessions;
   std::vector<std::vector<Point>> trails;
   std::shared_ptr<const std::string> state_text;  ///< the newest state message
-  // steps/s: over windows of at least half a second of wall time.
+  // steps/s: over windows of at least a second of wall time.
   std::optional<std::pair<Clock::time_point, long>> rate_ref;
   double rate = 0.0;
 
@@ -325,7 +325,7 @@ void LiveView::Impl::on_snapshot(const ViewSnapshot& s) {
   const auto now = Clock::now();
   if (!rate_ref || s.k < rate_ref->second) {
     rate_ref = {now, s.k};
-  } else if (now - rate_ref->first >= std::chrono::milliseconds(500)) {
+  } else if (now - rate_ref->first >= std::chrono::seconds(1)) {
     rate = static_cast<double>(s.k - rate_ref->second) /
            std::chrono::duration<double>(now - rate_ref->first).count();
     rate_ref = {now, s.k};

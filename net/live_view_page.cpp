@@ -184,8 +184,13 @@ function draw() {
   trails.forEach((t, i) => {
     if (t.length < 2) return;
     ctx.strokeStyle = colors[i % colors.length]; ctx.globalAlpha = 0.55; ctx.lineWidth = 1.5;
-    ctx.beginPath();
-    t.forEach((p, j) => j ? ctx.lineTo(X(p[0]), Y(p[1])) : ctx.moveTo(X(p[0]), Y(p[1])));
+    // At most ~1500 segments a trail: the browser's drawing time stays flat
+    // however long the run (its CPU is shared with the robots' processes).
+    const every = Math.max(1, Math.ceil(t.length / 1500));
+    ctx.beginPath(); ctx.moveTo(X(t[0][0]), Y(t[0][1]));
+    for (let j = every; j < t.length; j += every) ctx.lineTo(X(t[j][0]), Y(t[j][1]));
+    const end = t[t.length - 1];
+    ctx.lineTo(X(end[0]), Y(end[1]));
     ctx.stroke(); ctx.globalAlpha = 1;
   });
 
