@@ -78,6 +78,7 @@ struct Slot {
   };
   std::map<std::int64_t, Sent> sent;
   std::int64_t replied_k = -1;  ///< newest step answered
+  Clock::time_point heard;      ///< realtime: the newest reply (or the run's start)
 };
 
 class NetworkRun {
@@ -382,6 +383,7 @@ class NetworkRun {
     running_ = true;
     join_timer_.cancel();
     run_started_ = Clock::now();
+    for (auto& s : slots_) s.heard = run_started_;
     spdlog::info("leader: run started: {} followers in {} levels, {} steps, {} clock",
                  slots_.size(), max_level_, steps_, realtime_ ? "realtime" : "lockstep");
     if (realtime_) {
@@ -446,9 +448,25 @@ class NetworkRun {
       pending_.insert(i);
       send(slot, step, ont::step_reply_with(k_));
     }
-    step_timer_.expires_after(seconds(options_.reply_timeout));
-    step_timer_.async_wait([this, k = k_, level = level_](const boost::system::error_code& ec) {
-      if (ec || finished_ || k != k_ || level != level_ || pending_.empty()) return;
+    level_deadline_ = Clock::now() + seconds(options_.reply_timeout);
+    if (!reply_timer_armed_) arm_reply_timer();
+  }
+
+  /// Lockstep: one timer for the whole run, not re-armed per level (that
+  /// costs a timerfd_settime and an aborted wait per step): when it fires
+  /// before the running level's deadline, it waits again until then.
+  void arm_reply_timer() {
+    reply_timer_armed_ = true;
+    step_timer_.expires_at(level_deadline_);
+    step_timer_.async_wait([this](const boost::system::error_code& ec) {
+      reply_timer_armed_ = false;
+      if (ec || finished_) return;
+      const auto now = Clock::now();
+      if (pending_.empty() || now < level_deadline_) {
+        if (level_deadline_ <= now) level_deadline_ = now + seconds(options_.reply_timeout);
+        arm_reply_timer();
+        return;
+      }
       std::string late;
       for (std::size_t i : pending_) late += (late.empty() ? "" : ", ") + slots_[i].spec->name;
       fail("no reply to step " + std::to_string(k_) + " within " +
@@ -473,7 +491,6 @@ class NetworkRun {
     slot.state_k = reply.k;
     pending_.erase(slot.index);
     if (pending_.empty()) {
-      step_timer_.cancel();
       ++level_;
       send_level();
     }
@@ -558,6 +575,13 @@ class NetworkRun {
       complete("run complete");
       return;
     }
+    // A link can die without a word (a radio link that is out of range or
+    // whose adapter is gone closes only after its supervision timeout).
+    for (auto& s : slots_) {
+      if (s.peer && !s.lost && now - s.heard > seconds(options_.reply_timeout)) {
+        on_follower_lost(s, "no reply for " + format_number(options_.reply_timeout) + " s");
+      }
+    }
     compute_leader();
     leader_rows_.push_back(leader_row_);
     if (k_ < steps_) leader_model_.advance();
@@ -589,6 +613,7 @@ class NetworkRun {
   }
 
   void on_realtime_reply(Slot& slot, const ont::StepReply& reply) {
+    slot.heard = Clock::now();
     if (reply.status == ont::FollowerStatus::kBraking) {
       spdlog::warn("leader: {} reports braking to (0, 0) after step {}", slot.spec->name, reply.k);
       slot.state = formation::RobotState{reply.robot.pose, Twist{}};
@@ -851,6 +876,8 @@ class NetworkRun {
   std::int64_t k_ = 0;
   int level_ = 1;
   std::set<std::size_t> pending_;
+  Clock::time_point level_deadline_;  ///< lockstep: replies of the running level due by then
+  bool reply_timer_armed_ = false;
   Clock::time_point run_started_;
   Clock::duration period_{};
   long ticks_ = 0;

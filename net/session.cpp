@@ -43,6 +43,10 @@ Session::~Session() { close_now(); }
 void Session::start(FrameHandler on_frame, EndHandler on_end) {
   if (started_ || ended_) return;
   started_ = true;
+  // Non-blocking, so that a write on an idle socket can be done at once
+  // (see transmit).
+  boost::system::error_code ignored;
+  socket_.non_blocking(true, ignored);
   on_frame_ = std::move(on_frame);
   on_end_ = std::move(on_end);
   last_read_ = std::chrono::steady_clock::now();
@@ -78,6 +82,19 @@ void Session::stop() {
 void Session::transmit(std::string frame) {
   const auto put = [this](std::string f) {
     if (ended_) return;
+    if (in_flight_.empty() && write_queue_.empty() && socket_.non_blocking()) {
+      // Idle socket: write at once. A completed async_write would post its
+      // handler, one more trip through the scheduler per frame. What
+      // does not fit (or an error) goes the queued way, so errors are still
+      // reported from a handler, never from inside send().
+      boost::system::error_code ec;
+      const std::size_t n = socket_.write_some(boost::asio::buffer(f), ec);
+      if (!ec && n == f.size()) {
+        ++frames_sent_;
+        return;
+      }
+      if (!ec && n > 0) f.erase(0, n);
+    }
     write_queue_.push_back(std::move(f));
     if (in_flight_.empty()) do_write();
   };

@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <fstream>
@@ -21,10 +22,8 @@
 
 #include "acl/codec.hpp"
 #include "acl/expression.hpp"
-#include "acl/message.hpp"
-#ifdef PICONET_ACL_HAVE_FRAMES
 #include "acl/frame.hpp"
-#endif
+#include "acl/message.hpp"
 
 namespace {
 
@@ -374,46 +373,41 @@ int encode(const std::string& path) {
 }
 
 int frames() {
-#ifdef PICONET_ACL_HAVE_FRAMES
   FrameDecoder decoder;
   int status = 0;
   std::uint64_t index = 0;
-  std::uint64_t next_start = 0;  // stream offset of the next frame's header
-  char buf[1 << 16];
-  std::size_t n;
+  std::uint64_t frame_start = 0;  // frames are contiguous from the start of the stream
   auto drain = [&] {
     while (auto body = decoder.next()) {
-      const std::uint64_t start = next_start;
-      next_start += kFrameHeaderBytes + body->size();
       try {
         print_line(message_to_json(parse_message(*body)));
       } catch (const ParseError& e) {
+        std::fflush(stdout);
         std::fprintf(stderr, "piconet-acl: frame %llu at stream offset %llu: %s\n",
-                     static_cast<unsigned long long>(index), static_cast<unsigned long long>(start),
-                     e.what());
+                     static_cast<unsigned long long>(index),
+                     static_cast<unsigned long long>(frame_start), e.what());
         status = 1;
       }
+      frame_start += kFrameHeaderBytes + body->size();
       ++index;
     }
   };
+  std::vector<char> buf(1 << 16);
+  std::size_t n;
   try {
-    while ((n = std::fread(buf, 1, sizeof buf, stdin)) > 0) {
-      decoder.feed(std::string_view(buf, n));
+    while ((n = std::fread(buf.data(), 1, buf.size(), stdin)) > 0) {
+      decoder.feed(std::string_view(buf.data(), n));
       drain();
     }
-    decoder.finish();  // throws when the stream ended inside a frame
+    decoder.finish();
   } catch (const FrameError& e) {
-    drain();  // frames completed before the bad header are still printed
+    drain();  // frames completed before the refused one still count
     std::fflush(stdout);
     std::fprintf(stderr, "piconet-acl: %s\n", e.what());
     return 1;
   }
   std::fflush(stdout);
   return status;
-#else
-  std::fputs("piconet-acl: frames: this build has no frame decoder (acl/frame.cpp)\n", stderr);
-  return 2;
-#endif
 }
 
 }  // namespace
