@@ -20,7 +20,7 @@ const std::string& live_view_page() {
   html, body { margin: 0; height: 100%; background: #fafafa; color: #222;
                font: 14px/1.35 sans-serif; }
   body { display: flex; }
-  #side { width: 400px; padding: 12px 14px; box-sizing: border-box; overflow-y: auto;
+  #side { width: 430px; overflow-x: hidden; padding: 12px 14px; box-sizing: border-box; overflow-y: auto;
           border-right: 1px solid #ccc; background: #fff; }
   #side h1 { font-size: 18px; margin: 0 0 4px 0; }
   #side .sub { color: #555; margin-bottom: 10px; }
