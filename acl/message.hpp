@@ -13,10 +13,28 @@ namespace piconet::acl {
 
 /// The 22 communicative acts of FIPA SC00037.
 enum class Performative {
-  kAcceptProposal, kAgree, kCancel, kCallForProposal, kConfirm, kDisconfirm, kFailure,
-  kInform, kInformIf, kInformRef, kNotUnderstood, kPropagate, kPropose, kProxy,
-  kQueryIf, kQueryRef, kRefuse, kRejectProposal, kRequest, kRequestWhen,
-  kRequestWhenever, kSubscribe,
+  kAcceptProposal,
+  kAgree,
+  kCancel,
+  kCallForProposal,
+  kConfirm,
+  kDisconfirm,
+  kFailure,
+  kInform,
+  kInformIf,
+  kInformRef,
+  kNotUnderstood,
+  kPropagate,
+  kPropose,
+  kProxy,
+  kQueryIf,
+  kQueryRef,
+  kRefuse,
+  kRejectProposal,
+  kRequest,
+  kRequestWhen,
+  kRequestWhenever,
+  kSubscribe,
 };
 
 /// Lower-case name as written on the wire ("accept-proposal", "cfp", ...).
