@@ -12,24 +12,17 @@
 
 #include "common/tracking/tracking_error.hpp"
 #include "common/unicycle.hpp"
+#include "tracking_test_support.hpp"
 
 namespace piconet::tracking {
 namespace {
 
-// The pose whose tracking error of Eq. (13) against `ref` is e.
-Pose pose_with_error(const Reference& ref, const Eigen::Vector3d& e) {
-  const double theta = ref.theta_d - e(2);
-  return Pose{ref.x_d - e(0) * std::cos(theta) + e(1) * std::sin(theta),
-              ref.y_d - e(0) * std::sin(theta) - e(1) * std::cos(theta), theta};
-}
+using test::pose_with_error;
 
-// Error kinematics of a unicycle tracking a reference moving with (v_d, omega_d):
-// e_1' = omega e_2 - v + v_d cos e_3, e_2' = -omega e_1 + v_d sin e_3, e_3' = omega_d - omega.
 Eigen::Vector3d error_rate(const Reference& ref, const Eigen::Vector3d& e,
                            const ApproximateLinearizationGains& gains) {
-  const Twist u = approximate_linearization(pose_with_error(ref, e), ref, gains);
-  return Eigen::Vector3d{u.omega * e(1) - u.v + ref.v_d * std::cos(e(2)),
-                         -u.omega * e(0) + ref.v_d * std::sin(e(2)), ref.omega_d - u.omega};
+  return test::error_kinematics(ref, e,
+                                approximate_linearization(pose_with_error(ref, e), ref, gains));
 }
 
 std::vector<std::complex<double>> sorted(std::vector<std::complex<double>> v) {

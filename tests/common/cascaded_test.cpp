@@ -12,21 +12,16 @@
 
 #include "common/tracking/tracking_error.hpp"
 #include "common/unicycle.hpp"
+#include "tracking_test_support.hpp"
 
 namespace piconet::tracking {
 namespace {
 
-Pose pose_with_error(const Reference& ref, const Eigen::Vector3d& e) {
-  const double theta = ref.theta_d - e(2);
-  return Pose{ref.x_d - e(0) * std::cos(theta) + e(1) * std::sin(theta),
-              ref.y_d - e(0) * std::sin(theta) - e(1) * std::cos(theta), theta};
-}
+using test::pose_with_error;
 
 Eigen::Vector3d error_rate(const Reference& ref, const Eigen::Vector3d& e,
                            const CascadedGains& gains) {
-  const Twist u = cascaded(pose_with_error(ref, e), ref, gains);
-  return Eigen::Vector3d{u.omega * e(1) - u.v + ref.v_d * std::cos(e(2)),
-                         -u.omega * e(0) + ref.v_d * std::sin(e(2)), ref.omega_d - u.omega};
+  return test::error_kinematics(ref, e, cascaded(pose_with_error(ref, e), ref, gains));
 }
 
 Reference constant_reference(double v_d, double omega_d) {

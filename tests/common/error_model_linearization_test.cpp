@@ -12,21 +12,17 @@
 
 #include "common/tracking/tracking_error.hpp"
 #include "common/unicycle.hpp"
+#include "tracking_test_support.hpp"
 
 namespace piconet::tracking {
 namespace {
 
-Pose pose_with_error(const Reference& ref, const Eigen::Vector3d& e) {
-  const double theta = ref.theta_d - e(2);
-  return Pose{ref.x_d - e(0) * std::cos(theta) + e(1) * std::sin(theta),
-              ref.y_d - e(0) * std::sin(theta) - e(1) * std::cos(theta), theta};
-}
+using test::pose_with_error;
 
 Eigen::Vector3d error_rate(const Reference& ref, const Eigen::Vector3d& e,
                            const ErrorModelGains& gains) {
-  const Twist u = error_model_linearization(pose_with_error(ref, e), ref, gains);
-  return Eigen::Vector3d{u.omega * e(1) - u.v + ref.v_d * std::cos(e(2)),
-                         -u.omega * e(0) + ref.v_d * std::sin(e(2)), ref.omega_d - u.omega};
+  return test::error_kinematics(ref, e,
+                                error_model_linearization(pose_with_error(ref, e), ref, gains));
 }
 
 TEST(ErrorModelLinearization, ZeroErrorGivesTheFeedforward) {
