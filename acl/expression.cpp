@@ -149,11 +149,14 @@ AtomKind classify_atom(std::string_view s) {
 bool is_word_token(std::string_view token) { return classify_atom(token) == AtomKind::kWord; }
 
 bool needs_byte_length_encoding(std::string_view s) {
+  // No early exit: every message content passes here, and a loop without
+  // branches on the data is several times faster on the usual answer (no).
+  bool needs = false;
   for (const char ch : s) {
     const auto c = static_cast<unsigned char>(ch);
-    if (c < 0x20 || c >= 0x7f || c == '"' || c == '\\') return true;
+    needs |= (c < 0x20) | (c >= 0x7f) | (c == '"') | (c == '\\');
   }
-  return false;
+  return needs;
 }
 
 }  // namespace piconet::acl

@@ -40,6 +40,8 @@ bool iequals(std::string_view a, std::string_view b) {
 // without building an Expression tree first: the per-step messages are on
 // the hot path of every run. Strings go through the codec's encoder.
 
+}  // namespace
+
 bool is_safe_word(std::string_view text) {
   // Conservative: a letter or '_' first, then letters, digits and "_-.:".
   auto is_alpha = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z'); };
@@ -48,6 +50,8 @@ bool is_safe_word(std::string_view text) {
     return is_alpha(c) || (c >= '0' && c <= '9') || c == '_' || c == '-' || c == '.' || c == ':';
   });
 }
+
+namespace {
 
 /// Appends one record (head :key value ...) to a string.
 class Writer {
@@ -266,7 +270,7 @@ std::int64_t read_integer(const Expression& e, const Path& path, std::int64_t mi
   if (e.kind != Kind::kNumber) fail(path, "expected an integer, got " + describe(e));
   std::int64_t n = 0;
   const char* first = e.text.data() + (e.text.starts_with('+') ? 1 : 0);
-  const char* last = first + e.text.size();
+  const char* last = e.text.data() + e.text.size();
   const auto [end, ec] = std::from_chars(first, last, n);
   if (ec == std::errc::result_out_of_range) fail(path, e.text + " is out of the range of int64");
   if (ec != std::errc() || end != last) {

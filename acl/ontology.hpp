@@ -235,4 +235,36 @@ std::string join_reply_with(std::string_view robot);
 /// A Word if `text` is a safe SC00070 word, else a String expression.
 Expression name_expression(std::string_view text);
 
+/// A letter or '_' first, then letters, digits and "_-.:": a word every
+/// SC00070 reader takes as a word (names that are not go as strings).
+bool is_safe_word(std::string_view text);
+
+// ---------------------------------------------------------- the hot path
+//
+// Every lockstep step costs the leader one step message out and one state
+// message in per follower, and a follower the reverse. These two functions
+// are that path; they give exactly what the general ones give (tests and the
+// acl_parse_fuzz target check it), only without building a Message or an
+// expression tree in between.
+
+/// The frame body of a message: the same bytes as
+/// acl::encode_message(make_message(envelope, content)), written straight
+/// when every name is a safe word and the sender and receivers carry nothing
+/// but a name (the general path otherwise). Throws what that throws
+/// (acl::NumberError for a NaN, acl::EncodeError), appending nothing then.
+void encode(const Envelope& envelope, const Content& content, std::string& out);
+std::string encode(const Envelope& envelope, const Content& content);
+/// The same for a content already encoded (encode_content's text for a
+/// content that `performative` carries): how one step goes to every follower
+/// of a robot, encoded once. Throws acl::EncodeError as the general path does
+/// for an envelope it cannot write.
+void encode(const Envelope& envelope, Performative performative, std::string_view content_text,
+            std::string& out);
+
+/// decode_message(parse_message(body)) for a step or state inform written in
+/// the canonical form encode() writes, read without a tree; nullopt for
+/// anything else (another content, another spelling, an error), which the
+/// caller then gives to the general path for its answer or its error.
+std::optional<Received> decode_canonical(std::string_view body);
+
 }  // namespace piconet::acl::ontology

@@ -12,3 +12,10 @@ piconet_target_options(acl_codec_bench)
 # (no Google Benchmark: the measurement spans N + 1 processes).
 add_executable(raw_round_baseline raw_round_baseline.cpp)
 piconet_target_options(raw_round_baseline)
+
+# ontology_bench: one piconet-formation message of a lockstep step (the
+# leader's step, the follower's state) from the ontology value to the frame
+# body and back, with heap allocations counted per call.
+add_executable(ontology_bench ontology_bench.cpp)
+target_link_libraries(ontology_bench PRIVATE piconet::acl benchmark::benchmark)
+piconet_target_options(ontology_bench)

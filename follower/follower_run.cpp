@@ -116,6 +116,14 @@ class Follower {
   void on_frame(std::string body) {
     if (finished_) return;
     last_heard_ = Clock::now();
+    // The hot path: a step in the canonical form. The general path below
+    // gives the same for it, and answers everything else.
+    if (auto fast = ont::decode_canonical(body)) {
+      if (auto* step = std::get_if<ont::Step>(&fast->content)) {
+        on_content(*fast, *step);
+        return;
+      }
+    }
     acl::Message message;
     try {
       message = acl::parse_message(body);
@@ -346,7 +354,7 @@ class Follower {
     envelope.conversation_id = conversation_;
     envelope.reply_with = reply_with;
     envelope.in_reply_to = in_reply_to;
-    session_->send(acl::encode_message(ont::make_message(envelope, content)));
+    session_->send(ont::encode(envelope, content));
   }
 
   // ---------------------------------------------------------------- ending

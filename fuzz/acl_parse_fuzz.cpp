@@ -1,7 +1,10 @@
 // libFuzzer target for the SC00070 parser. Any input must either parse or
 // throw ParseError (never crash, hang, leak or allocate what a byte-length
 // prefix merely claims), and whatever parses must survive the canonical
-// round trip: parse(encode(x)) == x, and encode is a fixed point.
+// round trip: parse(encode(x)) == x, and encode is a fixed point. The
+// ontology's canonical reader (the per-step hot path) must agree with the
+// general path on whatever it takes (that it takes every step and state the
+// writer writes is a unit test).
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -9,6 +12,7 @@
 #include <string_view>
 
 #include "acl/codec.hpp"
+#include "acl/ontology.hpp"
 
 namespace {
 
@@ -48,11 +52,31 @@ void check_expression(std::string_view in) {
   if (encode_expression(back) != wire) std::abort();
 }
 
+void check_canonical(std::string_view in) {
+  namespace ont = piconet::acl::ontology;
+  const std::optional<ont::Received> fast = ont::decode_canonical(in);
+  std::optional<ont::Received> general;
+  try {
+    general = ont::decode_message(parse_message(in));
+  } catch (const ParseError&) {
+  } catch (const ont::OntologyError&) {
+  }
+  if (fast) {
+    if (!general) std::abort();  // took what the general path refuses
+    // Equal values have equal canonical text (doubles round-trip bit for bit).
+    if (ont::encode(fast->envelope, fast->content) !=
+        ont::encode(general->envelope, general->content)) {
+      std::abort();
+    }
+  }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view in(reinterpret_cast<const char*>(data), size);
   check_message(in);
   check_expression(in);
+  check_canonical(in);
   return 0;
 }

@@ -179,6 +179,16 @@ class NetworkRun {
 
   void on_frame(const net::Peer& peer, std::string body) {
     if (finished_) return;
+    // The hot path: a joined follower's state in the canonical form. The
+    // general path below gives the same for it, and answers everything else.
+    if (!peer.name.empty()) {
+      if (auto fast = ont::decode_canonical(body)) {
+        if (auto* reply = std::get_if<ont::StepReply>(&fast->content)) {
+          on_reply(slots_[by_name_.at(peer.name)], *reply);
+          return;
+        }
+      }
+    }
     acl::Message message;
     try {
       message = acl::parse_message(body);
@@ -438,15 +448,25 @@ class NetworkRun {
       return;
     }
     const double t = scenario_.time(k_);
+    const std::string reply_with = ont::step_reply_with(k_);
+    // Followers of the same robots get the same step, so its content is
+    // encoded once for all of them (:sent is when it was encoded): the
+    // piconet's broadcast of the leader's state.
+    const std::vector<std::string>* encoded_for = nullptr;
     for (std::size_t i : levels_[static_cast<std::size_t>(level_)]) {
       Slot& slot = slots_[i];
-      ont::Step step;
-      step.k = k_;
-      step.t = t;
-      step.robots = relay_for(slot);
-      step.sent = wall_seconds();
+      if (!encoded_for || *encoded_for != slot.leaders) {
+        ont::Step step;
+        step.k = k_;
+        step.t = t;
+        step.robots = relay_for(slot);
+        step.sent = wall_seconds();
+        step_text_.clear();
+        ont::encode_content(ont::Content{std::move(step)}, step_text_);
+        encoded_for = &slot.leaders;
+      }
       pending_.insert(i);
-      send(slot, step, ont::step_reply_with(k_));
+      send_encoded(slot, acl::Performative::kInform, step_text_, reply_with);
     }
     level_deadline_ = Clock::now() + seconds(options_.reply_timeout);
     if (!reply_timer_armed_) arm_reply_timer();
@@ -652,7 +672,19 @@ class NetworkRun {
     ont::Envelope e = slot.envelope;
     e.reply_with = reply_with;
     if (!std::is_same_v<C, ont::Assignment>) e.in_reply_to.clear();
-    hub_->send(*slot.peer, acl::encode_message(ont::make_message(e, ont::Content{content})));
+    hub_->send(*slot.peer, ont::encode(e, ont::Content{content}));
+  }
+
+  /// A content encoded beforehand (encode_content's text), to one follower.
+  void send_encoded(Slot& slot, acl::Performative performative, std::string_view content_text,
+                    const std::string& reply_with) {
+    if (!slot.peer) return;
+    ont::Envelope e = slot.envelope;
+    e.reply_with = reply_with;
+    e.in_reply_to.clear();
+    body_.clear();
+    ont::encode(e, performative, content_text, body_);
+    hub_->send(*slot.peer, body_);
   }
 
   // ------------------------------------------------------------- progress
@@ -876,6 +908,8 @@ class NetworkRun {
   std::int64_t k_ = 0;
   int level_ = 1;
   std::set<std::size_t> pending_;
+  std::string step_text_;             ///< lockstep: the content of the step being sent
+  std::string body_;                  ///< the frame body being sent
   Clock::time_point level_deadline_;  ///< lockstep: replies of the running level due by then
   bool reply_timer_armed_ = false;
   Clock::time_point run_started_;

@@ -583,6 +583,215 @@ TEST(Ontology, ProtocolDocumentExamplesAreWhatTheEncoderWrites) {
   EXPECT_EQ(examples, 10);
 }
 
+// ------------------------------------------------------------ the hot path
+
+/// Envelopes of every shape: safe and unsafe names, several receivers, a
+/// sender with addresses, any of the optional parameters left out.
+/// Agent names: words (an agent-identifier's :name must be one), safe or
+/// not (the writer goes the general way for those).
+std::string random_agent(std::mt19937_64& rng) {
+  const char* names[] = {"leader", "f1",        "follower_2", "robot-3",
+                         "pi.4",   "f@piconet", "rob\xc3\xa9"};
+  return names[rng() % 7];
+}
+
+Envelope random_envelope(std::mt19937_64& rng) {
+  Envelope e;
+  e.sender.name = random_agent(rng);
+  if (rng() % 5 == 0) e.sender.addresses = {"tcp://127.0.0.1:5555"};
+  const std::size_t receivers = 1 + rng() % 3;
+  for (std::size_t i = 0; i < receivers; ++i) {
+    e.receivers.push_back(AgentIdentifier{random_agent(rng), {}, {}, {}});
+  }
+  e.conversation_id = rng() % 6 == 0 ? "formation of f1" : "formation-" + random_agent(rng);
+  if (rng() % 2) e.reply_with = "step-" + std::to_string(rng() % 100000);
+  if (rng() % 2) e.in_reply_to = rng() % 4 ? "step-12" : "in reply";
+  return e;
+}
+
+Content random_content(RandomDoubles& r) {
+  switch (r.u() % 6) {
+    case 0:
+    case 1:
+      return random_step(r);
+    case 2:
+    case 3:
+      return random_reply(r);
+    case 4:
+      return random_assignment(r);
+    default:
+      return Cancellation{CancelReason::kRunComplete, "2000 steps \"done\""};
+  }
+}
+
+/// Would the canonical reader take this message? Names and ids safe words,
+/// the sender a bare name, the content a step or a state.
+bool is_canonical(const Envelope& e, const Content& c) {
+  bool names = is_safe_word(e.sender.name) && e.sender.addresses.empty() &&
+               is_safe_word(e.conversation_id) &&
+               (e.reply_with.empty() || is_safe_word(e.reply_with)) &&
+               (e.in_reply_to.empty() || is_safe_word(e.in_reply_to));
+  for (const auto& a : e.receivers) names = names && is_safe_word(a.name);
+  if (const auto* s = std::get_if<Step>(&c)) {
+    for (const auto& robot : s->robots) names = names && is_safe_word(robot.name);
+    return names;
+  }
+  if (const auto* s = std::get_if<StepReply>(&c)) return names && is_safe_word(s->robot.name);
+  return false;
+}
+
+/// decode_canonical gave `fast` for `body`: it must be what the general
+/// path gives, to the bit.
+void expect_general_agrees(const std::string& body, const Received& fast) {
+  Received general;
+  try {
+    general = decode_message(parse_message(body));
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "decode_canonical took what the general path refuses (" << e.what()
+                  << "): " << body;
+    return;
+  }
+  EXPECT_EQ(fast.envelope, general.envelope) << body;
+  ASSERT_EQ(fast.content.index(), general.content.index()) << body;
+  if (const auto* s = std::get_if<Step>(&fast.content)) {
+    expect_same(*s, std::get<Step>(general.content));
+  } else {
+    expect_same(std::get<StepReply>(fast.content), std::get<StepReply>(general.content));
+  }
+}
+
+TEST(HotPath, EncodeWritesWhatTheGeneralPathWrites) {
+  RandomDoubles r(41);
+  for (int i = 0, n = random_count(2000); i < n; ++i) {
+    const Envelope e = random_envelope(r.rng());
+    const Content c = random_content(r);
+    std::string out = "kept:";
+    encode(e, c, out);
+    const std::string general = encode_message(make_message(e, c));
+    EXPECT_EQ(out, "kept:" + general);
+    // The same with the content encoded beforehand.
+    std::string pre = "kept:";
+    encode(e, performative_of(c), encode_content(c), pre);
+    EXPECT_EQ(pre, "kept:" + general);
+  }
+}
+
+TEST(HotPath, EncodeThrowsWhatTheGeneralPathThrowsAndAppendsNothing) {
+  Envelope e;
+  e.sender.name = "leader";
+  e.receivers = {AgentIdentifier{"f1", {}, {}, {}}};
+  e.conversation_id = "formation-f1";
+  Step s;
+  s.robots = {RobotReport{"leader", Pose{std::nan(""), 0.0, 0.0}, Twist{}}};
+  std::string out = "kept";
+  EXPECT_THROW(encode(e, s, out), NumberError);
+  EXPECT_EQ(out, "kept");
+  EXPECT_THROW(encode_message(make_message(e, s)), NumberError);
+}
+
+TEST(HotPath, DecodeCanonicalReadsEveryStepAndStateTheWriterWrites) {
+  RandomDoubles r(43);
+  int taken = 0;
+  for (int i = 0, n = random_count(3000); i < n; ++i) {
+    const Envelope e = random_envelope(r.rng());
+    const Content c = r.u() % 2 ? Content{random_step(r)} : Content{random_reply(r)};
+    const std::string body = encode(e, c);
+    const std::optional<Received> fast = decode_canonical(body);
+    if (is_canonical(e, c)) {
+      ASSERT_TRUE(fast.has_value()) << body;
+      ++taken;
+    }
+    if (fast) expect_general_agrees(body, *fast);
+  }
+  EXPECT_GT(taken, random_count(3000) / 20);  // the generator makes canonical ones too
+}
+
+TEST(HotPath, DecodeCanonicalLeavesEverythingElseToTheGeneralPath) {
+  Envelope e;
+  e.sender.name = "f2";
+  e.receivers = {AgentIdentifier{"leader", {}, {}, {}}};
+  e.conversation_id = "formation-f2";
+  e.in_reply_to = "step-12";
+  StepReply reply;
+  reply.k = 12;
+  reply.t = 0.12;
+  reply.sent = 1797100200.25;
+  reply.robot = RobotReport{"f2", Pose{1.5, -2.0, 0.25}, Twist{0.5, 0.125}};
+  reply.next = Pose{1.5, -1.75, 0.5};
+  const std::string body = encode(e, reply);
+  ASSERT_TRUE(decode_canonical(body).has_value()) << body;
+
+  const auto replaced = [&](std::string_view from, std::string_view to) {
+    std::string b = body;
+    const auto at = b.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return b.replace(at, from.size(), to);
+  };
+  // Spellings the general path takes and the canonical reader leaves to it.
+  for (const std::string& other :
+       {replaced("(inform", "(INFORM"), replaced(":status tracking", ":status TRACKING"),
+        replaced(":k 12", ":k  12"), replaced(" :t", "\t:t"), body + " ",
+        replaced(":t 0.12", ":t 0.12 :extra 1"),
+        replaced(":conversation-id formation-f2", ":conversation-id \"formation-f2\""),
+        replaced(" :in-reply-to step-12", " :in-reply-to step-12 :X-note 1")}) {
+    EXPECT_FALSE(decode_canonical(other).has_value()) << other;
+    EXPECT_NO_THROW(decode_message(parse_message(other))) << other;
+  }
+  // Errors: the general path names them; the canonical reader only declines.
+  for (const std::string& bad :
+       {replaced(":k 12", ":k 1.5"), replaced(":k 12", ":k -3"), replaced(":t 0.12", ":t 1e999"),
+        replaced(":t 0.12", ":t x"), replaced(":status tracking", ":status resting"),
+        replaced("fipa-sl", "fipa-sl2"), replaced(":v 0.5 ", ""), body.substr(0, body.size() - 1),
+        replaced(":omega 0.125)", ":omega 0.125"), replaced("(inform", "(request")}) {
+    EXPECT_FALSE(decode_canonical(bad).has_value()) << bad;
+    EXPECT_ANY_THROW(decode_message(parse_message(bad))) << bad;
+  }
+  // Contents other than step and state.
+  EXPECT_FALSE(decode_canonical(encode(e, Join{"f2", 1})).has_value());
+  EXPECT_FALSE(
+      decode_canonical(encode(e, Cancellation{CancelReason::kShutdown, "bye"})).has_value());
+}
+
+TEST(HotPath, DecodeCanonicalAgreesWithTheGeneralPathOnMutatedText) {
+  RandomDoubles r(47);
+  std::mt19937_64& rng = r.rng();
+  const std::string alphabet = " ()\":+-.e0123456789abknrstxyz";
+  int taken = 0;
+  for (int i = 0, n = random_count(20000); i < n; ++i) {
+    Envelope e;
+    e.sender.name = "f1";
+    e.receivers = {AgentIdentifier{"leader", {}, {}, {}}};
+    e.conversation_id = "formation-f1";
+    e.reply_with = "step-3";
+    Step s;
+    s.k = 3;
+    s.t = 0.03;
+    s.sent = r();
+    s.robots = {RobotReport{"leader", Pose{r(), r(), r()}, Twist{r(), r()}}};
+    const Content c = rng() % 2 ? Content{s} : Content{random_reply(r)};
+    std::string body = encode(e, c);
+    for (std::size_t m = 0, edits = 1 + rng() % 3; m < edits && !body.empty(); ++m) {
+      const std::size_t at = rng() % body.size();
+      const char ch = alphabet[rng() % alphabet.size()];
+      switch (rng() % 3) {
+        case 0:
+          body[at] = ch;
+          break;
+        case 1:
+          body.insert(body.begin() + static_cast<std::ptrdiff_t>(at), ch);
+          break;
+        default:
+          body.erase(at, 1);
+      }
+    }
+    if (const auto fast = decode_canonical(body)) {
+      ++taken;
+      expect_general_agrees(body, *fast);
+    }
+  }
+  EXPECT_GT(taken, 0);
+}
+
 }  // namespace
 }  // namespace piconet::acl::ontology
 
