@@ -1,5 +1,6 @@
 // Running error statistics against a two-pass computation.
 #include "common/error_stats.hpp"
+#include "property_test_support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,10 +13,7 @@
 namespace piconet {
 namespace {
 
-int cases(int fallback) {
-  const char* env = std::getenv("PICONET_PROPERTY_CASES");
-  return env != nullptr ? std::max(1, std::atoi(env)) : fallback;
-}
+using test::cases;
 
 struct TwoPass {
   double mean, var, max;

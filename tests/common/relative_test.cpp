@@ -1,5 +1,6 @@
 // Relative coordinates of paper Eq. (6) and (8) and the formation points.
 #include "common/formation/relative.hpp"
+#include "property_test_support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -14,16 +15,10 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-// Number of random cases: PICONET_PROPERTY_CASES overrides (soak runs).
-int cases(int fallback) {
-  const char* env = std::getenv("PICONET_PROPERTY_CASES");
-  return env != nullptr ? std::max(1, std::atoi(env)) : fallback;
-}
+using test::cases;
 
 Pose random_pose(std::mt19937_64& rng, double extent = 10.0) {
-  std::uniform_real_distribution<double> pos(-extent, extent);
-  std::uniform_real_distribution<double> ang(-kPi, kPi);
-  return {pos(rng), pos(rng), ang(rng)};
+  return test::random_pose(rng, extent);
 }
 
 TEST(CastorPoint, IsDAheadAlongTheHeading) {

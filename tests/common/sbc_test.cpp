@@ -15,27 +15,20 @@
 
 #include "common/formation/relative.hpp"
 #include "common/unicycle.hpp"
+#include "property_test_support.hpp"
 
 namespace piconet::formation {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-int cases(int fallback) {
-  const char* env = std::getenv("PICONET_PROPERTY_CASES");
-  return env != nullptr ? std::max(1, std::atoi(env)) : fallback;
-}
+using test::cases;
 
-Pose random_pose(std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> pos(-5.0, 5.0);
-  std::uniform_real_distribution<double> ang(-kPi, kPi);
-  return {pos(rng), pos(rng), ang(rng)};
-}
+Pose random_pose(std::mt19937_64& rng) { return test::random_pose(rng, 5.0); }
 
 // A follower whose castor point is at separation l and bearing phi.
 Pose follower_at(const Pose& leader, double l, double phi, double theta_f, double d) {
-  const Point c = desired_castor_point(leader, l, phi);
-  return {c.x - d * std::cos(theta_f), c.y - d * std::sin(theta_f), theta_f};
+  return test::follower_with_castor(desired_castor_point(leader, l, phi), theta_f, d);
 }
 
 // Eq. (7) against central differences of Eq. (6) along the exact motion of

@@ -16,27 +16,17 @@
 
 #include "common/formation/relative.hpp"
 #include "common/unicycle.hpp"
+#include "property_test_support.hpp"
 
 namespace piconet::formation {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-int cases(int fallback) {
-  const char* env = std::getenv("PICONET_PROPERTY_CASES");
-  return env != nullptr ? std::max(1, std::atoi(env)) : fallback;
-}
+using test::cases;
+using test::follower_with_castor;
 
-Pose random_pose(std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> pos(-5.0, 5.0);
-  std::uniform_real_distribution<double> ang(-kPi, kPi);
-  return {pos(rng), pos(rng), ang(rng)};
-}
-
-// A follower with heading theta_f whose castor point is at c.
-Pose follower_with_castor(Point c, double theta_f, double d) {
-  return {c.x - d * std::cos(theta_f), c.y - d * std::sin(theta_f), theta_f};
-}
+Pose random_pose(std::mt19937_64& rng) { return test::random_pose(rng, 5.0); }
 
 // Robots 1 and 2 seen from a castor point c: robot i at distance l_i in the
 // direction a_i + pi (so the direction from robot i to c is a_i).
