@@ -1,9 +1,15 @@
 # Google Benchmark binaries (not tests: run them with scripts/bench).
 
+# Replaces the global operator new to count heap allocations; an object
+# library, so that the replacement is linked into each benchmark for sure.
+add_library(bench_allocation_count OBJECT allocation_count.cpp)
+target_include_directories(bench_allocation_count PUBLIC ${PROJECT_SOURCE_DIR})
+piconet_target_options(bench_allocation_count)
+
 # acl_codec_bench: parse/encode of a 300-byte inform and of the 7-robot step
 # message, with heap allocations counted per call.
 add_executable(acl_codec_bench acl_codec_bench.cpp)
-target_link_libraries(acl_codec_bench PRIVATE piconet::acl benchmark::benchmark)
+target_link_libraries(acl_codec_bench PRIVATE bench_allocation_count piconet::acl benchmark::benchmark)
 piconet_target_options(acl_codec_bench)
 
 # raw_round_baseline: one process, N forked echo children over loopback TCP;
@@ -17,5 +23,5 @@ piconet_target_options(raw_round_baseline)
 # leader's step, the follower's state) from the ontology value to the frame
 # body and back, with heap allocations counted per call.
 add_executable(ontology_bench ontology_bench.cpp)
-target_link_libraries(ontology_bench PRIVATE piconet::acl benchmark::benchmark)
+target_link_libraries(ontology_bench PRIVATE bench_allocation_count piconet::acl benchmark::benchmark)
 piconet_target_options(ontology_bench)

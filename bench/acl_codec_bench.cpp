@@ -1,38 +1,17 @@
 // Speed of the SC00070 codec: parse and encode of a 300-byte inform and of
 // the leader's per-step message for 7 robots. Heap allocations are counted by
-// replacing the global operator new in this binary ("allocs" counters are per
-// call of the benchmarked function).
+// bench/allocation_count ("allocs" counters are per call of the benchmarked
+// function).
 #include <benchmark/benchmark.h>
 
 #include <array>
-#include <atomic>
 #include <charconv>
 #include <cstdio>
 #include <cstdlib>
-#include <new>
 #include <string>
 
 #include "acl/codec.hpp"
-
-namespace {
-std::atomic<std::uint64_t> g_allocations{0};
-}  // namespace
-
-// GCC pairs the free() below with the library's operator new it inlined
-// elsewhere; here new and delete are replaced together, so the pair matches.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
+#include "bench/allocation_count.hpp"
 
 namespace {
 
@@ -105,34 +84,34 @@ void report(benchmark::State& state, std::uint64_t allocations, std::size_t byte
 }
 
 void parse_bench(benchmark::State& state, const std::string& text) {
-  const std::uint64_t before = g_allocations.load();
+  const std::uint64_t before = piconet::bench::allocations();
   for (auto _ : state) {
     Message m = parse_message(text);
     benchmark::DoNotOptimize(m);
   }
-  report(state, g_allocations.load() - before, text.size());
+  report(state, piconet::bench::allocations() - before, text.size());
 }
 
 void encode_bench(benchmark::State& state, const std::string& text) {
   const Message m = parse_message(text);
-  const std::uint64_t before = g_allocations.load();
+  const std::uint64_t before = piconet::bench::allocations();
   for (auto _ : state) {
     std::string out = encode_message(m);
     benchmark::DoNotOptimize(out);
   }
-  report(state, g_allocations.load() - before, text.size());
+  report(state, piconet::bench::allocations() - before, text.size());
 }
 
 void encode_reuse_bench(benchmark::State& state, const std::string& text) {
   const Message m = parse_message(text);
   std::string out;
-  const std::uint64_t before = g_allocations.load();
+  const std::uint64_t before = piconet::bench::allocations();
   for (auto _ : state) {
     out.clear();
     encode_message(m, out);
     benchmark::DoNotOptimize(out.data());
   }
-  report(state, g_allocations.load() - before, text.size());
+  report(state, piconet::bench::allocations() - before, text.size());
 }
 
 void BM_ParseInform300(benchmark::State& s) { parse_bench(s, kInform300); }
@@ -143,22 +122,22 @@ void BM_EncodeStep7(benchmark::State& s) { encode_bench(s, kStep7); }
 void BM_EncodeStep7_ReusedBuffer(benchmark::State& s) { encode_reuse_bench(s, kStep7); }
 
 void BM_ParseStep7Content(benchmark::State& state) {
-  const std::uint64_t before = g_allocations.load();
+  const std::uint64_t before = piconet::bench::allocations();
   for (auto _ : state) {
     Expression e = parse_expression(kStep7Content);
     benchmark::DoNotOptimize(e);
   }
-  report(state, g_allocations.load() - before, kStep7Content.size());
+  report(state, piconet::bench::allocations() - before, kStep7Content.size());
 }
 
 void BM_EncodeStep7Content(benchmark::State& state) {
   const Expression e = parse_expression(kStep7Content);
-  const std::uint64_t before = g_allocations.load();
+  const std::uint64_t before = piconet::bench::allocations();
   for (auto _ : state) {
     std::string out = encode_expression(e);
     benchmark::DoNotOptimize(out);
   }
-  report(state, g_allocations.load() - before, kStep7Content.size());
+  report(state, piconet::bench::allocations() - before, kStep7Content.size());
 }
 
 BENCHMARK(BM_ParseInform300);

@@ -2,36 +2,17 @@
 // from the ontology value to the frame body and back: what the leader does
 // per follower and step (encode a step, decode a state) and what a follower
 // does per step (decode a step, encode a state). Heap allocations per call
-// are counted by replacing the global operator new in this binary.
+// are counted by bench/allocation_count.
 //
 //   build/release/bench/ontology_bench [--benchmark_min_time=0.5]
 #include <benchmark/benchmark.h>
 
-#include <atomic>
 #include <cstdlib>
-#include <new>
 #include <string>
 
 #include "acl/codec.hpp"
 #include "acl/ontology.hpp"
-
-namespace {
-std::atomic<std::uint64_t> g_allocations{0};
-}  // namespace
-
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
+#include "bench/allocation_count.hpp"
 
 namespace {
 
@@ -82,24 +63,24 @@ template <typename Content>
 void encode_bench(benchmark::State& bs, const ont::Envelope& e, const Content& c) {
   const ont::Content content{c};
   std::string body;
-  const std::uint64_t before = g_allocations.load();
+  const std::uint64_t before = piconet::bench::allocations();
   for (auto _ : bs) {
     body.clear();
     ont::encode(e, content, body);
     benchmark::DoNotOptimize(body.data());
   }
-  report(bs, g_allocations.load() - before, body.size());
+  report(bs, piconet::bench::allocations() - before, body.size());
 }
 
 template <typename Content>
 void decode_bench(benchmark::State& bs, const ont::Envelope& e, const Content& c) {
   const std::string body = acl::encode_message(ont::make_message(e, ont::Content{c}));
-  const std::uint64_t before = g_allocations.load();
+  const std::uint64_t before = piconet::bench::allocations();
   for (auto _ : bs) {
     std::optional<ont::Received> r = ont::decode_canonical(body);
     benchmark::DoNotOptimize(r);
   }
-  report(bs, g_allocations.load() - before, body.size());
+  report(bs, piconet::bench::allocations() - before, body.size());
 }
 
 ont::Envelope step_envelope() {
