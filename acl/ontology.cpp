@@ -175,6 +175,8 @@ struct WriteContent {
     }
     w.raw(')');
     if (!a.follower.via.empty()) w.string("via", a.follower.via);
+    w.optional_number("v-max", a.follower.limits.v_max);
+    w.optional_number("omega-max", a.follower.limits.omega_max);
     w.close();
   }
   void operator()(const Refusal& r) const { reason("refusal", to_string(r.reason), r.text); }
@@ -458,6 +460,13 @@ Assignment read_assignment(const Fields& f) {
     a.follower.schedule.push_back(entry);
   }
   a.follower.via = f.text("via");
+  a.follower.limits.v_max = f.optional_number("v-max");
+  a.follower.limits.omega_max = f.optional_number("omega-max");
+  for (const auto* key : {"v-max", "omega-max"}) {
+    if (const Expression* e = f.find(key); e && !(read_number(*e, f.path(key)) > 0.0)) {
+      fail(f.path(key), e->text + " must be > 0");
+    }
+  }
   return a;
 }
 

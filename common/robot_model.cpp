@@ -76,6 +76,7 @@ Twist LeaderModel::compute(long k) {
         },
         stabilize.controller);
   }
+  twist_ = saturate(twist_, spec_.limits);
   computed_ = true;
   return twist_;
 }
@@ -149,10 +150,12 @@ Twist FollowerModel::compute(long k, std::span<const formation::RobotState> lead
   leader_poses_.clear();
   for (const auto& l : leaders) leader_poses_.push_back(l.pose);
   if (const auto* sbc = std::get_if<SbcLaw>(&spec_.law)) {
-    twist_ = formation::sbc(leaders[0], pose_, sbc_target_at(t), sbc->gains);
+    twist_ =
+        saturate(formation::sbc(leaders[0], pose_, sbc_target_at(t), sbc->gains), spec_.limits);
   } else {
     const auto& ssc = std::get<SscLaw>(spec_.law);
-    twist_ = formation::ssc(leaders[0], leaders[1], pose_, ssc_target_at(t), ssc.gains);
+    twist_ = saturate(formation::ssc(leaders[0], leaders[1], pose_, ssc_target_at(t), ssc.gains),
+                      spec_.limits);
   }
   computed_ = true;
   return twist_;

@@ -36,7 +36,8 @@ class LeaderModel {
   /// posture::initial_state().
   LeaderModel(const LeaderSpec& spec, double dt);
 
-  /// The input for step k (must be the next step: 0, 1, 2, ...) from the state at t_k.
+  /// The input for step k (must be the next step: 0, 1, 2, ...) from the
+  /// state at t_k, saturated to the spec's limits (common/input_limits.hpp).
   Twist compute(long k);
   /// Integrates the pose and the compensator over one step with the input held.
   void advance();
@@ -82,7 +83,8 @@ class FollowerModel {
   const std::vector<std::string>& leaders() const { return leaders_; }
 
   /// The input for step k (the next step) from the followed robots' states at
-  /// t_k (pose and the input they hold over the step), in leaders() order.
+  /// t_k (pose and the input they hold over the step), in leaders() order;
+  /// saturated to the spec's limits.
   Twist compute(long k, std::span<const formation::RobotState> leaders);
   void advance();
 

@@ -12,6 +12,7 @@
 #include "common/feedforward.hpp"
 #include "common/formation/sbc.hpp"
 #include "common/formation/ssc.hpp"
+#include "common/input_limits.hpp"
 #include "common/pose.hpp"
 #include "common/posture/dynamic_feedback_posture.hpp"
 #include "common/posture/polar.hpp"
@@ -62,6 +63,7 @@ struct LeaderSpec {
   std::string name = "leader";
   Pose initial_pose;
   std::variant<TrackingTask, PostureTask> task;
+  InputLimits limits;  ///< none by default: the law's input is applied as is
 };
 
 /// A change of the formation parameters at time t (e.g. the bearing switch of Eq. 48).
@@ -94,6 +96,7 @@ struct FollowerSpec {
   std::variant<SbcLaw, SscLaw> law;
   std::vector<ScheduleEntry> schedule;  ///< sorted by t
   std::string via;                      ///< local adapter for rfcomm (e.g. "hci1"), optional
+  InputLimits limits;                   ///< none by default
 };
 
 struct Scenario {

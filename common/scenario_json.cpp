@@ -371,11 +371,22 @@ PostureController read_posture_controller(Object& c) {
   return controller;
 }
 
+/// "limits": {"v_max": .., "omega_max": ..}, both optional, both > 0.
+InputLimits read_limits(const json& j, const std::string& path) {
+  Object o(j, path);
+  InputLimits limits;
+  if (const json* v = o.find("v_max")) limits.v_max = positive(*v, o.path("v_max"));
+  if (const json* w = o.find("omega_max")) limits.omega_max = positive(*w, o.path("omega_max"));
+  o.finish();
+  return limits;
+}
+
 LeaderSpec read_leader(const json& j, const std::string& path) {
   Object o(j, path);
   LeaderSpec leader;
   if (const json* name = o.find("name")) leader.name = robot_name(*name, o.path("name"));
   leader.initial_pose = read_pose(o.required("initial_pose"), o.path("initial_pose"));
+  if (const json* limits = o.find("limits")) leader.limits = read_limits(*limits, o.path("limits"));
   const json* trajectory = o.find("trajectory");
   const json* goal = o.find("goal");
   if (trajectory != nullptr && goal != nullptr) {
@@ -594,6 +605,7 @@ FollowerSpec read_follower(const json& j, const std::string& path) {
     }
     f.via = via->get<std::string>();
   }
+  if (const json* limits = o.find("limits")) f.limits = read_limits(*limits, o.path("limits"));
   o.finish();
   return f;
 }
@@ -834,6 +846,12 @@ json to_json(const FollowerSpec& f) {
     out["schedule"] = schedule;
   }
   if (!f.via.empty()) out["via"] = f.via;
+  if (f.limits.any()) {
+    json limits = json::object();
+    if (f.limits.v_max) limits["v_max"] = *f.limits.v_max;
+    if (f.limits.omega_max) limits["omega_max"] = *f.limits.omega_max;
+    out["limits"] = limits;
+  }
   return out;
 }
 

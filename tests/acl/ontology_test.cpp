@@ -161,6 +161,8 @@ void expect_same(const Assignment& a, const Assignment& b) {
     expect_same_optional(ea.l_2d, eb.l_2d, "l_2d");
   }
   EXPECT_EQ(a.follower.via, b.follower.via);
+  expect_same_optional(a.follower.limits.v_max, b.follower.limits.v_max, "v_max");
+  expect_same_optional(a.follower.limits.omega_max, b.follower.limits.omega_max, "omega_max");
 }
 
 std::optional<double> maybe(RandomDoubles& r) {
@@ -192,6 +194,8 @@ Assignment random_assignment(RandomDoubles& r) {
     a.follower.schedule.push_back(ScheduleEntry{r(), maybe(r), maybe(r), maybe(r), maybe(r)});
   }
   a.follower.via = r.u() % 2 ? "hci1" : "";
+  if (r.u() % 2) a.follower.limits.v_max = std::abs(r()) + DBL_MIN;  // > 0
+  if (r.u() % 2) a.follower.limits.omega_max = std::abs(r()) + DBL_MIN;
   a.dt = std::abs(r()) + DBL_MIN;  // > 0
   a.steps = static_cast<std::int64_t>(r.u() % 1000000);
   a.duration = r();
@@ -455,6 +459,12 @@ TEST(Ontology, AssignmentErrorsNameTheField) {
       "sometimes :rate-hz 50 :stale-after 0.2) :initial-pose (pose :x 0 :y 0 :theta 0) " +
           law + ":schedule ())",
       "assignment.clock.mode: expected one of lockstep, realtime, got word sometimes");
+  const auto limited =
+      std::get<Assignment>(decode_content(head + law + ":schedule () :v-max 1.5 :omega-max 2)"));
+  EXPECT_EQ(limited.follower.limits, (InputLimits{1.5, 2.0}));
+  expect_content_error(head + law + ":schedule () :v-max -1)", "assignment.v-max: -1 must be > 0");
+  expect_content_error(head + law + ":schedule () :omega-max 0)",
+                       "assignment.omega-max: 0 must be > 0");
 }
 
 TEST(Ontology, KeysAreCaseInsensitiveAndUnknownKeysIgnored) {

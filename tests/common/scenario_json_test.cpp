@@ -385,6 +385,34 @@ TEST(ScenarioJson, FollowerRoundTrip) {
   }
 }
 
+TEST(ScenarioJson, InputLimits) {
+  json j = base();
+  j["leader"]["limits"] = {{"v_max", 1.5}, {"omega_max", "pi/2"}};
+  j["followers"][0]["limits"] = {{"v_max", 2.0}};
+  const Scenario s = scenario_from_json(j);
+  EXPECT_EQ(s.leader.limits.v_max, 1.5);
+  EXPECT_DOUBLE_EQ(*s.leader.limits.omega_max, kPi / 2);
+  EXPECT_EQ(s.followers[0].limits.v_max, 2.0);
+  EXPECT_FALSE(s.followers[0].limits.omega_max.has_value());
+  EXPECT_FALSE(s.followers[1].limits.any());
+  const FollowerSpec back = follower_from_json(to_json(s.followers[0]));
+  EXPECT_EQ(back.limits, s.followers[0].limits);
+
+  j = base();
+  j["leader"]["limits"] = {{"v_max", -1}};
+  EXPECT_EQ(error_of(j), "leader.limits.v_max = -1: must be > 0");
+  j = base();
+  j["followers"][1]["limits"] = {{"omega_max", 0}};
+  EXPECT_EQ(error_of(j), "followers[1].limits.omega_max = 0: must be > 0");
+  j = base();
+  j["followers"][1]["limits"] = {{"vmax", 1}};
+  EXPECT_EQ(error_of(j),
+            "followers[1].limits.vmax = 1: unknown field (known here: \"omega_max\", \"v_max\")");
+  j = base();
+  j["leader"]["limits"] = 3;
+  EXPECT_EQ(error_of(j), "leader.limits = 3: must be an object");
+}
+
 TEST(ScenarioJson, FormationOrderPutsLeadersFirst) {
   json j = base();
   std::swap(j["followers"][0], j["followers"][1]);  // f2 (SSC on f1) listed first

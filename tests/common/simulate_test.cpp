@@ -1,5 +1,6 @@
 #include "common/simulate.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -127,6 +128,40 @@ TEST(Simulate, PostureLeaderAlone) {
   ASSERT_EQ(r.robots.size(), 1u);
   EXPECT_NEAR(r.summary.robots[0].position_error.max, std::hypot(10.0, 10.0), 1e-12);
   EXPECT_LT(r.summary.robots[0].position_error.final, r.summary.robots[0].position_error.max);
+}
+
+// Input limits: every robot's applied input stays within its own limits, and
+// the polar law still brings the robot home (scaling both inputs by one
+// positive factor scales its Lyapunov derivative by that factor).
+TEST(Simulate, InputLimitsHoldForEveryRobotAndStep) {
+  json j = json::parse(R"({
+    "duration": 60, "dt": 0.01,
+    "leader": {"initial_pose": {"x": -10, "y": -10}, "goal": {"x": 0, "y": 0},
+               "controller": {"type": "polar"}, "limits": {"v_max": 1.0, "omega_max": 1.5}},
+    "followers": [
+      {"name": "f1", "initial_pose": {"x": -12, "y": -9, "theta": 0},
+       "controller": {"type": "sbc", "leader": "leader", "target": {"l_d": 2, "phi_d": "pi/2", "d": 0.5}},
+       "limits": {"v_max": 1.2}}]})");
+  const SimulationResult r = simulate(scenario_from_json(j));
+  ASSERT_EQ(r.robots.size(), 2u);
+  const double v_max[] = {1.0, 1.2};
+  for (std::size_t i = 0; i < 2; ++i) {
+    int at_limit = 0;
+    for (const TraceRow& row : r.robots[i].rows) {
+      EXPECT_LE(std::abs(row.twist.v), v_max[i]) << r.robots[i].name << " k " << row.k;
+      EXPECT_LE(std::abs(row.twist.omega), i == 0 ? 1.5 : INFINITY) << "k " << row.k;
+      if (std::abs(row.twist.v) == v_max[i]) ++at_limit;
+    }
+    EXPECT_GT(at_limit, 100) << r.robots[i].name;  // the limits did act
+  }
+  EXPECT_LT(r.summary.robots[0].position_error.final, 0.05);
+  // Without limits the same run commands far more.
+  j["leader"].erase("limits");
+  j["followers"][0].erase("limits");
+  const SimulationResult free = simulate(scenario_from_json(j));
+  double v_free = 0.0;
+  for (const TraceRow& row : free.robots[0].rows) v_free = std::max(v_free, std::abs(row.twist.v));
+  EXPECT_GT(v_free, 5.0);
 }
 
 }  // namespace
