@@ -13,6 +13,7 @@
 #include "common/tracking/tracking_error.hpp"
 #include "common/unicycle.hpp"
 #include "tracking_test_support.hpp"
+#include "validation_test_support.hpp"
 
 namespace piconet::tracking {
 namespace {
@@ -131,12 +132,7 @@ TEST(ApproximateLinearization, ReferenceAtRestGivesFiniteInputs) {
 }
 
 std::string message_of(const ApproximateLinearizationGains& g) {
-  try {
-    g.validate();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "valid";
+  return piconet::test::validate_message(g);
 }
 
 TEST(ApproximateLinearizationGains, ValidateNamesTheField) {

@@ -13,6 +13,7 @@
 #include "common/tracking/tracking_error.hpp"
 #include "common/unicycle.hpp"
 #include "tracking_test_support.hpp"
+#include "validation_test_support.hpp"
 
 namespace piconet::tracking {
 namespace {
@@ -139,14 +140,7 @@ TEST(Cascaded, ClosedLoopErrorDecaysOnAPersistentlyExcitingCircle) {
   }
 }
 
-std::string message_of(const CascadedGains& g) {
-  try {
-    g.validate();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "valid";
-}
+std::string message_of(const CascadedGains& g) { return piconet::test::validate_message(g); }
 
 TEST(CascadedGains, ValidateNamesTheField) {
   EXPECT_EQ(message_of({}), "valid");

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "common/unicycle.hpp"
+#include "validation_test_support.hpp"
 
 namespace piconet::posture {
 namespace {
@@ -87,12 +88,7 @@ TEST(DynamicFeedbackPosture, AtRestTheGuardGivesFiniteInputs) {
 }
 
 std::string message_of(const DynamicFeedbackPostureGains& g) {
-  try {
-    g.validate();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "valid";
+  return piconet::test::validate_message(g);
 }
 
 TEST(DynamicFeedbackPostureGains, ValidateNamesTheField) {

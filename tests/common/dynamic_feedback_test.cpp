@@ -8,6 +8,7 @@
 #include <string>
 
 #include "common/unicycle.hpp"
+#include "validation_test_support.hpp"
 
 namespace piconet::tracking {
 namespace {
@@ -127,14 +128,7 @@ TEST(DynamicFeedback, StepIntegratesTheCompensator) {
   EXPECT_NEAR(next.xi, 0.52, 1e-15);
 }
 
-std::string message_of(const DynamicFeedbackGains& g) {
-  try {
-    g.validate();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "valid";
-}
+std::string message_of(const DynamicFeedbackGains& g) { return piconet::test::validate_message(g); }
 
 TEST(DynamicFeedbackGains, ValidateNamesTheField) {
   EXPECT_EQ(message_of({}), "valid");

@@ -13,6 +13,7 @@
 #include "common/tracking/tracking_error.hpp"
 #include "common/unicycle.hpp"
 #include "tracking_test_support.hpp"
+#include "validation_test_support.hpp"
 
 namespace piconet::tracking {
 namespace {
@@ -96,14 +97,7 @@ TEST(ErrorModelLinearization, ClosedLoopErrorDecaysOnALine) {
   EXPECT_LT(error, 1e-3);
 }
 
-std::string message_of(const ErrorModelGains& g) {
-  try {
-    g.validate();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "valid";
-}
+std::string message_of(const ErrorModelGains& g) { return piconet::test::validate_message(g); }
 
 TEST(ErrorModelGains, ValidateNamesTheField) {
   EXPECT_EQ(message_of({}), "valid");

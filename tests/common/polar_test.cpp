@@ -8,6 +8,7 @@
 #include <string>
 
 #include "common/unicycle.hpp"
+#include "validation_test_support.hpp"
 
 namespace piconet::posture {
 namespace {
@@ -117,14 +118,7 @@ TEST(Polar, AtTheGoalPositionTurnsInPlaceToTheGoalHeading) {
   EXPECT_LT(u.omega, 0.0);  // towards heading 0
 }
 
-std::string message_of(const PolarGains& g) {
-  try {
-    g.validate();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "valid";
-}
+std::string message_of(const PolarGains& g) { return piconet::test::validate_message(g); }
 
 TEST(PolarGains, ValidateNamesTheField) {
   EXPECT_EQ(message_of({}), "valid");

@@ -16,6 +16,7 @@
 #include "common/formation/relative.hpp"
 #include "common/unicycle.hpp"
 #include "property_test_support.hpp"
+#include "validation_test_support.hpp"
 
 namespace piconet::formation {
 namespace {
@@ -250,12 +251,7 @@ TEST(Sbc, BearingSwitchOfEquation48ConvergesThroughTheWrap) {
 
 template <typename F>
 std::string message_of(F&& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "(no exception)";
+  return piconet::test::error_message(f);
 }
 
 TEST(SbcGains, ValidateNamesFieldValueAndRule) {

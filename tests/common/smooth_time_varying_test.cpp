@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/unicycle.hpp"
+#include "validation_test_support.hpp"
 
 namespace piconet::posture {
 namespace {
@@ -103,12 +104,7 @@ TEST(SmoothTimeVarying, StepIntegratesTheVirtualReference) {
 }
 
 std::string message_of(const SmoothTimeVaryingGains& g) {
-  try {
-    g.validate();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "valid";
+  return piconet::test::validate_message(g);
 }
 
 TEST(SmoothTimeVaryingGains, ValidateNamesTheField) {

@@ -17,6 +17,7 @@
 #include "common/formation/relative.hpp"
 #include "common/unicycle.hpp"
 #include "property_test_support.hpp"
+#include "validation_test_support.hpp"
 
 namespace piconet::formation {
 namespace {
@@ -275,12 +276,7 @@ TEST(Ssc, GuardSaturatesTheDenominatorWithItsSign) {
 
 template <typename F>
 std::string message_of(F&& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "(no exception)";
+  return piconet::test::error_message(f);
 }
 
 TEST(SscGains, ValidateNamesFieldValueAndRule) {

@@ -1,4 +1,5 @@
 #include "common/validation.hpp"
+#include "validation_test_support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,12 +11,7 @@ namespace piconet {
 namespace {
 
 std::string message_of(std::string_view name, double value, double bound) {
-  try {
-    require_greater(name, value, bound);
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "no error";
+  return piconet::test::error_message([&] { require_greater(name, value, bound); });
 }
 
 TEST(RequireGreater, AcceptsValuesAboveTheBound) {
