@@ -1,6 +1,7 @@
 // Stream framing: bodies come back whole and in order whatever the split of
 // the byte stream; oversize headers are refused before their body is read.
 #include "acl/frame.hpp"
+#include "random_count.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -15,10 +16,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-/// Number of random cases: --count=N on the command line (or
-/// PICONET_RANDOM_COUNT in the environment), else the test's own `fallback`.
-int g_count = 0;
-int random_count(int fallback) { return g_count > 0 ? g_count : fallback; }
+using test::random_count;
 
 std::vector<std::string> random_bodies(std::mt19937_64& rng, int count, std::size_t max_len) {
   std::uniform_int_distribution<std::size_t> len(0, max_len);
@@ -238,12 +236,4 @@ TEST(FrameDecoder, LongStreamWithFramesSplitAtTheSamePlace) {
 }  // namespace
 }  // namespace piconet::acl
 
-int main(int argc, char** argv) {
-  ::testing::InitGoogleTest(&argc, argv);
-  if (const char* env = std::getenv("PICONET_RANDOM_COUNT")) piconet::acl::g_count = std::atoi(env);
-  for (int i = 1; i < argc; ++i) {
-    const std::string_view arg = argv[i];
-    if (arg.starts_with("--count=")) piconet::acl::g_count = std::atoi(argv[i] + 8);
-  }
-  return RUN_ALL_TESTS();
-}
+int main(int argc, char** argv) { return piconet::test::run_tests_with_random_count(argc, argv); }

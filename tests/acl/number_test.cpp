@@ -1,6 +1,7 @@
 // Doubles as wire text: bit-identical round trip, shortest form, and typed
 // refusals of NaN, infinity and malformed text with the byte offset.
 #include "acl/number.hpp"
+#include "random_count.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -20,10 +21,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-/// Number of random cases: --count=N on the command line (or
-/// PICONET_RANDOM_COUNT in the environment), else the test's own `fallback`.
-int g_count = 0;
-int random_count(int fallback) { return g_count > 0 ? g_count : fallback; }
+using test::random_count;
 
 std::uint64_t bits(double d) { return std::bit_cast<std::uint64_t>(d); }
 
@@ -207,12 +205,4 @@ TEST(Number, LongTextIsShortenedInTheMessage) {
 }  // namespace
 }  // namespace piconet::acl
 
-int main(int argc, char** argv) {
-  ::testing::InitGoogleTest(&argc, argv);
-  if (const char* env = std::getenv("PICONET_RANDOM_COUNT")) piconet::acl::g_count = std::atoi(env);
-  for (int i = 1; i < argc; ++i) {
-    const std::string_view arg = argv[i];
-    if (arg.starts_with("--count=")) piconet::acl::g_count = std::atoi(argv[i] + 8);
-  }
-  return RUN_ALL_TESTS();
-}
+int main(int argc, char** argv) { return piconet::test::run_tests_with_random_count(argc, argv); }

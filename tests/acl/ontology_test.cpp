@@ -19,16 +19,14 @@
 
 #include "acl/codec.hpp"
 #include "acl/number.hpp"
+#include "random_count.hpp"
 
 namespace piconet::acl::ontology {
 namespace {
 
 using ::testing::HasSubstr;
 
-/// Number of random cases: --count=N on the command line (or
-/// PICONET_RANDOM_COUNT in the environment), else the test's own `fallback`.
-int g_count = 0;
-int random_count(int fallback) { return g_count > 0 ? g_count : fallback; }
+using test::random_count;
 
 std::uint64_t bits(double d) { return std::bit_cast<std::uint64_t>(d); }
 
@@ -702,9 +700,24 @@ TEST(HotPath, EncodeThrowsWhatTheGeneralPathThrowsAndAppendsNothing) {
 TEST(HotPath, DecodeCanonicalReadsEveryStepAndStateTheWriterWrites) {
   RandomDoubles r(43);
   int taken = 0;
-  for (int i = 0, n = random_count(3000); i < n; ++i) {
-    const Envelope e = random_envelope(r.rng());
-    const Content c = r.u() % 2 ? Content{random_step(r)} : Content{random_reply(r)};
+  const int n = random_count(3000);
+  for (int i = 0; i < n; ++i) {
+    Envelope e = random_envelope(r.rng());
+    Content c = r.u() % 2 ? Content{random_step(r)} : Content{random_reply(r)};
+    if (i % 2 == 0) {
+      // Every other one with safe names throughout: the canonical reader must take it.
+      e = Envelope{AgentIdentifier{"f1", {}, {}, {}},
+                   {AgentIdentifier{"leader", {}, {}, {}}},
+                   "formation-f1",
+                   e.reply_with,
+                   e.in_reply_to == "in reply" ? "" : e.in_reply_to};
+      if (auto* s = std::get_if<Step>(&c)) {
+        for (auto& robot : s->robots) robot.name = is_safe_word(robot.name) ? robot.name : "f2";
+      } else {
+        std::get<StepReply>(c).robot.name = "f1";
+      }
+      EXPECT_TRUE(is_canonical(e, c));
+    }
     const std::string body = encode(e, c);
     const std::optional<Received> fast = decode_canonical(body);
     if (is_canonical(e, c)) {
@@ -713,7 +726,7 @@ TEST(HotPath, DecodeCanonicalReadsEveryStepAndStateTheWriterWrites) {
     }
     if (fast) expect_general_agrees(body, *fast);
   }
-  EXPECT_GT(taken, random_count(3000) / 20);  // the generator makes canonical ones too
+  EXPECT_GE(taken, n / 2);
 }
 
 TEST(HotPath, DecodeCanonicalLeavesEverythingElseToTheGeneralPath) {
@@ -799,19 +812,14 @@ TEST(HotPath, DecodeCanonicalAgreesWithTheGeneralPathOnMutatedText) {
       expect_general_agrees(body, *fast);
     }
   }
-  EXPECT_GT(taken, 0);
+  // Some mutants are still canonical (a digit for a digit), so the comparison
+  // above is not vacuous; a handful of cases may find none.
+  if (random_count(20000) >= 1000) {
+    EXPECT_GT(taken, 0);
+  }
 }
 
 }  // namespace
 }  // namespace piconet::acl::ontology
 
-int main(int argc, char** argv) {
-  ::testing::InitGoogleTest(&argc, argv);
-  if (const char* env = std::getenv("PICONET_RANDOM_COUNT"))
-    piconet::acl::ontology::g_count = std::atoi(env);
-  for (int i = 1; i < argc; ++i) {
-    const std::string_view arg = argv[i];
-    if (arg.starts_with("--count=")) piconet::acl::ontology::g_count = std::atoi(argv[i] + 8);
-  }
-  return RUN_ALL_TESTS();
-}
+int main(int argc, char** argv) { return piconet::test::run_tests_with_random_count(argc, argv); }
