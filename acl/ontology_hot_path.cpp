@@ -1,4 +1,5 @@
-// The per-step hot path of the piconet-formation ontology (ontology.hpp):
+// The per-step hot path of the piconet-formation ontology (ontology.hpp,
+// "the hot path"):
 // a direct writer of whole messages and a reader of the canonical step and
 // state informs. Both give what the general path gives; the reader accepts
 // only the exact text the writer writes and says nullopt to anything else,
