@@ -1,10 +1,9 @@
 // The per-step hot path of the piconet-formation ontology (ontology.hpp,
-// "the hot path"):
-// a direct writer of whole messages and a reader of the canonical step and
-// state informs. Both give what the general path gives; the reader accepts
-// only the exact text the writer writes and says nullopt to anything else,
-// so every error, every other spelling and every other content still goes
-// through parse_message and decode_message.
+// "the hot path"): a direct writer of whole messages and a reader of the
+// canonical step and state informs. Both give what the general path gives;
+// the reader accepts only the exact text the writer writes and says nullopt
+// to anything else, so every error, every other spelling and every other
+// content still goes through parse_message and decode_message.
 #include <charconv>
 #include <cstring>
 #include <optional>
