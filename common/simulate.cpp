@@ -87,8 +87,11 @@ SimulationResult simulate(const Scenario& scenario) {
   s.duration = scenario.duration;
   s.steps = n;
   s.clock = "lockstep";  // one process: every robot steps together
-  for (const auto& r : result.robots)
-    s.robots.push_back(summarize_robot(r.name, r.controller, r.rows));
+  for (std::size_t i = 0; i < result.robots.size(); ++i) {
+    const auto& r = result.robots[i];
+    const InputLimits& limits = i == 0 ? scenario.leader.limits : scenario.followers[i - 1].limits;
+    s.robots.push_back(summarize_robot(r.name, r.controller, r.rows, limits));
+  }
   return result;
 }
 

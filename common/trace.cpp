@@ -2,6 +2,7 @@
 
 #include <array>
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <stdexcept>
@@ -91,15 +92,22 @@ void write_trace(std::ostream& out, std::span<const TraceRow> rows) {
 }
 
 RobotSummary summarize_robot(const std::string& name, const std::string& controller,
-                             std::span<const TraceRow> rows) {
+                             std::span<const TraceRow> rows, const InputLimits& limits) {
   RunningErrorStats position;
   RunningErrorStats formation;
+  // saturate() puts one component on its limit up to rounding.
+  const auto at = [](double value, const std::optional<double>& limit) {
+    return limit && std::abs(value) >= *limit * (1.0 - 1e-12);
+  };
+  long at_limit = 0;
   for (const auto& row : rows) {
     if (row.position_error) position.add(*row.position_error);
     if (row.formation_error) formation.add(*row.formation_error);
+    if (at(row.twist.v, limits.v_max) || at(row.twist.omega, limits.omega_max)) ++at_limit;
   }
-  RobotSummary s{name, controller, position.summary(), std::nullopt};
+  RobotSummary s{name, controller, position.summary(), std::nullopt, std::nullopt};
   if (formation.count() > 0) s.formation_error = formation.summary();
+  if (limits.any()) s.steps_at_limit = at_limit;
   return s;
 }
 
@@ -109,6 +117,7 @@ nlohmann::json summary_to_json(const RunSummary& summary) {
     nlohmann::json robot = {{"controller", r.controller}};
     if (r.formation_error) robot["formation_error"] = stats_json(*r.formation_error);
     robot["position_error"] = stats_json(r.position_error);
+    if (r.steps_at_limit) robot["steps_at_limit"] = *r.steps_at_limit;
     robots[r.name] = robot;
   }
   nlohmann::json collisions = nlohmann::json::array();

@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error_stats.hpp"
+#include "common/input_limits.hpp"
 #include "common/pose.hpp"
 
 namespace piconet {
@@ -83,6 +84,9 @@ struct RobotSummary {
   std::string controller;
   ErrorSummary position_error;
   std::optional<ErrorSummary> formation_error;  ///< followers only
+  /// Robots with input limits: rows whose applied input is at one of them
+  /// (|v| or |omega| within 1e-12 relative of its limit).
+  std::optional<long> steps_at_limit;
 };
 
 struct RunSummary {
@@ -99,7 +103,7 @@ struct RunSummary {
 /// Error statistics of one robot's rows: position_error and, where the rows
 /// have it, formation_error. A row without the value is skipped.
 RobotSummary summarize_robot(const std::string& name, const std::string& controller,
-                             std::span<const TraceRow> rows);
+                             std::span<const TraceRow> rows, const InputLimits& limits = {});
 
 /// summary.json as documented in scenarios/README.md.
 nlohmann::json summary_to_json(const RunSummary& summary);

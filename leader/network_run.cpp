@@ -812,10 +812,12 @@ class NetworkRun {
     summary.duration = scenario_.duration;
     summary.steps = steps_;
     summary.clock = realtime_ ? "realtime" : "lockstep";
-    summary.robots.push_back(
-        summarize_robot(scenario_.leader.name, controller_name(scenario_.leader), leader_rows_));
+    summary.robots.push_back(summarize_robot(scenario_.leader.name,
+                                             controller_name(scenario_.leader), leader_rows_,
+                                             scenario_.leader.limits));
     for (const auto& s : slots_) {
-      summary.robots.push_back(summarize_robot(s.spec->name, controller_name(*s.spec), s.rows));
+      summary.robots.push_back(
+          summarize_robot(s.spec->name, controller_name(*s.spec), s.rows, s.spec->limits));
     }
     summary.collisions = collisions_.records();
     nlohmann::json network = {{"listen", bound_},

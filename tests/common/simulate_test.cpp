@@ -155,10 +155,23 @@ TEST(Simulate, InputLimitsHoldForEveryRobotAndStep) {
     EXPECT_GT(at_limit, 100) << r.robots[i].name;  // the limits did act
   }
   EXPECT_LT(r.summary.robots[0].position_error.final, 0.05);
+  // summary.json counts the steps at a limit, for robots that have limits.
+  for (std::size_t i = 0; i < 2; ++i) {
+    long at = 0;
+    for (const TraceRow& row : r.robots[i].rows) {
+      at += std::abs(row.twist.v) >= v_max[i] * (1 - 1e-12) ||
+            (i == 0 && std::abs(row.twist.omega) >= 1.5 * (1 - 1e-12));
+    }
+    ASSERT_TRUE(r.summary.robots[i].steps_at_limit.has_value());
+    EXPECT_EQ(*r.summary.robots[i].steps_at_limit, at);
+    EXPECT_EQ(summary_to_json(r.summary)["robots"][r.robots[i].name]["steps_at_limit"], at);
+  }
   // Without limits the same run commands far more.
   j["leader"].erase("limits");
   j["followers"][0].erase("limits");
   const SimulationResult free = simulate(scenario_from_json(j));
+  EXPECT_FALSE(free.summary.robots[0].steps_at_limit.has_value());
+  EXPECT_FALSE(summary_to_json(free.summary)["robots"]["leader"].contains("steps_at_limit"));
   double v_free = 0.0;
   for (const TraceRow& row : free.robots[0].rows) v_free = std::max(v_free, std::abs(row.twist.v));
   EXPECT_GT(v_free, 5.0);
