@@ -460,13 +460,13 @@ Assignment read_assignment(const Fields& f) {
     a.follower.schedule.push_back(entry);
   }
   a.follower.via = f.text("via");
-  a.follower.limits.v_max = f.optional_number("v-max");
-  a.follower.limits.omega_max = f.optional_number("omega-max");
-  for (const auto* key : {"v-max", "omega-max"}) {
-    if (const Expression* e = f.find(key); e && !(read_number(*e, f.path(key)) > 0.0)) {
-      fail(f.path(key), e->text + " must be > 0");
-    }
-  }
+  const auto limit = [&f](std::string_view key) {
+    const std::optional<double> v = f.optional_number(key);
+    if (v && !(*v > 0.0)) fail(f.path(key), format_double(*v) + " must be > 0");
+    return v;
+  };
+  a.follower.limits.v_max = limit("v-max");
+  a.follower.limits.omega_max = limit("omega-max");
   return a;
 }
 

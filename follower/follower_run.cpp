@@ -34,12 +34,8 @@ namespace asio = boost::asio;
 namespace ont = acl::ontology;
 using Clock = std::chrono::steady_clock;
 
-/// Wall-clock seconds since the Unix epoch (the messages' :sent).
-double wall_seconds() { return static_cast<double>(net::wall_clock_us()) * 1e-6; }
-
-std::chrono::steady_clock::duration seconds(double s) {
-  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
-}
+using net::steady_duration;
+using net::wall_clock_seconds;
 
 /// N of "hciN". Throws std::invalid_argument naming the option.
 int adapter_number(const std::string& adapter) {
@@ -306,13 +302,13 @@ class Follower {
     reply.status = ont::FollowerStatus::kTracking;
     reply.robot = ont::RobotReport{options_.name, pose, input};
     if (step.k < assignment_->steps) reply.next = model_->pose();
-    reply.sent = wall_seconds();
+    reply.sent = wall_clock_seconds();
     send(reply, "", reply_with);
     next_k_ = step.k + 1;
   }
 
   void arm_stale_timer() {
-    stale_timer_.expires_after(seconds(assignment_->clock.stale_after));
+    stale_timer_.expires_after(steady_duration(assignment_->clock.stale_after));
     stale_timer_.async_wait([this](const boost::system::error_code& ec) {
       if (ec || finished_ || braking_) return;
       braking_ = true;
@@ -324,7 +320,7 @@ class Follower {
       reply.t = static_cast<double>(reply.k) * assignment_->dt;
       reply.status = ont::FollowerStatus::kBraking;
       reply.robot = ont::RobotReport{options_.name, model_->pose(), Twist{}};
-      reply.sent = wall_seconds();
+      reply.sent = wall_clock_seconds();
       send(reply, "", "");
     });
   }

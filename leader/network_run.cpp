@@ -39,12 +39,8 @@ namespace asio = boost::asio;
 namespace ont = acl::ontology;
 using Clock = std::chrono::steady_clock;
 
-/// Wall-clock seconds since the Unix epoch (the messages' :sent).
-double wall_seconds() { return static_cast<double>(net::wall_clock_us()) * 1e-6; }
-
-Clock::duration seconds(double s) {
-  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
-}
+using net::steady_duration;
+using net::wall_clock_seconds;
 
 /// p-th percentile (0..100) of samples by the nearest-rank method; 0 when empty.
 double percentile(std::vector<double> samples, double p) {
@@ -147,7 +143,7 @@ class NetworkRun {
          .on_frame = [this](const net::Peer& p, std::string body) { on_frame(p, std::move(body)); },
          .on_disconnect = [this](const net::Peer& p,
                                  const net::SessionEnd& why) { on_disconnect(p, why); }});
-    join_timer_.expires_after(seconds(scenario_.transport.join_timeout));
+    join_timer_.expires_after(steady_duration(scenario_.transport.join_timeout));
     join_timer_.async_wait([this](const boost::system::error_code& ec) {
       if (!ec) on_join_timeout();
     });
@@ -163,7 +159,7 @@ class NetworkRun {
   void on_connect(const net::Peer& peer) {
     spdlog::debug("leader: connection from {} (peer {})", peer.address, peer.id);
     auto timer = std::make_unique<asio::steady_timer>(io_);
-    timer->expires_after(seconds(options_.handshake_timeout));
+    timer->expires_after(steady_duration(options_.handshake_timeout));
     timer->async_wait([this, id = peer.id](const boost::system::error_code& ec) {
       if (ec || finished_) return;
       const auto p = hub_->peer(id);
@@ -397,7 +393,7 @@ class NetworkRun {
     spdlog::info("leader: run started: {} followers in {} levels, {} steps, {} clock",
                  slots_.size(), max_level_, steps_, realtime_ ? "realtime" : "lockstep");
     if (realtime_) {
-      period_ = seconds(1.0 / scenario_.clock.rate_hz);
+      period_ = steady_duration(1.0 / scenario_.clock.rate_hz);
       asio::post(io_, [this] { on_tick(); });
     } else {
       asio::post(io_, [this] { start_step(); });
@@ -460,7 +456,7 @@ class NetworkRun {
         step.k = k_;
         step.t = t;
         step.robots = relay_for(slot);
-        step.sent = wall_seconds();
+        step.sent = wall_clock_seconds();
         step_text_.clear();
         ont::encode_content(ont::Content{std::move(step)}, step_text_);
         encoded_for = &slot.leaders;
@@ -468,7 +464,7 @@ class NetworkRun {
       pending_.insert(i);
       send_encoded(slot, acl::Performative::kInform, step_text_, reply_with);
     }
-    level_deadline_ = Clock::now() + seconds(options_.reply_timeout);
+    level_deadline_ = Clock::now() + steady_duration(options_.reply_timeout);
     if (!reply_timer_armed_) arm_reply_timer();
   }
 
@@ -483,7 +479,7 @@ class NetworkRun {
       if (ec || finished_) return;
       const auto now = Clock::now();
       if (pending_.empty() || now < level_deadline_) {
-        if (level_deadline_ <= now) level_deadline_ = now + seconds(options_.reply_timeout);
+        if (level_deadline_ <= now) level_deadline_ = now + steady_duration(options_.reply_timeout);
         arm_reply_timer();
         return;
       }
@@ -598,7 +594,7 @@ class NetworkRun {
     // A link can die without a word (a radio link that is out of range or
     // whose adapter is gone closes only after its supervision timeout).
     for (auto& s : slots_) {
-      if (s.peer && !s.lost && now - s.heard > seconds(options_.reply_timeout)) {
+      if (s.peer && !s.lost && now - s.heard > steady_duration(options_.reply_timeout)) {
         on_follower_lost(s, "no reply for " + format_number(options_.reply_timeout) + " s");
       }
     }
@@ -613,7 +609,7 @@ class NetworkRun {
       step.k = k_;
       step.t = t;
       step.robots = relay_for(slot);
-      step.sent = wall_seconds();
+      step.sent = wall_clock_seconds();
       Slot::Sent sent;
       for (const auto& r : step.robots) sent.leaders.push_back({r.pose, r.twist});
       sent.steady = Clock::now();
@@ -669,22 +665,29 @@ class NetworkRun {
   template <typename C>
   void send(Slot& slot, const C& content, const std::string& reply_with) {
     if (!slot.peer) return;
-    ont::Envelope e = slot.envelope;
-    e.reply_with = reply_with;
-    if (!std::is_same_v<C, ont::Assignment>) e.in_reply_to.clear();
-    hub_->send(*slot.peer, ont::encode(e, ont::Content{content}));
+    body_.clear();
+    ont::encode(envelope_to(slot, reply_with, std::is_same_v<C, ont::Assignment>),
+                ont::Content{content}, body_);
+    hub_->send(*slot.peer, body_);
   }
 
   /// A content encoded beforehand (encode_content's text), to one follower.
   void send_encoded(Slot& slot, acl::Performative performative, std::string_view content_text,
                     const std::string& reply_with) {
     if (!slot.peer) return;
+    body_.clear();
+    ont::encode(envelope_to(slot, reply_with, false), performative, content_text, body_);
+    hub_->send(*slot.peer, body_);
+  }
+
+  /// The envelope of a message to `slot`'s follower: its conversation with
+  /// `reply_with`; :in-reply-to (its join) only on the agree.
+  static ont::Envelope envelope_to(const Slot& slot, const std::string& reply_with,
+                                   bool answers_join) {
     ont::Envelope e = slot.envelope;
     e.reply_with = reply_with;
-    e.in_reply_to.clear();
-    body_.clear();
-    ont::encode(e, performative, content_text, body_);
-    hub_->send(*slot.peer, body_);
+    if (!answers_join) e.in_reply_to.clear();
+    return e;
   }
 
   // ------------------------------------------------------------- progress

@@ -4,11 +4,12 @@
 
 #include <cinttypes>
 
+#include "net/timestamp.hpp"
+
 namespace piconet::leader {
 
 TerminalProgress::TerminalProgress(std::FILE* out, double delay)
-    : out_(out),
-      delay_(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(delay))) {}
+    : out_(out), delay_(net::steady_duration(delay)) {}
 
 std::string TerminalProgress::format(const ProgressSample& s, double steps_per_second) {
   char line[160];

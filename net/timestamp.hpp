@@ -16,6 +16,12 @@ std::int64_t wall_clock_us();
 /// boot; for intervals within one process or host.
 std::int64_t steady_clock_us();
 
+/// wall_clock_us() in seconds: what a message's :sent carries.
+double wall_clock_seconds();
+
+/// `s` seconds as a steady-clock duration (timer expiries, deadlines).
+std::chrono::steady_clock::duration steady_duration(double s);
+
 /// `later - earlier` of two wall_clock_us() stamps in seconds (a one-way
 /// latency when sender and receiver share a clock).
 double elapsed_seconds(std::int64_t earlier_us, std::int64_t later_us);

@@ -26,13 +26,6 @@ Eigen::Vector3d error_rate(const Reference& ref, const Eigen::Vector3d& e,
                                 approximate_linearization(pose_with_error(ref, e), ref, gains));
 }
 
-std::vector<std::complex<double>> sorted(std::vector<std::complex<double>> v) {
-  std::sort(v.begin(), v.end(), [](auto a, auto b) {
-    return a.real() != b.real() ? a.real() < b.real() : a.imag() < b.imag();
-  });
-  return v;
-}
-
 Reference constant_reference(double v_d, double omega_d) {
   Reference ref;
   ref.x_d = 1.0;
@@ -69,21 +62,12 @@ TEST(ApproximateLinearization, RecomputedFromTheErrorAndTheGainsOfEq15) {
 void expect_designed_eigenvalues(double v_d, double omega_d) {
   const ApproximateLinearizationGains gains{.zeta = 0.5, .b = 2.0};
   const Reference ref = constant_reference(v_d, omega_d);
-  Eigen::Matrix3d jacobian;
-  const double h = 1e-6;
-  for (int j = 0; j < 3; ++j) {
-    Eigen::Vector3d dp = Eigen::Vector3d::Zero();
-    dp(j) = h;
-    jacobian.col(j) = (error_rate(ref, dp, gains) - error_rate(ref, -dp, gains)) / (2 * h);
-  }
-  Eigen::EigenSolver<Eigen::Matrix3d> solver(jacobian);
-  std::vector<std::complex<double>> got;
-  for (int i = 0; i < 3; ++i) got.push_back(solver.eigenvalues()(i));
+  const std::vector<std::complex<double>> got = test::linearized_eigenvalues(
+      [&](const Eigen::Vector3d& e) { return error_rate(ref, e, gains); });
   const double a = std::sqrt(omega_d * omega_d + gains.b * v_d * v_d);
   const double z = gains.zeta;
-  const std::vector<std::complex<double>> want = sorted(
+  const std::vector<std::complex<double>> want = test::sorted(
       {{-2 * z * a, 0.0}, {-z * a, a * std::sqrt(1 - z * z)}, {-z * a, -a * std::sqrt(1 - z * z)}});
-  got = sorted(got);
   for (int i = 0; i < 3; ++i) {
     EXPECT_NEAR(got[i].real(), want[i].real(), 1e-7) << "v_d " << v_d << " omega_d " << omega_d;
     EXPECT_NEAR(got[i].imag(), want[i].imag(), 1e-7) << "v_d " << v_d << " omega_d " << omega_d;

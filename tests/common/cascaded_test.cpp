@@ -83,20 +83,12 @@ TEST(Cascaded, LinearizedEigenvaluesShowTheSlowLateralModeOfEq46) {
   const double v_d = 0.5;
   const double omega_d = 0.05;
   const Reference ref = constant_reference(v_d, omega_d);
-  Eigen::Matrix3d jacobian;
-  const double h = 1e-6;
-  for (int j = 0; j < 3; ++j) {
-    Eigen::Vector3d dp = Eigen::Vector3d::Zero();
-    dp(j) = h;
-    jacobian.col(j) = (error_rate(ref, dp, gains) - error_rate(ref, -dp, gains)) / (2 * h);
-  }
-  Eigen::EigenSolver<Eigen::Matrix3d> solver(jacobian);
   std::vector<double> got;
-  for (int i = 0; i < 3; ++i) {
-    EXPECT_NEAR(solver.eigenvalues()(i).imag(), 0.0, 1e-9);
-    got.push_back(solver.eigenvalues()(i).real());
+  for (const std::complex<double>& lambda : test::linearized_eigenvalues(
+           [&](const Eigen::Vector3d& e) { return error_rate(ref, e, gains); })) {
+    EXPECT_NEAR(lambda.imag(), 0.0, 1e-9);
+    got.push_back(lambda.real());
   }
-  std::sort(got.begin(), got.end());
   const double q = (1 + gains.c_3) * omega_d * omega_d;
   const double disc = std::sqrt(gains.c_2 * gains.c_2 - 4 * q);
   EXPECT_NEAR(got[0], -gains.c_1, 1e-6);

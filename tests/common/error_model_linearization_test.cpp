@@ -59,19 +59,8 @@ TEST(ErrorModelLinearization, LinearizedEigenvaluesOnAStraightLine) {
   Reference ref;
   ref.theta_d = 0.7;
   ref.v_d = 1.5;
-  Eigen::Matrix3d jacobian;
-  const double h = 1e-6;
-  for (int j = 0; j < 3; ++j) {
-    Eigen::Vector3d dp = Eigen::Vector3d::Zero();
-    dp(j) = h;
-    jacobian.col(j) = (error_rate(ref, dp, gains) - error_rate(ref, -dp, gains)) / (2 * h);
-  }
-  Eigen::EigenSolver<Eigen::Matrix3d> solver(jacobian);
-  std::vector<std::complex<double>> got;
-  for (int i = 0; i < 3; ++i) got.push_back(solver.eigenvalues()(i));
-  std::sort(got.begin(), got.end(), [](auto a, auto b) {
-    return a.real() != b.real() ? a.real() < b.real() : a.imag() < b.imag();
-  });
+  const std::vector<std::complex<double>> got = test::linearized_eigenvalues(
+      [&](const Eigen::Vector3d& e) { return error_rate(ref, e, gains); });
   const double p = ref.v_d * gains.K_theta;        // 0.9
   const double q = ref.v_d * ref.v_d * gains.K_y;  // 1.125
   const double im = std::sqrt(q - p * p / 4);      // complex pair

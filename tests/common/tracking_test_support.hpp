@@ -1,9 +1,13 @@
 #pragma once
-// Shared by the tests of the tracking laws: poses with a given tracking error
-// and the error kinematics of Eq. (13).
+// Shared by the tests of the tracking laws: poses with a given tracking error,
+// the error kinematics of Eq. (13) and the eigenvalues of the closed loop
+// linearized about e = 0.
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
+#include <complex>
+#include <vector>
 
 #include "common/feedforward.hpp"
 #include "common/pose.hpp"
@@ -23,6 +27,30 @@ inline Eigen::Vector3d error_kinematics(const Reference& ref, const Eigen::Vecto
                                         const Twist& u) {
   return Eigen::Vector3d{u.omega * e(1) - u.v + ref.v_d * std::cos(e(2)),
                          -u.omega * e(0) + ref.v_d * std::sin(e(2)), ref.omega_d - u.omega};
+}
+
+// Sorted by real part, then imaginary part.
+inline std::vector<std::complex<double>> sorted(std::vector<std::complex<double>> v) {
+  std::sort(v.begin(), v.end(), [](auto a, auto b) {
+    return a.real() != b.real() ? a.real() < b.real() : a.imag() < b.imag();
+  });
+  return v;
+}
+
+// The eigenvalues of e' = rate(e) linearized about e = 0 (the Jacobian by
+// central differences with step h), sorted.
+template <typename Rate>
+std::vector<std::complex<double>> linearized_eigenvalues(Rate&& rate, double h = 1e-6) {
+  Eigen::Matrix3d jacobian;
+  for (int j = 0; j < 3; ++j) {
+    Eigen::Vector3d dp = Eigen::Vector3d::Zero();
+    dp(j) = h;
+    jacobian.col(j) = (rate(dp) - rate(-dp)) / (2 * h);
+  }
+  Eigen::EigenSolver<Eigen::Matrix3d> solver(jacobian);
+  std::vector<std::complex<double>> eigenvalues;
+  for (int i = 0; i < 3; ++i) eigenvalues.push_back(solver.eigenvalues()(i));
+  return sorted(eigenvalues);
 }
 
 }  // namespace piconet::tracking::test
