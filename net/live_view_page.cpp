@@ -125,7 +125,10 @@ function onState(s) {
     if (fe) fe.textContent = err(r.formation_error);
   });
   $("followers").textContent = connected + " / " + followers;
-  requestDraw();
+  // The first state is drawn at once: a page that is read (or screenshotted)
+  // right after it arrives shows the robots, not an empty canvas waiting for
+  // a frame. Later ones are drawn at most once a frame.
+  if (messages === 1) draw(); else requestDraw();
 }
 
 let drawPending = false;

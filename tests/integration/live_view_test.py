@@ -117,17 +117,19 @@ def colour_pixels(png, colour, tol=40):
 def check_page(browser, url, work, label, robots, followers_connected):
     """Loads the page twice: the DOM it wrote, then a screenshot."""
     # Headless Chromium's virtual time can run out before the WebSocket has
-    # delivered anything on a loaded machine: up to three loads, longer each.
+    # delivered anything (or before the page has drawn it) on a loaded
+    # machine: up to three loads, longer each.
     for attempt, budget in enumerate((3000, 6000, 12000), start=1):
         dom = chromium(browser, url, work, ["--dump-dom"], budget)
         v = DomValues()
         v.feed(dom)
         messages = int(v.values.get("messages", "0").strip() or 0)
-        if messages > 0:
+        drawn = int(v.body.get("data-robots-drawn", "0"))
+        if messages > 0 and drawn == robots:
             break
-        print(f"{label}: load {attempt} ({budget} ms of virtual time) saw no state yet")
+        print(f"{label}: load {attempt} ({budget} ms of virtual time) saw {messages} states, "
+              f"{drawn} robots drawn")
     sim_time = float(v.values.get("sim-time", "0").strip() or 0)
-    drawn = int(v.body.get("data-robots-drawn", "0"))
     print(f"{label}: {messages} states received, t = {sim_time} s, {drawn} robots drawn, "
           f"followers {v.values.get('followers', '?')}, phase {v.values.get('phase', '?')}, "
           f"scene {v.values.get('scenario', '?')}, socket {v.values.get('conn', '?')}")
