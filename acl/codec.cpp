@@ -6,6 +6,7 @@
 #include <cstring>
 #include <iterator>
 #include <string>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -49,6 +50,24 @@ bool iequals(std::string_view a, std::string_view b) {
   }
   return true;
 }
+
+/// The names of one parameter list's user parameters, compared without
+/// regard to ASCII case (SC00070's parameter names are case-insensitive). A
+/// hash set: a frame of thousands of user parameters is checked in linear
+/// time (scanning the list for each name took ~70 ms for the 6000 that fit
+/// in a 64 KiB frame).
+class CaseFoldedNames {
+ public:
+  /// false when `name` is there already.
+  bool insert(std::string_view name) {
+    std::string folded(name);
+    for (char& c : folded) c = to_lower(c);
+    return names_.insert(std::move(folded)).second;
+  }
+
+ private:
+  std::unordered_set<std::string> names_;
+};
 
 bool is_user_parameter_name(std::string_view colon_name) {
   return colon_name.size() > 3 && colon_name[0] == ':' && to_lower(colon_name[1]) == 'x' &&
@@ -442,12 +461,10 @@ class Parser {
     return run();
   }
 
-  void user_parameter(std::vector<UserParameter>& params, std::string_view name,
-                      std::size_t start) {
+  void user_parameter(std::vector<UserParameter>& params, CaseFoldedNames& seen,
+                      std::string_view name, std::size_t start) {
     const std::string_view bare = name.substr(1);
-    for (const auto& p : params) {
-      if (iequals(p.first, bare)) fail(start, "parameter " + quote(name) + " given twice");
-    }
+    if (!seen.insert(bare)) fail(start, "parameter " + quote(name) + " given twice");
     const std::size_t bad = find_invalid_utf8(name);
     if (bad != std::string_view::npos) {
       fail(start + bad, "invalid UTF-8 in parameter name " + quote(name));
@@ -462,6 +479,7 @@ class Parser {
     open_keyword("agent-identifier", where);
     AgentIdentifier aid;
     bool has_name = false, has_addresses = false, has_resolvers = false;
+    CaseFoldedNames user_names;
     while (!close_or_more(open, "agent-identifier")) {
       const std::size_t start = pos_;
       const std::string_view name = parameter_name("agent-identifier");
@@ -482,7 +500,7 @@ class Parser {
           aid.resolvers.push_back(agent_identifier(":resolvers"));
         }
       } else if (is_user_parameter_name(name)) {
-        user_parameter(aid.user_params, name, start);
+        user_parameter(aid.user_params, user_names, name, start);
       } else {
         fail(start, "unknown agent-identifier parameter " + quote(name) +
                         " (expected :name, :addresses, :resolvers or :X-...)");
@@ -535,6 +553,7 @@ class Parser {
     m.performative = *p;
 
     std::uint32_t seen = 0;
+    CaseFoldedNames user_names;
     while (!close_or_more(open, "message")) {
       const std::size_t start = pos_;
       const std::string_view name = parameter_name("message");
@@ -544,7 +563,7 @@ class Parser {
                         " (user-defined parameters start with :X-)");
       }
       if (param == Param::kUser) {
-        user_parameter(m.user_params, name, start);
+        user_parameter(m.user_params, user_names, name, start);
         continue;
       }
       const std::uint32_t bit = 1u << static_cast<unsigned>(param);
@@ -680,15 +699,15 @@ void encode_expression_to(const Expression& e, std::string& out) {
 }
 
 void encode_user_params(const std::vector<UserParameter>& params, std::string& out) {
+  if (params.empty()) return;
+  CaseFoldedNames seen;
   for (std::size_t i = 0; i < params.size(); ++i) {
     const std::string& name = params[i].first;
     const std::string colon_name = ":" + name;
     if (!is_user_parameter_name(colon_name) || !is_word_token(name)) {
       encode_fail("user parameter name", name, "must be X-<word characters>");
     }
-    for (std::size_t j = 0; j < i; ++j) {
-      if (iequals(params[j].first, name)) encode_fail("user parameter", name, "given twice");
-    }
+    if (!seen.insert(name)) encode_fail("user parameter", name, "given twice");
     out += ' ';
     out += colon_name;
     out += ' ';

@@ -1,7 +1,8 @@
-// Speed of the SC00070 codec: parse and encode of a 300-byte inform and of
-// the leader's per-step message for 7 robots. Heap allocations are counted by
-// bench/allocation_count ("allocs" counters are per call of the benchmarked
-// function).
+// Speed of the SC00070 codec: parse and encode of a 300-byte inform, of the
+// leader's per-step message for 7 robots, and of a 64 KiB frame of user
+// parameters (the worst case of the duplicate-name check). Heap allocations
+// are counted by bench/allocation_count ("allocs" counters are per call of
+// the benchmarked function).
 #include <benchmark/benchmark.h>
 
 #include <array>
@@ -140,6 +141,17 @@ void BM_EncodeStep7Content(benchmark::State& state) {
   report(state, piconet::bench::allocations() - before, kStep7Content.size());
 }
 
+/// The most user parameters a 64 KiB frame holds (:X-p0 1 :X-p1 1 ...):
+/// checking them for duplicates must stay linear in their number.
+std::string many_user_params() {
+  std::string s = "(inform :sender (agent-identifier :name a)";
+  for (int i = 0; s.size() < 65000; ++i) s += " :X-p" + std::to_string(i) + " 1";
+  return s + ')';
+}
+
+void BM_ParseManyUserParams64KiB(benchmark::State& s) { parse_bench(s, many_user_params()); }
+void BM_EncodeManyUserParams64KiB(benchmark::State& s) { encode_bench(s, many_user_params()); }
+
 BENCHMARK(BM_ParseInform300);
 BENCHMARK(BM_EncodeInform300);
 BENCHMARK(BM_EncodeInform300_ReusedBuffer);
@@ -148,6 +160,8 @@ BENCHMARK(BM_EncodeStep7);
 BENCHMARK(BM_EncodeStep7_ReusedBuffer);
 BENCHMARK(BM_ParseStep7Content);
 BENCHMARK(BM_EncodeStep7Content);
+BENCHMARK(BM_ParseManyUserParams64KiB);
+BENCHMARK(BM_EncodeManyUserParams64KiB);
 
 }  // namespace
 

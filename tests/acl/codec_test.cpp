@@ -309,6 +309,10 @@ TEST(ParseMessage, Errors) {
   expect_message_error("(inform :content \"a\" :content \"b\")", 21,
                        "parameter ':content' given twice");
   expect_message_error("(inform :X-a 1 :x-A 2)", 15, "parameter ':x-A' given twice");
+  expect_message_error("(inform :sender (agent-identifier :name a :X-p 1 :X-q 2 :x-P 3))", 56,
+                       "parameter ':x-P' given twice");
+  // The same name in two lists (message and agent-identifier) is no duplicate.
+  EXPECT_NO_THROW(parse_message("(inform :sender (agent-identifier :name a :X-p 1) :X-p 2)"));
   expect_message_error("(inform :color red)", 8,
                        "unknown message parameter ':color' (user-defined parameters start with "
                        ":X-)");
@@ -371,6 +375,11 @@ TEST(EncodeMessage, RefusesValuesWithoutARepresentation) {
   EXPECT_THROW(encode_message(m), EncodeError);  // not X-...
   m.user_params = {{"X-a", Expression::word("1")}, {"x-A", Expression::word("2")}};
   EXPECT_THROW(encode_message(m), EncodeError);  // twice
+  m.user_params = {{"X-a", Expression::word("1")},
+                   {"X-b", Expression::word("2")},
+                   {"X-c", Expression::word("3")},
+                   {"X-B", Expression::word("4")}};
+  EXPECT_THROW(encode_message(m), EncodeError);  // twice, not next to each other
   m.user_params.clear();
   EXPECT_EQ(encode_message(m), "(inform :sender (agent-identifier :name ok))");
 }
