@@ -113,6 +113,11 @@ class Writer {
     open("pose").number("x", p.x).number("y", p.y).number("theta", p.theta).close();
     return *this;
   }
+  Writer& twist(std::string_view k, const Twist& u) {
+    key(k);
+    open("twist").number("v", u.v).number("omega", u.omega).close();
+    return *this;
+  }
   Writer& robot(const RobotReport& r) {
     open("robot").name("name", r.name).number("x", r.pose.x).number("y", r.pose.y);
     number("theta", r.pose.theta).number("v", r.twist.v).number("omega", r.twist.omega);
@@ -194,6 +199,7 @@ struct WriteContent {
     Writer w(out);
     w.open("state").integer("k", r.k).number("t", r.t).number("sent", r.sent);
     w.word("status", to_string(r.status)).key("robot").robot(r.robot);
+    if (r.commanded) w.twist("commanded", *r.commanded);
     if (r.next) w.pose("next", *r.next);
     w.close();
   }
@@ -389,6 +395,11 @@ Pose read_pose(const Expression& e, const Path& path) {
   return Pose{f.number("x"), f.number("y"), f.number("theta")};
 }
 
+Twist read_twist(const Expression& e, const Path& path) {
+  const Fields f(e, "twist", path);
+  return Twist{f.number("v"), f.number("omega")};
+}
+
 RobotReport read_robot(const Expression& e, const Path& path) {
   const Fields f(e, "robot", path);
   RobotReport r;
@@ -491,6 +502,9 @@ StepReply read_state(const Fields& f) {
   r.sent = f.number("sent");
   r.status = static_cast<FollowerStatus>(f.choice("status", kStatusWords));
   r.robot = read_robot(f.get("robot"), f.path("robot"));
+  if (const Expression* commanded = f.find("commanded")) {
+    r.commanded = read_twist(*commanded, f.path("commanded"));
+  }
   if (const Expression* next = f.find("next")) r.next = read_pose(*next, f.path("next"));
   return r;
 }

@@ -20,6 +20,7 @@
 //                      :robots ((robot :name NAME :x X :y Y :theta TH :v V :omega W) ...))
 //   inform (reply)  (state :k K :t T :sent WALL :status tracking|braking
 //                      :robot (robot :name NAME :x X :y Y :theta TH :v V :omega W)
+//                      [:commanded (twist :v V :omega W)]
 //                      [:next (pose :x X :y Y :theta TH)])
 //   cancel          (end :reason REASON :text "why")
 //   not-understood  (error :reason REASON :text "why")
@@ -113,7 +114,10 @@ struct StepReply {
   double t = 0.0;     ///< t_k [s]
   double sent = 0.0;  ///< sender's wall clock at sending [s since the Unix epoch]
   FollowerStatus status = FollowerStatus::kTracking;
-  RobotReport robot;         ///< pose at t_k, input held over step k
+  RobotReport robot;  ///< pose at t_k, input held over step k
+  /// The law's input for step k before the follower's input limits scaled
+  /// it into robot.twist; sent only on the steps where they did.
+  std::optional<Twist> commanded;
   std::optional<Pose> next;  ///< pose at t_k+1, when the follower sends it
   friend bool operator==(const StepReply&, const StepReply&) = default;
 };

@@ -197,7 +197,8 @@ std::optional<Step> read_step(Cursor& c) {
   return s;
 }
 
-/// (state :k K :t T :sent S :status WORD :robot ROBOT [:next (pose ...)])
+/// (state :k K :t T :sent S :status WORD :robot ROBOT [:commanded (twist ...)]
+///  [:next (pose ...)])
 std::optional<StepReply> read_state(Cursor& c) {
   StepReply r;
   c.expect("(state :k ");
@@ -216,6 +217,14 @@ std::optional<StepReply> read_state(Cursor& c) {
   }
   c.expect(" :robot ");
   r.robot = read_robot(c);
+  if (c.take(" :commanded (twist :v ")) {
+    Twist u;
+    u.v = c.number();
+    c.expect(" :omega ");
+    u.omega = c.number();
+    c.expect(")");
+    r.commanded = u;
+  }
   if (c.take(" :next (pose ")) {
     r.next = read_pose_fields(c);
     c.expect(")");

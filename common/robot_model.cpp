@@ -76,7 +76,8 @@ Twist LeaderModel::compute(long k) {
         },
         stabilize.controller);
   }
-  twist_ = saturate(twist_, spec_.limits);
+  commanded_ = twist_;
+  twist_ = saturate(commanded_, spec_.limits);
   computed_ = true;
   return twist_;
 }
@@ -106,6 +107,7 @@ TraceRow LeaderModel::row() const {
   r.t = static_cast<double>(k_) * dt_;
   r.pose = pose_;
   r.twist = twist_;
+  if (spec_.limits.any()) r.commanded = commanded_;
   r.xi = xi();
   r.ref = Point{desired_.x, desired_.y};
   r.position_error = position_error();
@@ -150,13 +152,12 @@ Twist FollowerModel::compute(long k, std::span<const formation::RobotState> lead
   leader_poses_.clear();
   for (const auto& l : leaders) leader_poses_.push_back(l.pose);
   if (const auto* sbc = std::get_if<SbcLaw>(&spec_.law)) {
-    twist_ =
-        saturate(formation::sbc(leaders[0], pose_, sbc_target_at(t), sbc->gains), spec_.limits);
+    commanded_ = formation::sbc(leaders[0], pose_, sbc_target_at(t), sbc->gains);
   } else {
     const auto& ssc = std::get<SscLaw>(spec_.law);
-    twist_ = saturate(formation::ssc(leaders[0], leaders[1], pose_, ssc_target_at(t), ssc.gains),
-                      spec_.limits);
+    commanded_ = formation::ssc(leaders[0], leaders[1], pose_, ssc_target_at(t), ssc.gains);
   }
+  twist_ = saturate(commanded_, spec_.limits);
   computed_ = true;
   return twist_;
 }
@@ -175,11 +176,13 @@ void FollowerModel::restart(long k, const Pose& pose) {
 }
 
 void FollowerModel::observe(long k, const Pose& pose, const Twist& twist,
-                            std::span<const formation::RobotState> leaders) {
+                            std::span<const formation::RobotState> leaders,
+                            const std::optional<Twist>& commanded) {
   assert(leaders.size() == leaders_.size());
   k_ = k;
   pose_ = pose;
   twist_ = twist;
+  commanded_ = commanded.value_or(twist);
   leader_poses_.clear();
   for (const auto& l : leaders) leader_poses_.push_back(l.pose);
   computed_ = true;
@@ -215,6 +218,7 @@ TraceRow FollowerModel::row(std::span<const Pose> leaders_ideal) const {
   r.t = static_cast<double>(k_) * dt_;
   r.pose = pose_;
   r.twist = twist_;
+  if (spec_.limits.any()) r.commanded = commanded_;
   const Point castor = formation::castor_point(pose_, d());
   const Point ref = formation_point(leader_poses_);
   r.ref = ref;

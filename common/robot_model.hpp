@@ -47,6 +47,8 @@ class LeaderModel {
   const Pose& pose() const { return pose_; }
   /// The input of the last compute().
   const Twist& twist() const { return twist_; }
+  /// The law's input of the last compute() before the limits scaled it.
+  const Twist& commanded() const { return commanded_; }
   formation::RobotState state() const { return {pose_, twist_}; }
   /// Compensator state at t_k: xi [m/s] (dynamic feedback) or x_d [m] (smooth
   /// time-varying); empty for the static laws.
@@ -66,6 +68,7 @@ class LeaderModel {
   bool computed_ = false;
   Pose pose_;
   Twist twist_;
+  Twist commanded_;
   Pose desired_;
   double previous_theta_d_ = 0.0;
   std::optional<tracking::DynamicFeedbackState> xi_;
@@ -93,17 +96,21 @@ class FollowerModel {
   /// not commanded.
   void restart(long k, const Pose& pose);
   /// Takes what this follower computed in another process for step k, as
-  /// if compute(k, leaders) had given it: its pose at t_k, its input and the
-  /// followed robots' states. row() and ideal_pose() then describe that step
-  /// (the leader's trace of a follower process).
+  /// if compute(k, leaders) had given it: its pose at t_k, its input, the
+  /// law's input before its limits (when they changed it; else the input)
+  /// and the followed robots' states. row() and ideal_pose() then describe
+  /// that step (the leader's trace of a follower process).
   void observe(long k, const Pose& pose, const Twist& twist,
-               std::span<const formation::RobotState> leaders);
+               std::span<const formation::RobotState> leaders,
+               const std::optional<Twist>& commanded = std::nullopt);
 
   const std::string& name() const { return spec_.name; }
   const FollowerSpec& spec() const { return spec_; }
   long step() const { return k_; }
   const Pose& pose() const { return pose_; }
   const Twist& twist() const { return twist_; }
+  /// The law's input of the last compute() before the limits scaled it.
+  const Twist& commanded() const { return commanded_; }
   formation::RobotState state() const { return {pose_, twist_}; }
   /// Castor offset d [m].
   double d() const;
@@ -141,6 +148,7 @@ class FollowerModel {
   std::vector<std::string> leaders_;
   Pose pose_;
   Twist twist_;
+  Twist commanded_;
   std::vector<Pose> leader_poses_;  ///< as given to the last compute()
 };
 

@@ -63,7 +63,7 @@ std::string format_number(double value) {
 const std::string& trace_header() {
   static const std::string header =
       "k,t,x,y,theta,v,omega,xi,ref_x,ref_y,position_error,formation_error,sep_1,bearing_1,sep_2,"
-      "bearing_2";
+      "bearing_2,v_cmd,omega_cmd";
   return header;
 }
 
@@ -83,6 +83,8 @@ std::string format_trace_row(const TraceRow& row) {
   append(line, row.bearing_1);
   append(line, row.sep_2);
   append(line, row.bearing_2);
+  append(line, row.commanded ? std::optional<double>(row.commanded->v) : std::nullopt);
+  append(line, row.commanded ? std::optional<double>(row.commanded->omega) : std::nullopt);
   return line;
 }
 
@@ -95,17 +97,13 @@ RobotSummary summarize_robot(const std::string& name, const std::string& control
                              std::span<const TraceRow> rows, const InputLimits& limits) {
   RunningErrorStats position;
   RunningErrorStats formation;
-  // saturate() puts one component on its limit up to rounding.
-  const auto at = [](double value, const std::optional<double>& limit) {
-    return limit && std::abs(value) >= *limit * (1.0 - 1e-12);
-  };
   long at_limit = 0;
   for (const auto& row : rows) {
     if (row.position_error) position.add(*row.position_error);
     if (row.formation_error) formation.add(*row.formation_error);
-    if (at(row.twist.v, limits.v_max) || at(row.twist.omega, limits.omega_max)) ++at_limit;
+    if (row.at_limit()) ++at_limit;
   }
-  RobotSummary s{name, controller, position.summary(), std::nullopt, std::nullopt};
+  RobotSummary s{name, controller, position.summary(), std::nullopt, std::nullopt, limits};
   if (formation.count() > 0) s.formation_error = formation.summary();
   if (limits.any()) s.steps_at_limit = at_limit;
   return s;
@@ -118,6 +116,12 @@ nlohmann::json summary_to_json(const RunSummary& summary) {
     if (r.formation_error) robot["formation_error"] = stats_json(*r.formation_error);
     robot["position_error"] = stats_json(r.position_error);
     if (r.steps_at_limit) robot["steps_at_limit"] = *r.steps_at_limit;
+    if (r.limits.any()) {
+      nlohmann::json limits = nlohmann::json::object();
+      if (r.limits.v_max) limits["v_max"] = *r.limits.v_max;
+      if (r.limits.omega_max) limits["omega_max"] = *r.limits.omega_max;
+      robot["limits"] = limits;
+    }
     robots[r.name] = robot;
   }
   nlohmann::json collisions = nlohmann::json::array();

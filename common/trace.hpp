@@ -2,9 +2,12 @@
 // Trace rows (one CSV per robot) and the run summary (summary.json), in the
 // fixed formats the plotting scripts read:
 //
-//   k,t,x,y,theta,v,omega,xi,ref_x,ref_y,position_error,formation_error,sep_1,bearing_1,sep_2,bearing_2
+//   k,t,x,y,theta,v,omega,xi,ref_x,ref_y,position_error,formation_error,sep_1,bearing_1,sep_2,bearing_2,v_cmd,omega_cmd
 //
-// A field that does not apply to a robot is left empty. Numbers are written
+// v, omega are the input the robot applied; v_cmd, omega_cmd (robots with
+// input limits only) what its law commanded before the limits scaled it
+// (equal to v, omega on the steps within them). A field that does not apply
+// to a robot is left empty. Numbers are written
 // in shortest round-trip form (std::to_chars), so two traces of one run are
 // equal byte for byte and a trace read back with std::from_chars gives the
 // same doubles.
@@ -35,6 +38,11 @@ struct TraceRow {
   std::optional<double> position_error;   ///< [m]
   std::optional<double> formation_error;  ///< followers [m]
   std::optional<double> sep_1, bearing_1, sep_2, bearing_2;  ///< followers [m], [rad]
+  /// Robots with input limits: the law's input before saturate() (twist is
+  /// what was applied). Empty for robots without limits.
+  std::optional<Twist> commanded;
+  /// True when the limits changed the law's input on this step.
+  bool at_limit() const { return commanded && *commanded != twist; }
   friend bool operator==(const TraceRow&, const TraceRow&) = default;
 };
 
@@ -84,9 +92,10 @@ struct RobotSummary {
   std::string controller;
   ErrorSummary position_error;
   std::optional<ErrorSummary> formation_error;  ///< followers only
-  /// Robots with input limits: rows whose applied input is at one of them
-  /// (|v| or |omega| within 1e-12 relative of its limit).
+  /// Robots with input limits: rows on which the limits changed the law's
+  /// input (TraceRow::at_limit()).
   std::optional<long> steps_at_limit;
+  InputLimits limits;  ///< the robot's, as the scenario gives them
 };
 
 struct RunSummary {

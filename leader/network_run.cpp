@@ -65,6 +65,7 @@ struct Slot {
   std::vector<Pose> ideal;  ///< ideal pose per recorded row (position error downstream)
   // Newest state reported: pose at t_k and input over step k.
   std::optional<formation::RobotState> state;
+  std::optional<Twist> commanded;  ///< the law's input before the limits, when they changed it
   std::int64_t state_k = -1;
   // Realtime: what was sent per step (relayed states, send times), recent steps only.
   struct Sent {
@@ -504,6 +505,7 @@ class NetworkRun {
       return;
     }
     slot.state = formation::RobotState{reply.robot.pose, reply.robot.twist};
+    slot.commanded = reply.commanded;
     slot.state_k = reply.k;
     pending_.erase(slot.index);
     if (pending_.empty()) {
@@ -545,7 +547,7 @@ class NetworkRun {
         given_ideal.push_back(ideal_of(name, k));
       }
       FollowerModel& f = observers_[i];
-      f.observe(k, slot.state->pose, slot.state->twist, given);
+      f.observe(k, slot.state->pose, slot.state->twist, given, slot.commanded);
       slot.ideal.push_back(f.ideal_pose(given_ideal));
       slot.rows.push_back(f.row(given_ideal));
     }
@@ -647,7 +649,7 @@ class NetworkRun {
     std::vector<Pose> given_ideal;
     for (const auto& name : slot.leaders) given_ideal.push_back(ideal_of(name, reply.k));
     FollowerModel& f = observers_[slot.index];
-    f.observe(reply.k, reply.robot.pose, reply.robot.twist, it->second.leaders);
+    f.observe(reply.k, reply.robot.pose, reply.robot.twist, it->second.leaders, reply.commanded);
     slot.ideal.push_back(f.ideal_pose(given_ideal));
     slot.rows.push_back(f.row(given_ideal));
     // Collisions against the robots as they were relayed for that step.

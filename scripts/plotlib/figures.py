@@ -304,6 +304,50 @@ def draw_errors(fig, run):
     return axes
 
 
+def limited_traces(run):
+    """The robots whose traces hold the law's command next to the applied input."""
+    return [(i, tr) for i, tr in enumerate(run.traces) if tr.has("v_cmd")]
+
+
+def draw_inputs(fig, run):
+    """v and omega against time for each robot with input limits: what it
+    applied (solid), what its law commanded (dashed) and its limits (dotted).
+    The axes hold the applied inputs and the limits; a command far beyond
+    them (the dynamic-feedback posture law asks ~120 rad/s from rest) is cut
+    at the edge, and the title says so."""
+    ax_v, ax_w = fig.subplots(2, 1, sharex=True)
+    cut = False
+    for ax, applied, commanded, limit, unit, name in (
+            (ax_v, "v", "v_cmd", "v_max", "m/s", "forward speed v"),
+            (ax_w, "omega", "omega_cmd", "omega_max", "rad/s", "turn rate \u03c9")):
+        span = 0.0
+        for i, tr in limited_traces(run):
+            ax.plot(tr["t"], tr[applied], "-", color=colour(i), lw=1.2,
+                    label=f"{run.label(tr.name)}, applied")
+            ax.plot(tr["t"], tr[commanded], "--", color=colour(i), lw=0.9, alpha=0.75,
+                    label=f"{tr.name}, commanded")
+            span = max(span, float(np.nanmax(np.abs(tr[applied]))))
+            value = ((run.summary or {}).get("robots", {}).get(tr.name, {})
+                     .get("limits", {}).get(limit))
+            if isinstance(value, (int, float)):
+                for sign in (1.0, -1.0):
+                    ax.axhline(sign * value, ls=":", color=colour(i), lw=1.0)
+                span = max(span, float(value))
+            cut = cut or bool(np.nanmax(np.abs(tr[commanded])) > 1.25 * max(span, 1e-9))
+        if span > 0.0:
+            ax.set_ylim(-1.25 * span, 1.25 * span)
+        ax.set_ylabel(f"{applied} [{unit}]")
+        ax.set_title(name, fontsize=9)
+        ax.grid(True, lw=0.4, alpha=0.6)
+    ax_w.set_xlabel("t [s]")
+    ax_v.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, borderaxespad=0.0)
+    note = "applied (solid), commanded by the law (dashed), limits (dotted)"
+    if cut:
+        note += "; commands beyond the axes are cut"
+    fig.suptitle(f"{run.name}: inputs of the robots with limits\n{note}", fontsize=10)
+    return ax_v, ax_w
+
+
 def _kind_text(run):
     if run.formation:
         laws = sorted({controller_label(run.controller(f.name)) for f in run.followers})
@@ -312,7 +356,8 @@ def _kind_text(run):
 
 
 def plot_run(run, out_dir=None, fmt="png"):
-    """Draws path.<fmt> and error.<fmt> of a run; returns the files written."""
+    """Draws path.<fmt> and error.<fmt> of a run, and inputs.<fmt> when some
+    robot has input limits; returns the files written."""
     if fmt not in FORMATS:
         raise ValueError(f"format '{fmt}': must be one of {', '.join(FORMATS)}")
     out_dir = out_dir or run.directory
@@ -341,6 +386,12 @@ def plot_run(run, out_dir=None, fmt="png"):
     fig.suptitle(f"{run.name}: error norm", fontsize=11)
     fig.tight_layout()
     written.append(_save(fig, out_dir, "error", fmt))
+
+    if limited_traces(run):
+        fig = plt.figure(figsize=(9.5, 6.0))
+        draw_inputs(fig, run)
+        fig.tight_layout()
+        written.append(_save(fig, out_dir, "inputs", fmt))
     return written
 
 

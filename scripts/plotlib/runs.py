@@ -18,10 +18,15 @@ import re
 import numpy as np
 
 # The one CSV schema every robot's trace uses (empty field: does not apply).
+# v_cmd, omega_cmd: robots with input limits, the law's input before them.
 COLUMNS = (
     "k", "t", "x", "y", "theta", "v", "omega", "xi", "ref_x", "ref_y",
     "position_error", "formation_error", "sep_1", "bearing_1", "sep_2", "bearing_2",
+    "v_cmd", "omega_cmd",
 )
+# Traces written before v_cmd and omega_cmd existed are read too (the two
+# columns are then empty).
+COLUMNS_BEFORE_LIMITS = COLUMNS[:-2]
 # Columns that must hold a number on every row.
 REQUIRED = ("k", "t", "x", "y", "theta")
 
@@ -103,7 +108,11 @@ def read_trace(path):
             if header is None:
                 raise RunError(f"{base}:1: file is empty: expected the header "
                                f"{','.join(COLUMNS)}")
-            if tuple(header) != COLUMNS:
+            if tuple(header) == COLUMNS_BEFORE_LIMITS:
+                schema = COLUMNS_BEFORE_LIMITS
+            elif tuple(header) == COLUMNS:
+                schema = COLUMNS
+            else:
                 raise RunError(f"{base}:1: header '{','.join(header)}' "
                                f"must be '{','.join(COLUMNS)}'")
             last_k = None
@@ -111,12 +120,14 @@ def read_trace(path):
                 line = reader.line_num
                 if not row:
                     raise RunError(f"{base}:{line}: empty line: every row must "
-                                   f"have {len(COLUMNS)} fields")
-                if len(row) != len(COLUMNS):
+                                   f"have {len(schema)} fields")
+                if len(row) != len(schema):
                     raise RunError(f"{base}:{line}: {len(row)} fields: "
-                                   f"must be {len(COLUMNS)} ({','.join(COLUMNS)})")
-                for column, text in zip(COLUMNS, row):
+                                   f"must be {len(schema)} ({','.join(schema)})")
+                for column, text in zip(schema, row):
                     values[column].append(_number(base, line, column, text))
+                for column in COLUMNS[len(schema):]:
+                    values[column].append(math.nan)
                 k = values["k"][-1]
                 if k != math.floor(k) or k < 0:
                     raise RunError(f"{base}:{line}: column 'k' = '{row[0]}': "

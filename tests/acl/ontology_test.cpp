@@ -110,6 +110,11 @@ void expect_same(const StepReply& a, const StepReply& b) {
   EXPECT_EQ(bits(a.sent), bits(b.sent));
   EXPECT_EQ(a.status, b.status);
   expect_same(a.robot, b.robot, "robot");
+  ASSERT_EQ(a.commanded.has_value(), b.commanded.has_value());
+  if (a.commanded) {
+    EXPECT_EQ(bits(a.commanded->v), bits(b.commanded->v));
+    EXPECT_EQ(bits(a.commanded->omega), bits(b.commanded->omega));
+  }
   ASSERT_EQ(a.next.has_value(), b.next.has_value());
   if (a.next) {
     expect_same(*a.next, *b.next, "next");
@@ -220,6 +225,7 @@ StepReply random_reply(RandomDoubles& r) {
   s.sent = r();
   s.status = r.u() % 2 ? FollowerStatus::kBraking : FollowerStatus::kTracking;
   s.robot = random_robot(r);
+  if (r.u() % 2) s.commanded = Twist{r(), r()};
   if (r.u() % 2) s.next = Pose{r(), r(), r()};
   return s;
 }
@@ -414,6 +420,12 @@ TEST(Ontology, ContentErrorsNameTheFieldAndTheReason) {
   expect_content_error("(state :k 1 :t 0 :sent 0 :status tracking :robot " + std::string(kRobot) +
                            " :next (pose :x 1 :y 2 :theta \"3\"))",
                        "state.next.theta: expected a number, got string \"3\"");
+  expect_content_error("(state :k 1 :t 0 :sent 0 :status tracking :robot " + std::string(kRobot) +
+                           " :commanded (twist :v 1))",
+                       "state.commanded: missing :omega");
+  expect_content_error("(state :k 1 :t 0 :sent 0 :status tracking :robot " + std::string(kRobot) +
+                           " :commanded (pose :v 1 :omega 2))",
+                       "state.commanded: expected (twist ...), got a list (pose ...)");
   expect_content_error("(join :robot (1 2) :version 1)",
                        "join.robot: expected a name (word or string), got a list of 2 items");
   expect_content_error("(join :robot \"\" :version 1)", "join.robot: the name is empty");
@@ -740,9 +752,11 @@ TEST(HotPath, DecodeCanonicalLeavesEverythingElseToTheGeneralPath) {
   reply.t = 0.12;
   reply.sent = 1797100200.25;
   reply.robot = RobotReport{"f2", Pose{1.5, -2.0, 0.25}, Twist{0.5, 0.125}};
+  reply.commanded = Twist{0.75, 0.1875};
   reply.next = Pose{1.5, -1.75, 0.5};
   const std::string body = encode(e, reply);
   ASSERT_TRUE(decode_canonical(body).has_value()) << body;
+  EXPECT_EQ(std::get<StepReply>(decode_canonical(body)->content), reply);
 
   const auto replaced = [&](std::string_view from, std::string_view to) {
     std::string b = body;
@@ -754,7 +768,7 @@ TEST(HotPath, DecodeCanonicalLeavesEverythingElseToTheGeneralPath) {
   for (const std::string& other :
        {replaced("(inform", "(INFORM"), replaced(":status tracking", ":status TRACKING"),
         replaced(":k 12", ":k  12"), replaced(" :t", "\t:t"), body + " ",
-        replaced(":t 0.12", ":t 0.12 :extra 1"),
+        replaced("(twist :v", "(twist  :v"), replaced(":t 0.12", ":t 0.12 :extra 1"),
         replaced(":conversation-id formation-f2", ":conversation-id \"formation-f2\""),
         replaced(" :in-reply-to step-12", " :in-reply-to step-12 :X-note 1")}) {
     EXPECT_FALSE(decode_canonical(other).has_value()) << other;

@@ -8,6 +8,7 @@
 
 #include "common/feedforward.hpp"
 #include "common/formation/relative.hpp"
+#include "common/input_limits.hpp"
 #include "common/unicycle.hpp"
 
 namespace piconet {
@@ -203,6 +204,45 @@ TEST(FollowerModel, ObserveReproducesTheRowOfAComputedStep) {
     leader.advance();
     follower.advance();
   }
+}
+
+TEST(FollowerModel, LimitedRowsHoldTheCommandAndObserveReproducesThem) {
+  // A follower with limits, far from its formation point: the law commands
+  // more than the robot may apply. Each row holds the law's command next to
+  // the applied input; an observer given the command only where the limits
+  // changed it (what the follower process sends) writes the same rows.
+  const double dt = 0.01;
+  LeaderModel leader(line_leader(tracking::DynamicFeedbackGains{}), dt);
+  FollowerSpec spec = sbc_follower({-6.0, 4.0, 2.0}, 2.5);
+  spec.limits = InputLimits{1.5, 1.0};
+  FollowerModel follower(spec, dt);
+  FollowerModel observer(spec, dt);
+  FollowerModel unlimited(sbc_follower({-6.0, 4.0, 2.0}, 2.5), dt);
+  int changed = 0;
+  for (long k = 0; k < 1500; ++k) {
+    leader.compute(k);
+    const std::vector<formation::RobotState> given = {leader.state()};
+    const std::vector<Pose> ideal = {leader.desired_pose()};
+    const Twist u = follower.compute(k, given);
+    unlimited.restart(k, follower.pose());
+    const Twist law = unlimited.compute(k, given);  // the law alone, same pose
+    const TraceRow row = follower.row(ideal);
+    ASSERT_TRUE(row.commanded.has_value());
+    EXPECT_EQ(*row.commanded, law) << "k = " << k;
+    EXPECT_EQ(follower.commanded(), law);
+    EXPECT_EQ(row.twist, u);
+    EXPECT_EQ(row.twist, saturate(law, spec.limits));
+    EXPECT_EQ(row.at_limit(), law != u);
+    changed += row.at_limit();
+    const std::optional<Twist> sent = law != u ? std::optional<Twist>(law) : std::nullopt;
+    observer.observe(k, follower.pose(), u, given, sent);
+    EXPECT_EQ(observer.row(ideal), row) << "k = " << k;
+    EXPECT_FALSE(unlimited.row(ideal).commanded.has_value());  // no limits, no column
+    leader.advance();
+    follower.advance();
+  }
+  EXPECT_GT(changed, 10);   // the limits acted
+  EXPECT_LT(changed, 1500);  // and let go once the follower came close
 }
 
 TEST(FollowerModel, RestartContinuesFromTheGivenPose) {

@@ -8,6 +8,7 @@
 
 #include "common/formation/relative.hpp"
 #include "common/formation/ssc.hpp"
+#include "common/input_limits.hpp"
 #include "common/scenario_json.hpp"
 
 namespace piconet {
@@ -155,12 +156,17 @@ TEST(Simulate, InputLimitsHoldForEveryRobotAndStep) {
     EXPECT_GT(at_limit, 100) << r.robots[i].name;  // the limits did act
   }
   EXPECT_LT(r.summary.robots[0].position_error.final, 0.05);
-  // summary.json counts the steps at a limit, for robots that have limits.
+  // Each row of a limited robot holds the law's command; what was applied is
+  // that command saturated, and summary.json counts the steps whose command
+  // was beyond a limit.
+  const InputLimits limits[] = {{1.0, 1.5}, {1.2, std::nullopt}};
   for (std::size_t i = 0; i < 2; ++i) {
     long at = 0;
     for (const TraceRow& row : r.robots[i].rows) {
-      at += std::abs(row.twist.v) >= v_max[i] * (1 - 1e-12) ||
-            (i == 0 && std::abs(row.twist.omega) >= 1.5 * (1 - 1e-12));
+      ASSERT_TRUE(row.commanded.has_value()) << r.robots[i].name << " k " << row.k;
+      EXPECT_EQ(saturate(*row.commanded, limits[i]), row.twist) << "k " << row.k;
+      at += std::abs(row.commanded->v) > *limits[i].v_max ||
+            (limits[i].omega_max && std::abs(row.commanded->omega) > *limits[i].omega_max);
     }
     ASSERT_TRUE(r.summary.robots[i].steps_at_limit.has_value());
     EXPECT_EQ(*r.summary.robots[i].steps_at_limit, at);
@@ -171,6 +177,9 @@ TEST(Simulate, InputLimitsHoldForEveryRobotAndStep) {
   j["followers"][0].erase("limits");
   const SimulationResult free = simulate(scenario_from_json(j));
   EXPECT_FALSE(free.summary.robots[0].steps_at_limit.has_value());
+  for (const auto& robot : free.robots) {
+    for (const TraceRow& row : robot.rows) ASSERT_FALSE(row.commanded.has_value());
+  }
   EXPECT_FALSE(summary_to_json(free.summary)["robots"]["leader"].contains("steps_at_limit"));
   double v_free = 0.0;
   for (const TraceRow& row : free.robots[0].rows) v_free = std::max(v_free, std::abs(row.twist.v));

@@ -36,7 +36,7 @@ double parse(const std::string& text) {
 TEST(Trace, HeaderIsTheFixedSchema) {
   EXPECT_EQ(trace_header(),
             "k,t,x,y,theta,v,omega,xi,ref_x,ref_y,position_error,formation_error,sep_1,bearing_1,"
-            "sep_2,bearing_2");
+            "sep_2,bearing_2,v_cmd,omega_cmd");
 }
 
 TEST(Trace, NumbersAreShortestRoundTrip) {
@@ -60,14 +60,14 @@ TEST(Trace, RowFieldsRoundTripAndEmptyWhereAbsent) {
   leader.ref = Point{1.0, 2.0};
   leader.position_error = 0.25;
   const auto f = split(format_trace_row(leader));
-  ASSERT_EQ(f.size(), 16u);
+  ASSERT_EQ(f.size(), 18u);
   EXPECT_EQ(f[0], "7");
   EXPECT_EQ(parse(f[2]), 1.0 / 3.0);
   EXPECT_EQ(parse(f[6]), -1e-17);
   EXPECT_EQ(f[7], "");  // xi
   EXPECT_EQ(parse(f[8]), 1.0);
   EXPECT_EQ(parse(f[10]), 0.25);
-  for (int i = 11; i < 16; ++i) EXPECT_EQ(f[i], "") << i;
+  for (int i = 11; i < 18; ++i) EXPECT_EQ(f[i], "") << i;
 
   TraceRow follower = leader;
   follower.xi = 0.125;
@@ -76,12 +76,15 @@ TEST(Trace, RowFieldsRoundTripAndEmptyWhereAbsent) {
   follower.bearing_1 = std::acos(-1.0) / 3.0;
   follower.sep_2 = 2.5;
   follower.bearing_2 = -0.5;
+  follower.commanded = Twist{2.5, -1.0 / 3.0};
   const auto g = split(format_trace_row(follower));
-  ASSERT_EQ(g.size(), 16u);
+  ASSERT_EQ(g.size(), 18u);
   EXPECT_EQ(parse(g[7]), 0.125);
   EXPECT_EQ(parse(g[11]), 1e-9);
   EXPECT_EQ(parse(g[13]), std::acos(-1.0) / 3.0);
   EXPECT_EQ(parse(g[15]), -0.5);
+  EXPECT_EQ(parse(g[16]), 2.5);
+  EXPECT_EQ(parse(g[17]), -1.0 / 3.0);
 
   std::ostringstream out;
   const std::vector<TraceRow> rows = {leader, follower};

@@ -28,7 +28,9 @@ REPORT = os.path.join(SOURCE, "scripts", "report")
 PYTHON = sys.executable
 
 HEADER = ("k,t,x,y,theta,v,omega,xi,ref_x,ref_y,position_error,formation_error,"
-          "sep_1,bearing_1,sep_2,bearing_2")
+          "sep_1,bearing_1,sep_2,bearing_2,v_cmd,omega_cmd")
+# Traces written before the commanded-input columns existed.
+HEADER_BEFORE_LIMITS = HEADER.rsplit(",", 2)[0]
 
 
 # --- synthetic run directories ------------------------------------------------
@@ -54,22 +56,23 @@ def eq44_heading(t):
     return math.atan2(math.cos(t / 40) / 4, math.cos(t / 20) / 2)
 
 
-def write_trace(directory, name, rows):
+def write_trace(directory, name, rows, header=HEADER):
     with open(os.path.join(directory, f"trace_{name}.csv"), "w", encoding="utf-8") as f:
-        f.write(HEADER + "\n")
+        f.write(header + "\n")
         for r in rows:
             f.write(",".join(num(r.get(c)) if c != "k" else str(r["k"])
-                             for c in HEADER.split(",")) + "\n")
+                             for c in header.split(",")) + "\n")
 
 
 def synth_run(directory, kind="tracking", followers=0, steps=400, dt=0.25,
-              leader_controller=None, offset=1.0):
+              leader_controller=None, offset=1.0, v_max=None, header=HEADER):
     """Writes a run directory; returns its summary.
 
     kind: "tracking" (leader on Eq. (44)) or "posture" (leader from (-10, -10)
     to the goal (0, 0)). followers: 0, 1 (SBC) or 2 (the second SSC).
     offset scales the leader's initial error, so runs of different
-    controllers differ.
+    controllers differ. v_max: the leader has that input limit; its law
+    commands more than it in the first seconds (v_cmd, omega_cmd).
     """
     os.makedirs(directory, exist_ok=True)
     leader_controller = leader_controller or (
@@ -90,6 +93,12 @@ def synth_run(directory, kind="tracking", followers=0, steps=400, dt=0.25,
         leader_rows.append({"k": k, "t": t, "x": x, "y": y, "theta": heading, "v": 0.5,
                             "omega": 0.0, "ref_x": rx, "ref_y": ry,
                             "position_error": math.hypot(x - rx, y - ry)})
+        if v_max is not None:
+            # The law asks 0.5 + 4 decay; above v_max the robot applies v_max.
+            v_cmd, omega_cmd = 0.5 + 4 * decay, 0.2 * decay
+            s = min(1.0, v_max / v_cmd)
+            leader_rows[-1].update({"v": s * v_cmd, "omega": s * omega_cmd,
+                                    "v_cmd": v_cmd, "omega_cmd": omega_cmd})
         pose = (x, y, heading)
         ref_pose = (rx, ry, heading)
         for j in range(followers):
@@ -112,10 +121,13 @@ def synth_run(directory, kind="tracking", followers=0, steps=400, dt=0.25,
             ref_pose = (gx - d * math.cos(heading), gy - d * math.sin(heading), heading)
     robots = {"leader": {"controller": leader_controller,
                          "position_error": stats([r["position_error"] for r in leader_rows])}}
-    write_trace(directory, "leader", leader_rows)
+    if v_max is not None:
+        robots["leader"]["limits"] = {"v_max": v_max}
+        robots["leader"]["steps_at_limit"] = sum(r["v_cmd"] > v_max for r in leader_rows)
+    write_trace(directory, "leader", leader_rows, header)
     for j, rows in enumerate(follower_rows):
         name = f"f{j + 1}"
-        write_trace(directory, name, rows)
+        write_trace(directory, name, rows, header)
         robots[name] = {"controller": "sbc" if j == 0 else "ssc",
                         "formation_error": stats([r["formation_error"] for r in rows]),
                         "position_error": stats([r["position_error"] for r in rows])}
@@ -212,6 +224,29 @@ class PlotTest(unittest.TestCase):
         # The leader's line is drawn in the first colour of the cycle (#1f77b4).
         self.assertGreater(colour_pixels(os.path.join(d, "path.png"), (0.12, 0.47, 0.71)), 500)
         self.assertGreater(colour_pixels(os.path.join(d, "error.png"), (0.12, 0.47, 0.71)), 200)
+        # No robot has input limits: no inputs figure.
+        self.assertFalse(os.path.exists(os.path.join(d, "inputs.png")))
+
+    def test_limited_robot_gets_an_inputs_figure(self):
+        d = os.path.join(self.tmp, "limited")
+        synth_run(d, followers=1, v_max=1.0)
+        r = self.plot(d)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(quiet(r.stderr), "")
+        path = os.path.join(d, "inputs.png")
+        self.assert_png(path)
+        # The leader's applied and commanded inputs and its limit lines, in
+        # its colour; the follower (no limits) is not drawn there.
+        self.assertGreater(colour_pixels(path, (0.12, 0.47, 0.71)), 300)
+        self.assertEqual(colour_pixels(path, (1.0, 0.5, 0.05), 0.05), 0)
+
+    def test_traces_before_the_commanded_columns_are_read(self):
+        d = os.path.join(self.tmp, "old")
+        synth_run(d, followers=1, header=HEADER_BEFORE_LIMITS)
+        r = self.plot(d)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assert_png(os.path.join(d, "path.png"))
+        self.assertFalse(os.path.exists(os.path.join(d, "inputs.png")))
 
     def test_formation_run_draws_every_robot(self):
         d = os.path.join(self.tmp, "sbc")
@@ -301,7 +336,7 @@ class PlotTest(unittest.TestCase):
             f.write("21,5.25,1,2\n")
         r = self.plot(d)
         self.assertEqual(r.returncode, 1)
-        self.assertIn("trace_leader.csv:23: 4 fields: must be 16", r.stderr)
+        self.assertIn("trace_leader.csv:23: 4 fields: must be 18", r.stderr)
 
     def test_wrong_header(self):
         d = os.path.join(self.tmp, "bad")
