@@ -52,9 +52,11 @@ Twist LeaderModel::compute(long k) {
             return tracking::cascaded(pose_, ref, gains);
           } else if constexpr (std::is_same_v<G, tracking::ErrorModelGains>) {
             return tracking::error_model_linearization(pose_, ref, gains);
-          } else {
+          } else if constexpr (std::is_same_v<G, tracking::DynamicFeedbackGains>) {
             xi_output_ = tracking::dynamic_feedback(pose_, *xi_, ref, gains);
             return xi_output_.twist;
+          } else {
+            static_assert(kControllerNotHandled<G>, "controller not handled");
           }
         },
         task->controller);
@@ -69,9 +71,11 @@ Twist LeaderModel::compute(long k) {
             return x_d_output_.twist;
           } else if constexpr (std::is_same_v<G, posture::PolarGains>) {
             return posture::polar(pose_, stabilize.goal, gains);
-          } else {
+          } else if constexpr (std::is_same_v<G, posture::DynamicFeedbackPostureGains>) {
             xi_output_ = posture::dynamic_feedback_posture(pose_, stabilize.goal, *xi_, gains);
             return xi_output_.twist;
+          } else {
+            static_assert(kControllerNotHandled<G>, "controller not handled");
           }
         },
         stabilize.controller);

@@ -56,8 +56,10 @@ std::string controller_name(const LeaderSpec& leader) {
             return "cascaded";
           } else if constexpr (std::is_same_v<G, tracking::ErrorModelGains>) {
             return "error_model";
-          } else {
+          } else if constexpr (std::is_same_v<G, tracking::DynamicFeedbackGains>) {
             return "dynamic_feedback";
+          } else {
+            static_assert(kControllerNotHandled<G>, "controller not handled");
           }
         },
         tracking->controller);
@@ -69,8 +71,10 @@ std::string controller_name(const LeaderSpec& leader) {
           return "smooth_time_varying";
         } else if constexpr (std::is_same_v<G, posture::PolarGains>) {
           return "polar";
-        } else {
+        } else if constexpr (std::is_same_v<G, posture::DynamicFeedbackPostureGains>) {
           return "dynamic_feedback";
+        } else {
+          static_assert(kControllerNotHandled<G>, "controller not handled");
         }
       },
       std::get<PostureTask>(leader.task).controller);

@@ -39,6 +39,13 @@ struct TransportSpec {
   double join_timeout = 10.0;                ///< [s] to wait for every follower to join
 };
 
+/// For the last branch of a visit over TrackingController or
+/// PostureController: a law added to the variant but not to the visit stops
+/// the build there ("controller not handled"), instead of taking another
+/// law's branch.
+template <typename Gains>
+inline constexpr bool kControllerNotHandled = false;
+
 /// A tracking controller: which law, with its gains.
 using TrackingController =
     std::variant<tracking::ApproximateLinearizationGains, tracking::CascadedGains,
