@@ -145,14 +145,24 @@ def check_page(browser, url, work, label, robots, followers_connected):
             raise Failure(f"{label}: followers connected '{v.values.get('followers')}', "
                           f"expected '{want}'")
     png = work / f"live_view_{label}.png"
-    png.unlink(missing_ok=True)
-    chromium(browser, url, work, [f"--screenshot={png}"], 3000)
-    if not png.exists() or png.stat().st_size < 5000:
-        raise Failure(f"{label}: no screenshot (or an empty one) at {png}")
-    for i, colour in enumerate(COLOURS[:robots]):
-        n = colour_pixels(png, colour)
-        if n is not None and n < 30:
-            raise Failure(f"{label}: robot {i}'s colour has {n} pixels on {png}: not drawn")
+    # The screenshot is a load of its own: its states can be late as the
+    # DOM's were, so it gets the same retries, starting from the budget that
+    # worked for the DOM.
+    budgets = [b for b in (3000, 6000, 12000) if b >= budget] or [12000]
+    for attempt, shot_budget in enumerate(budgets, start=1):
+        png.unlink(missing_ok=True)
+        chromium(browser, url, work, [f"--screenshot={png}"], shot_budget)
+        if not png.exists() or png.stat().st_size < 5000:
+            raise Failure(f"{label}: no screenshot (or an empty one) at {png}")
+        missing = [(i, n) for i, colour in enumerate(COLOURS[:robots])
+                   if (n := colour_pixels(png, colour)) is not None and n < 30]
+        if not missing:
+            break
+        print(f"{label}: screenshot {attempt} ({shot_budget} ms of virtual time) lacks robots "
+              f"{[i for i, _ in missing]}")
+    if missing:
+        i, n = missing[0]
+        raise Failure(f"{label}: robot {i}'s colour has {n} pixels on {png}: not drawn")
     print(f"{label}: screenshot {png}")
 
 
