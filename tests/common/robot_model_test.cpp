@@ -241,7 +241,7 @@ TEST(FollowerModel, LimitedRowsHoldTheCommandAndObserveReproducesThem) {
     leader.advance();
     follower.advance();
   }
-  EXPECT_GT(changed, 10);   // the limits acted
+  EXPECT_GT(changed, 10);    // the limits acted
   EXPECT_LT(changed, 1500);  // and let go once the follower came close
 }
 
