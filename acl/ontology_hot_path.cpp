@@ -162,29 +162,42 @@ Pose read_pose_fields(Cursor& c) {
   return p;
 }
 
+/// " :v V :omega W" (in a robot and in a twist).
+Twist read_twist_fields(Cursor& c) {
+  Twist u;
+  c.expect(" :v ");
+  u.v = c.number();
+  c.expect(" :omega ");
+  u.omega = c.number();
+  return u;
+}
+
 RobotReport read_robot(Cursor& c) {
   RobotReport r;
   c.expect("(robot :name ");
   r.name = std::string(c.word());
   c.expect(" ");
   r.pose = read_pose_fields(c);
-  c.expect(" :v ");
-  r.twist.v = c.number();
-  c.expect(" :omega ");
-  r.twist.omega = c.number();
+  r.twist = read_twist_fields(c);
   c.expect(")");
   return r;
+}
+
+/// "(HEAD :k K :t T :sent S" of a step and a state.
+template <typename Content>
+void read_timing(Cursor& c, std::string_view open, Content& out) {
+  c.expect(open);
+  out.k = c.count();
+  c.expect(" :t ");
+  out.t = c.number();
+  c.expect(" :sent ");
+  out.sent = c.number();
 }
 
 /// (step :k K :t T :sent S :robots (ROBOT ...))
 std::optional<Step> read_step(Cursor& c) {
   Step s;
-  c.expect("(step :k ");
-  s.k = c.count();
-  c.expect(" :t ");
-  s.t = c.number();
-  c.expect(" :sent ");
-  s.sent = c.number();
+  read_timing(c, "(step :k ", s);
   c.expect(" :robots (");
   if (!c.take(")")) {
     do {
@@ -201,12 +214,7 @@ std::optional<Step> read_step(Cursor& c) {
 ///  [:next (pose ...)])
 std::optional<StepReply> read_state(Cursor& c) {
   StepReply r;
-  c.expect("(state :k ");
-  r.k = c.count();
-  c.expect(" :t ");
-  r.t = c.number();
-  c.expect(" :sent ");
-  r.sent = c.number();
+  read_timing(c, "(state :k ", r);
   c.expect(" :status ");
   if (c.take("tracking")) {
     r.status = FollowerStatus::kTracking;
@@ -217,13 +225,9 @@ std::optional<StepReply> read_state(Cursor& c) {
   }
   c.expect(" :robot ");
   r.robot = read_robot(c);
-  if (c.take(" :commanded (twist :v ")) {
-    Twist u;
-    u.v = c.number();
-    c.expect(" :omega ");
-    u.omega = c.number();
+  if (c.take(" :commanded (twist")) {
+    r.commanded = read_twist_fields(c);
     c.expect(")");
-    r.commanded = u;
   }
   if (c.take(" :next (pose ")) {
     r.next = read_pose_fields(c);

@@ -47,8 +47,6 @@ class LeaderModel {
   const Pose& pose() const { return pose_; }
   /// The input of the last compute().
   const Twist& twist() const { return twist_; }
-  /// The law's input of the last compute() before the limits scaled it.
-  const Twist& commanded() const { return commanded_; }
   formation::RobotState state() const { return {pose_, twist_}; }
   /// Compensator state at t_k: xi [m/s] (dynamic feedback) or x_d [m] (smooth
   /// time-varying); empty for the static laws.

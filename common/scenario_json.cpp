@@ -846,12 +846,14 @@ json to_json(const FollowerSpec& f) {
     out["schedule"] = schedule;
   }
   if (!f.via.empty()) out["via"] = f.via;
-  if (f.limits.any()) {
-    json limits = json::object();
-    if (f.limits.v_max) limits["v_max"] = *f.limits.v_max;
-    if (f.limits.omega_max) limits["omega_max"] = *f.limits.omega_max;
-    out["limits"] = limits;
-  }
+  if (f.limits.any()) out["limits"] = to_json(f.limits);
+  return out;
+}
+
+json to_json(const InputLimits& limits) {
+  json out = json::object();
+  if (limits.v_max) out["v_max"] = *limits.v_max;
+  if (limits.omega_max) out["omega_max"] = *limits.omega_max;
   return out;
 }
 

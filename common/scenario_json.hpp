@@ -31,6 +31,9 @@ FollowerSpec follower_from_json(const nlohmann::json& j, const std::string& path
 /// The JSON form of a follower, as read by follower_from_json (every field
 /// written, numbers as doubles, so that a round trip gives the same doubles).
 nlohmann::json to_json(const FollowerSpec& follower);
+/// {"v_max": .., "omega_max": ..} with the limits given (the scenario's
+/// "limits" object; also summary.json's).
+nlohmann::json to_json(const InputLimits& limits);
 
 /// The tiny expression reader for real-valued fields written as strings:
 /// numbers, `pi`, unary +/-, + - * / and parentheses, e.g. "pi/3", "-pi/2",

@@ -2,11 +2,12 @@
 
 #include <array>
 #include <charconv>
-#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <stdexcept>
 #include <system_error>
+
+#include "common/scenario_json.hpp"
 
 namespace piconet {
 namespace {
@@ -116,12 +117,7 @@ nlohmann::json summary_to_json(const RunSummary& summary) {
     if (r.formation_error) robot["formation_error"] = stats_json(*r.formation_error);
     robot["position_error"] = stats_json(r.position_error);
     if (r.steps_at_limit) robot["steps_at_limit"] = *r.steps_at_limit;
-    if (r.limits.any()) {
-      nlohmann::json limits = nlohmann::json::object();
-      if (r.limits.v_max) limits["v_max"] = *r.limits.v_max;
-      if (r.limits.omega_max) limits["omega_max"] = *r.limits.omega_max;
-      robot["limits"] = limits;
-    }
+    if (r.limits.any()) robot["limits"] = to_json(r.limits);
     robots[r.name] = robot;
   }
   nlohmann::json collisions = nlohmann::json::array();
