@@ -1,14 +1,18 @@
-# The leader (piconet master) executable. The run logic lives in functions:
-# local_run.cpp (the whole formation in this process) and network_run.cpp
-# (the piconet master over net/).
-# The units that are not the run itself (the live view's feed, the terminal
-# progress line) form a library the tests link (tests/leader).
-add_library(piconet_leader_units STATIC terminal_progress.cpp view_feed.cpp)
+# The leader (piconet master). Its units form a library the tests link
+# (tests/leader): the formation plan, the roster, the clock policies
+# (lockstep, realtime), the run that puts them together over a
+# net::PeerNetwork, the live view's feed and the terminal progress line.
+# The executable adds the command line (main.cpp), `--local` (local_run.cpp)
+# and the real network (network_run.cpp: the hub and signals).
+add_library(piconet_leader_units STATIC
+  formation_plan.cpp roster.cpp lockstep_clock.cpp realtime_clock.cpp leader_run.cpp
+  terminal_progress.cpp view_feed.cpp)
 target_include_directories(piconet_leader_units PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(piconet_leader_units PUBLIC piconet::net piconet::common)
+target_link_libraries(piconet_leader_units PUBLIC piconet::net piconet::acl piconet::common
+                                                  spdlog::spdlog)
 piconet_target_options(piconet_leader_units)
 add_executable(leader main.cpp local_run.cpp network_run.cpp)
 target_include_directories(leader PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(leader PRIVATE piconet_leader_units piconet::net piconet::acl piconet::common spdlog::spdlog
-                                     CLI11::CLI11)
+target_link_libraries(leader PRIVATE piconet_leader_units piconet::net piconet::acl piconet::common
+                                     spdlog::spdlog CLI11::CLI11)
 piconet_target_options(leader)

@@ -118,17 +118,6 @@ bool Hub::send(PeerId id, std::string_view body) {
   return it != peers_.end() && it->second.session->send(body);
 }
 
-bool Hub::send(const std::string& name, std::string_view body) {
-  const auto it = by_name_.find(name);
-  return it != by_name_.end() && send(it->second, body);
-}
-
-std::size_t Hub::broadcast(std::string_view body) {
-  std::size_t n = 0;
-  for (const auto& [name, id] : by_name_) n += send(id, body) ? 1 : 0;
-  return n;
-}
-
 void Hub::send_and_close(PeerId id, std::string_view body) {
   const auto it = peers_.find(id);
   if (it == peers_.end()) return;
@@ -152,18 +141,6 @@ std::optional<Peer> Hub::peer(PeerId id) const {
   const auto it = peers_.find(id);
   if (it == peers_.end()) return std::nullopt;
   return it->second.peer;
-}
-
-std::optional<PeerId> Hub::find(const std::string& name) const {
-  const auto it = by_name_.find(name);
-  if (it == by_name_.end()) return std::nullopt;
-  return it->second;
-}
-
-std::vector<std::string> Hub::names() const {
-  std::vector<std::string> out;
-  for (const auto& [name, id] : by_name_) out.push_back(name);
-  return out;
 }
 
 }  // namespace piconet::net

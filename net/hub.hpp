@@ -26,6 +26,7 @@
 #include <boost/asio/any_io_executor.hpp>
 
 #include "net/endpoint.hpp"
+#include "net/peer_network.hpp"
 #include "net/session.hpp"
 #include "net/socket.hpp"
 
@@ -33,15 +34,6 @@ namespace piconet::net {
 
 /// A piconet's active slaves (a 3-bit active member address, 0 = broadcast).
 inline constexpr std::size_t kMaxRfcommFollowers = 7;
-
-using PeerId = std::uint64_t;
-
-/// A connected peer as the application sees it.
-struct Peer {
-  PeerId id = 0;
-  std::string name;     ///< empty until join()
-  std::string address;  ///< the peer's URI, for logs
-};
 
 struct HubOptions {
   /// Joined followers at most. Over RFCOMM it may not exceed 7.
@@ -57,16 +49,7 @@ struct HubOptions {
   void validate(const Endpoint& listen) const;
 };
 
-enum class JoinResult {
-  kJoined,
-  kFull,           ///< max_followers are joined already
-  kDuplicateName,  ///< another session holds this name
-  kAlreadyJoined,  ///< this session joined before (under any name)
-  kUnknownPeer,    ///< no such session (it ended)
-};
-std::string_view to_string(JoinResult result);
-
-class Hub {
+class Hub final : public PeerNetwork {
  public:
   struct Handlers {
     std::function<void(const Peer&)> on_connect;
@@ -89,27 +72,19 @@ class Hub {
   /// Stops accepting and closes every session. No handler runs afterwards.
   void stop();
 
-  JoinResult join(PeerId peer, const std::string& name);
-  bool full() const { return by_name_.size() >= options_.max_followers; }
+  JoinResult join(PeerId peer, const std::string& name) override;
+  bool full() const override { return by_name_.size() >= options_.max_followers; }
   std::size_t joined() const { return by_name_.size(); }
-  std::size_t connected() const { return peers_.size(); }
-  std::size_t limit() const { return options_.max_followers; }
+  std::size_t connected() const override { return peers_.size(); }
+  std::size_t limit() const override { return options_.max_followers; }
 
-  /// Queue one frame; false when the peer is gone (or closing).
-  bool send(PeerId peer, std::string_view body);
-  bool send(const std::string& name, std::string_view body);
-  /// To every joined follower; returns how many it was queued for.
-  std::size_t broadcast(std::string_view body);
-  /// Send (e.g. a FIPA refuse), then close once it is written. The peer's
-  /// on_disconnect follows with reason "closed after the last write".
-  void send_and_close(PeerId peer, std::string_view body);
-  /// Close at once; on_disconnect is not called for it.
-  void close(PeerId peer);
+  bool send(PeerId peer, std::string_view body) override;
+  /// The peer's on_disconnect follows with reason "closed after the last write".
+  void send_and_close(PeerId peer, std::string_view body) override;
+  /// on_disconnect is not called for it.
+  void close(PeerId peer) override;
 
   std::optional<Peer> peer(PeerId id) const;
-  std::optional<PeerId> find(const std::string& name) const;
-  /// Joined names, sorted.
-  std::vector<std::string> names() const;
 
  private:
   struct Entry {

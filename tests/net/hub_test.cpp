@@ -32,7 +32,7 @@ class HubTest : public ::testing::Test {
  protected:
   // The application on top of the hub, standing in for the leader: "join
   // NAME" is answered "agree NAME" or "refuse REASON" (then closed);
-  // "ping" from a joined follower is answered "pong NAME"; "all" broadcasts.
+  // "ping" from a joined follower is answered "pong NAME".
   void start_hub(HubOptions options) {
     hub_.emplace(io_.get_executor(), Endpoint::parse("tcp://127.0.0.1:0"), std::move(options));
     hub_->start({
@@ -50,9 +50,7 @@ class HubTest : public ::testing::Test {
                   hub_->send_and_close(peer.id, "refuse " + std::string(to_string(result)));
                 }
               } else if (body == "ping") {
-                hub_->send(peer.name, "pong " + peer.name);
-              } else if (body == "all") {
-                hub_->broadcast("hello all");
+                hub_->send(peer.id, "pong " + peer.name);
               }
             },
         .on_disconnect =
@@ -141,15 +139,8 @@ TEST_F(HubTest, TheFollowerOverTheLimitIsRefusedAndTheOthersCarryOn) {
   EXPECT_EQ(disconnects_[0].why.what, "closed after the last write");
 
   EXPECT_EQ(hub_->joined(), 3u);
-  EXPECT_EQ(hub_->names(), (std::vector<std::string>{"f1", "f2", "f3"}));
   for (const char* name : {"f1", "f2", "f3"})
     EXPECT_EQ(ping(clients_[name]), std::string("pong ") + name);
-  clients_["f1"].session->send("all");
-  ASSERT_TRUE(run_until([&] {
-    for (const char* name : {"f1", "f2", "f3"})
-      if (clients_[name].inbox.back() != "hello all") return false;
-    return true;
-  }));
 }
 
 TEST_F(HubTest, ADuplicateNameIsRefused) {
@@ -239,9 +230,7 @@ TEST_F(HubTest, EverySessionGetsItsLinkLayer) {
 TEST_F(HubTest, SendToAnUnknownPeerIsFalse) {
   start_hub({});
   EXPECT_FALSE(hub_->send(PeerId{42}, "x"));
-  EXPECT_FALSE(hub_->send(std::string("nobody"), "x"));
   EXPECT_EQ(hub_->join(PeerId{42}, "x"), JoinResult::kUnknownPeer);
-  EXPECT_EQ(hub_->broadcast("x"), 0u);
 }
 
 TEST(HubOptions, RfcommHoldsAtMostSevenActiveFollowers) {

@@ -1,0 +1,93 @@
+#pragma once
+// The one recorder of a formation run (DESIGN.md section 8): trace rows, the
+// ideal poses that feed the position error down the formation, collision
+// episodes and the summary. simulate() and the leader process both feed it,
+// so "the same calls in the same order as simulate()" is written once, here.
+//
+// Robot indices: 0 = the leader, 1 + i = scenario.followers[i].
+//
+// Per step k, in this order:
+//   1. record_leader(leader) after leader.compute(k);
+//   2. record_follower(i, model, given) for each follower, in
+//      formation_order(), after model.compute(k, given) (in one process) or
+//      model.observe(k, ...) (the leader's model of a follower process).
+//      `given` are the states at t_k of the robots the follower follows, as
+//      its law took them; the collision condition l > 2d of every link is
+//      checked against them here.
+// A realtime run records a follower's step when its reply arrives; the ideal
+// poses it uses are then the leader's of that step and the newest of the
+// followers ahead.
+
+#include <cstddef>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "common/formation/relative.hpp"
+#include "common/robot_model.hpp"
+#include "common/scenario.hpp"
+#include "common/trace.hpp"
+
+namespace piconet {
+
+/// Collision violations shallower than this [m] are rounding, not contact:
+/// the paper's formations sit exactly on the limit (l_d = 2d, Eq. 47 and 49),
+/// so a converged follower touches it from both sides by ~1e-16 m.
+inline constexpr double kCollisionTolerance = 1e-9;
+
+/// One robot's recorded run.
+struct RobotRun {
+  std::string name;
+  std::string controller;
+  std::vector<TraceRow> rows;  ///< k = 0..N
+};
+
+class Recorder {
+ public:
+  /// Keeps the scenario's structure (names, links, limits); `scenario` need
+  /// not outlive the recorder.
+  explicit Recorder(const Scenario& scenario);
+
+  /// The leader's row of its last compute() and its desired pose.
+  void record_leader(const LeaderModel& leader);
+  /// Follower i's row of its last compute() or observe(), its ideal pose,
+  /// and the collisions of its links with the robots it follows at `given`
+  /// (in its leaders() order).
+  void record_follower(std::size_t i, const FollowerModel& follower,
+                       std::span<const formation::RobotState> given);
+
+  std::size_t robot_count() const { return runs_.size(); }
+  const RobotRun& run(std::size_t robot) const { return runs_[robot]; }
+  /// Rows of the leader so far (the steps completed).
+  std::size_t leader_rows() const { return runs_[0].rows.size(); }
+  /// Robot indices follower i follows, in its law's order.
+  const std::vector<std::size_t>& leaders_of(std::size_t i) const { return inputs_[i]; }
+
+  /// summary.json's content (without a network run's sections): every
+  /// robot's error statistics over its rows, and the collision episodes.
+  RunSummary summary(const std::string& clock) const;
+  /// The traces as write_run_directory() takes them (views into this recorder).
+  std::vector<RobotTrace> traces() const;
+  /// Moves the runs out (the recorder is empty afterwards).
+  std::vector<RobotRun> take_runs();
+
+ private:
+  /// Where robot j would be at t_k if every robot ahead of it were on the
+  /// mission reference: the leader's desired pose of step k, a follower's
+  /// newest ideal pose (its initial pose before its first row).
+  Pose ideal_of(std::size_t robot, long k) const;
+
+  std::string scenario_;
+  double dt_ = 0.0;
+  double duration_ = 0.0;
+  long steps_ = 0;
+  std::vector<InputLimits> limits_;
+  std::vector<RobotRun> runs_;
+  std::vector<std::vector<std::size_t>> inputs_;
+  std::vector<Pose> leader_ideal_;  ///< desired pose per step
+  std::vector<Pose> ideal_;         ///< newest ideal pose per robot
+  CollisionLog collisions_;
+  std::vector<Pose> given_ideal_;  ///< scratch
+};
+
+}  // namespace piconet

@@ -1,0 +1,238 @@
+#include "leader/leader_run.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <boost/asio/post.hpp>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <utility>
+
+#include "common/trace.hpp"
+#include "leader/lockstep_clock.hpp"
+#include "leader/realtime_clock.hpp"
+#include "leader/view_feed.hpp"
+#include "net/timestamp.hpp"
+
+namespace piconet::leader {
+
+namespace ont = acl::ontology;
+
+std::unique_ptr<ClockPolicy> make_clock_policy(const RunContext& context) {
+  if (context.scenario.clock.mode == ClockSpec::Mode::kRealtime) {
+    return std::make_unique<RealtimeClock>(context);
+  }
+  return std::make_unique<LockstepClock>(context);
+}
+
+LeaderRun::LeaderRun(const boost::asio::any_io_executor& executor, const Scenario& scenario,
+                     const NetworkOptions& options, net::PeerNetwork& network, std::string bound,
+                     std::function<void()> shut_down)
+    : executor_(executor),
+      scenario_(scenario),
+      options_(options),
+      network_(network),
+      bound_(std::move(bound)),
+      shut_down_(std::move(shut_down)),
+      plan_(scenario),
+      recorder_(scenario),
+      roster_(executor, scenario, plan_, network, RosterOptions{options.handshake_timeout},
+              Roster::Events{
+                  .all_joined = [this] { start_run(); },
+                  .reply =
+                      [this](std::size_t i, const ont::StepReply& reply,
+                             const ont::Envelope& envelope) {
+                        if (running_ && !finished_) clock_->on_reply(i, reply, envelope);
+                      },
+                  .lost =
+                      [this](std::size_t i, const std::string& why) {
+                        if (running_ && !finished_) clock_->on_lost(i, why);
+                      },
+              }),
+      join_timer_(executor),
+      progress_timer_(executor),
+      linger_timer_(executor),
+      view_timer_(executor) {
+  clock_ = make_clock_policy(RunContext{executor, scenario, plan_, roster_, recorder_,
+                                        [this](int code, ont::CancelReason reason,
+                                               const std::string& why) { end(code, reason, why); },
+                                        options.reply_timeout});
+}
+
+void LeaderRun::start() {
+  std::printf("listening %s\n", bound_.c_str());
+  std::fflush(stdout);
+  if (!options_.out.empty()) {
+    std::filesystem::create_directories(options_.out);
+    std::ofstream(options_.out / "endpoint.txt") << bound_ << "\n";
+  }
+  spdlog::info("leader: '{}': {} followers, {} steps of {} s, {} clock; listening on {}",
+               scenario_.name, scenario_.followers.size(), scenario_.steps(), scenario_.dt,
+               clock_->clock(), bound_);
+  join_timer_.expires_after(net::steady_duration(scenario_.transport.join_timeout));
+  join_timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (!ec) on_join_timeout();
+  });
+  if (options_.progress || options_.terminal_progress) do_progress();
+  if (options_.view) do_view();
+  if (scenario_.followers.empty()) boost::asio::post(executor_, [this] { start_run(); });
+}
+
+void LeaderRun::on_frame(const net::Peer& peer, std::string body) {
+  if (finished_) return;
+  roster_.on_frame(peer, std::move(body));
+}
+
+void LeaderRun::on_disconnect(const net::Peer& peer, const net::SessionEnd& why) {
+  if (finished_) {
+    if (network_.connected() == 0) boost::asio::post(executor_, [this] { shut_down_(); });
+    return;
+  }
+  roster_.on_disconnect(peer, why);
+}
+
+void LeaderRun::start_run() {
+  if (running_ || finished_) return;
+  running_ = true;
+  join_timer_.cancel();
+  roster_.close_joining();
+  spdlog::info("leader: run started: {} followers in {} levels, {} steps, {} clock",
+               scenario_.followers.size(), plan_.max_level, scenario_.steps(), clock_->clock());
+  clock_->start();
+}
+
+void LeaderRun::on_join_timeout() {
+  if (running_ || finished_) return;
+  end(kExitRunFailed, ont::CancelReason::kError,
+      "join timeout: after " + format_number(scenario_.transport.join_timeout) + " s " +
+          std::to_string(roster_.joined()) + " of " + std::to_string(roster_.size()) +
+          " followers have joined; missing: " + roster_.missing());
+}
+
+void LeaderRun::interrupt(int signo) {
+  const char* name = signo == SIGINT ? "SIGINT" : "SIGTERM";
+  end(kExitInterrupted, ont::CancelReason::kShutdown,
+      std::string(name) + " received at step " + std::to_string(clock_->step()) +
+          "; the run ends with every completed step written");
+}
+
+void LeaderRun::end(int code, ont::CancelReason reason, const std::string& why) {
+  if (finished_) return;
+  finished_ = true;
+  exit_code_ = code;
+  if (code == kExitOk) {
+    spdlog::info("leader: {}: {} steps", why, recorder_.leader_rows());
+  } else {
+    spdlog::error("leader: {}", why);
+    error_ = why;
+  }
+  clock_->stop();
+  join_timer_.cancel();
+  progress_timer_.cancel();
+  view_timer_.cancel();
+  if (options_.view) options_.view->publish(view_snapshot(code == kExitOk ? "done" : "failed"));
+  if (options_.progress || options_.terminal_progress) print_progress();
+  terminal_.done();
+  roster_.cancel_all(reason, why);
+  write_outputs();
+  if (network_.connected() == 0) {
+    boost::asio::post(executor_, [this] { shut_down_(); });
+    return;
+  }
+  // Give the cancels time to go out; a follower that does not close its end
+  // is cut off after the linger.
+  linger_timer_.expires_after(std::chrono::seconds(2));
+  linger_timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (!ec) shut_down_();
+  });
+}
+
+void LeaderRun::write_outputs() {
+  RunSummary summary = recorder_.summary(std::string(clock_->clock()));
+  nlohmann::json network = {{"listen", bound_},
+                            {"followers", scenario_.followers.size()},
+                            {"levels", plan_.max_level},
+                            {"completed_steps", recorder_.leader_rows()}};
+  if (!error_.empty()) network["error"] = error_;
+  nlohmann::json lost = nlohmann::json::array();
+  for (std::size_t i = 0; i < roster_.size(); ++i) {
+    if (roster_.lost(i)) lost.push_back(roster_.name(i));
+  }
+  network["lost"] = lost;
+  summary.extra["network"] = network;
+  clock_->summarize(summary.extra);
+  summary_ = summary_to_json(summary);
+  if (options_.out.empty()) return;
+  const auto traces = recorder_.traces();
+  try {
+    write_run_directory(options_.out, traces, summary);
+    spdlog::info("leader: wrote {} steps of {} robots to {}", recorder_.leader_rows(),
+                 traces.size(), options_.out.string());
+  } catch (const std::exception& e) {
+    spdlog::error("leader: {}", e.what());
+    if (exit_code_ == kExitOk) exit_code_ = kExitRunFailed;
+  }
+}
+
+void LeaderRun::do_progress() {
+  print_progress();
+  progress_timer_.expires_after(std::chrono::milliseconds(250));
+  progress_timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (!ec && !finished_) do_progress();
+  });
+}
+
+void LeaderRun::print_progress() {
+  std::size_t connected = 0;
+  for (std::size_t i = 0; i < roster_.size(); ++i) connected += roster_.active(i) ? 1 : 0;
+  const long steps = scenario_.steps();
+  const long k = std::min<long>(clock_->step(), steps);  // steps + 1 once the last step is done
+  if (options_.terminal_progress) {
+    terminal_.update({scenario_.time(k), scenario_.duration, k, steps, connected, roster_.size()});
+  }
+  if (!options_.progress) return;
+  std::printf("progress t=%.3f duration=%s k=%ld steps=%ld connected=%zu expected=%zu\n",
+              scenario_.time(k), format_number(scenario_.duration).c_str(), k, steps, connected,
+              roster_.size());
+  std::fflush(stdout);
+}
+
+/// At the view's rate, while it asks: the newest recorded step of every
+/// robot (a timer on this executor; the step code is not touched).
+void LeaderRun::do_view() {
+  if (options_.view->wants()) {
+    options_.view->publish(view_snapshot(running_ ? "running" : "waiting"));
+  }
+  view_timer_.expires_after(std::chrono::microseconds(1'000'000 / net::LiveView::kRateHz));
+  view_timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (!ec && !finished_) do_view();
+  });
+}
+
+net::ViewSnapshot LeaderRun::view_snapshot(const char* phase) const {
+  net::ViewSnapshot s;
+  s.phase = phase;
+  const auto& leader_rows = recorder_.run(0).rows;
+  if (!leader_rows.empty()) {
+    s.k = leader_rows.back().k;
+    s.t = leader_rows.back().t;
+    s.robots.push_back(view_robot(scenario_.leader.name, leader_rows.back(), "running"));
+  } else {
+    s.robots.push_back(
+        {scenario_.leader.name, scenario_.leader.initial_pose, {}, {}, {}, {}, "running"});
+  }
+  for (std::size_t i = 0; i < roster_.size(); ++i) {
+    const FollowerSpec& spec = scenario_.followers[i];
+    const char* link = roster_.lost(i) ? "lost" : roster_.active(i) ? "connected" : "waiting";
+    const auto& rows = recorder_.run(1 + i).rows;
+    if (!rows.empty()) {
+      s.robots.push_back(view_robot(spec.name, rows.back(), link));
+    } else {
+      s.robots.push_back({spec.name, spec.initial_pose, {}, {}, {}, {}, link});
+    }
+  }
+  return s;
+}
+
+}  // namespace piconet::leader

@@ -1,0 +1,114 @@
+#pragma once
+// The leader's run as the piconet master (DESIGN.md sections 3, 4 and 8),
+// put together from its units: the Roster (joining, addressing, disconnects),
+// one ClockPolicy (lockstep or realtime) and the Recorder that simulate()
+// uses too. LeaderRun owns the run's life: the join timeout, progress lines,
+// the live view's feed, the end (cancel to every follower, then traces and
+// summary.json, also after an error or a signal, with every step completed
+// so far).
+//
+// It reaches the network only through net::PeerNetwork and is fed the
+// network's events by its owner (run_network() wires a net::Hub to it; a test
+// wires a fake), all on one executor.
+
+#include <boost/asio/any_io_executor.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "common/recorder.hpp"
+#include "common/scenario.hpp"
+#include "leader/clock_policy.hpp"
+#include "leader/formation_plan.hpp"
+#include "leader/roster.hpp"
+#include "leader/terminal_progress.hpp"
+#include "net/live_view.hpp"
+#include "net/peer_network.hpp"
+#include "net/session.hpp"
+
+namespace piconet::leader {
+
+struct NetworkOptions {
+  std::optional<std::string> listen;  ///< overrides the scenario's transport.listen
+  std::filesystem::path out;          ///< run directory (endpoint.txt, traces, summary.json)
+  bool progress = false;              ///< progress lines on stdout for scripts/piconet
+  /// A progress line on stderr for a person (leader/terminal_progress.hpp):
+  /// main() sets it when stderr is a terminal.
+  bool terminal_progress = false;
+  /// Close a connection that has not joined within this long [s].
+  double handshake_timeout = 5.0;
+  /// Lockstep: end the run when a level's replies take longer than this [s].
+  /// Realtime: a follower that has not replied for this long is lost.
+  double reply_timeout = 60.0;
+  /// The live view to feed (`--view`), or none. Fed from a timer on the
+  /// run's executor at the view's rate, never from the step itself.
+  net::LiveView* view = nullptr;
+  /// The link layer of each follower's session (net::HubOptions::make_link);
+  /// empty = the ideal link.
+  std::function<std::shared_ptr<net::LinkLayer>(const net::Peer&)> make_link;
+};
+
+class LeaderRun {
+ public:
+  /// `bound` is the address the network listens on (for logs, endpoint.txt
+  /// and summary.json); `shut_down` is called once every follower is gone
+  /// after the end (or after a linger), to stop the network.
+  LeaderRun(const boost::asio::any_io_executor& executor, const Scenario& scenario,
+            const NetworkOptions& options, net::PeerNetwork& network, std::string bound,
+            std::function<void()> shut_down);
+
+  /// Prints "listening URI", writes endpoint.txt, arms the join timeout.
+  void start();
+
+  // The network's events.
+  void on_connect(const net::Peer& peer) { roster_.on_connect(peer); }
+  void on_frame(const net::Peer& peer, std::string body);
+  void on_disconnect(const net::Peer& peer, const net::SessionEnd& why);
+
+  /// SIGINT or SIGTERM: the run ends with every completed step written.
+  void interrupt(int signo);
+
+  bool finished() const { return finished_; }
+  int exit_code() const { return exit_code_; }
+  const Recorder& recorder() const { return recorder_; }
+  const Roster& roster() const { return roster_; }
+  /// The run's summary.json as written (also without --out).
+  const nlohmann::json& summary() const { return summary_; }
+
+ private:
+  void start_run();
+  void on_join_timeout();
+  void end(int code, acl::ontology::CancelReason reason, const std::string& why);
+  void write_outputs();
+  void do_progress();
+  void print_progress();
+  void do_view();
+  net::ViewSnapshot view_snapshot(const char* phase) const;
+
+  boost::asio::any_io_executor executor_;
+  const Scenario& scenario_;
+  NetworkOptions options_;
+  net::PeerNetwork& network_;
+  std::string bound_;
+  std::function<void()> shut_down_;
+  FormationPlan plan_;
+  Recorder recorder_;
+  Roster roster_;
+  std::unique_ptr<ClockPolicy> clock_;
+  boost::asio::steady_timer join_timer_;
+  boost::asio::steady_timer progress_timer_;
+  boost::asio::steady_timer linger_timer_;
+  boost::asio::steady_timer view_timer_;
+  TerminalProgress terminal_;
+  bool running_ = false;
+  bool finished_ = false;
+  bool shut_ = false;
+  int exit_code_ = kExitOk;
+  std::string error_;
+  nlohmann::json summary_;
+};
+
+}  // namespace piconet::leader

@@ -1,0 +1,192 @@
+#include "leader/lockstep_clock.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <boost/asio/post.hpp>
+#include <utility>
+
+#include "common/trace.hpp"
+#include "net/timestamp.hpp"
+
+namespace piconet::leader {
+
+namespace ont = acl::ontology;
+
+LockstepClock::LockstepClock(const RunContext& context)
+    : context_(context),
+      leader_(context.scenario.leader, context.scenario.dt),
+      followers_(context.scenario.followers.size()),
+      state_(1 + context.scenario.followers.size()),
+      reply_timer_(context.executor) {
+  for (const auto& f : context.scenario.followers) observers_.emplace_back(f, context.scenario.dt);
+}
+
+void LockstepClock::start() {
+  boost::asio::post(context_.executor, [this] { start_step(); });
+}
+
+void LockstepClock::stop() {
+  stopped_ = true;
+  reply_timer_.cancel();
+}
+
+void LockstepClock::start_step() {
+  if (stopped_) return;
+  if (k_ > context_.scenario.steps()) {
+    context_.end(kExitOk, ont::CancelReason::kRunComplete, "run complete");
+    return;
+  }
+  leader_.compute(static_cast<long>(k_));
+  state_[0] = leader_.state();
+  reply_with_ = ont::step_reply_with(k_);
+  level_ = 1;
+  send_level();
+}
+
+void LockstepClock::gather(std::size_t i) {
+  given_.clear();
+  for (const std::size_t robot : context_.plan.leader_robots[i]) given_.push_back(state_[robot]);
+}
+
+void LockstepClock::send_level() {
+  const auto& levels = context_.plan.levels;
+  while (level_ <= context_.plan.max_level && levels[static_cast<std::size_t>(level_)].empty()) {
+    ++level_;
+  }
+  if (level_ > context_.plan.max_level) {
+    complete_step();
+    return;
+  }
+  // Followers of the same robots get the same step, so its content is
+  // encoded once for all of them (:sent is when it was encoded): the
+  // piconet's broadcast of the leader's state.
+  const std::vector<std::size_t>* encoded_for = nullptr;
+  for (const std::size_t i : levels[static_cast<std::size_t>(level_)]) {
+    const auto& robots = context_.plan.leader_robots[i];
+    if (!encoded_for || *encoded_for != robots) {
+      ont::Step step;
+      step.k = k_;
+      step.t = context_.scenario.time(static_cast<long>(k_));
+      for (std::size_t n = 0; n < robots.size(); ++n) {
+        const formation::RobotState& s = state_[robots[n]];
+        step.robots.push_back({context_.plan.leader_names[i][n], s.pose, s.twist});
+      }
+      step.sent = net::wall_clock_seconds();
+      step_text_.clear();
+      ont::encode_content(ont::Content{std::move(step)}, step_text_);
+      encoded_for = &robots;
+    }
+    followers_[i].awaited = true;
+    ++pending_;
+    context_.roster.send(i, acl::Performative::kInform, step_text_, reply_with_);
+  }
+  level_deadline_ = Clock::now() + net::steady_duration(context_.reply_timeout);
+  if (!reply_timer_armed_) arm_reply_timer();
+}
+
+/// One timer for the whole run, not re-armed per level (that costs a
+/// timerfd_settime and an aborted wait per step): when it fires before the
+/// running level's deadline, it waits again until then.
+void LockstepClock::arm_reply_timer() {
+  reply_timer_armed_ = true;
+  reply_timer_.expires_at(level_deadline_);
+  reply_timer_.async_wait([this](const boost::system::error_code& ec) {
+    reply_timer_armed_ = false;
+    if (ec || stopped_) return;
+    const auto now = Clock::now();
+    if (pending_ == 0 || now < level_deadline_) {
+      if (level_deadline_ <= now) {
+        level_deadline_ = now + net::steady_duration(context_.reply_timeout);
+      }
+      arm_reply_timer();
+      return;
+    }
+    std::string late;
+    for (std::size_t i = 0; i < followers_.size(); ++i) {
+      if (followers_[i].awaited) late += (late.empty() ? "" : ", ") + context_.roster.name(i);
+    }
+    context_.end(kExitRunFailed, ont::CancelReason::kPeerLost,
+                 "no reply to step " + std::to_string(k_) + " within " +
+                     format_number(context_.reply_timeout) + " s from " + late);
+  });
+}
+
+void LockstepClock::refuse_reply(std::size_t i, const std::string& in_reply_to,
+                                 const std::string& text) {
+  spdlog::warn("leader: {}: {}; ignored", context_.roster.name(i), text);
+  context_.roster.not_understood(i, ont::NotUnderstoodReason::kUnexpected, text, in_reply_to);
+}
+
+void LockstepClock::on_reply(std::size_t i, const ont::StepReply& reply,
+                             const ont::Envelope& envelope) {
+  if (stopped_) return;
+  Follower& f = followers_[i];
+  const std::string where = "state for step " + std::to_string(reply.k);
+  if (!f.awaited) {
+    refuse_reply(i, envelope.reply_with,
+                 where + ": no step is awaited from " + context_.roster.name(i) + " (step " +
+                     std::to_string(k_) + " runs at level " + std::to_string(level_) + ")");
+    return;
+  }
+  const double t = context_.scenario.time(static_cast<long>(k_));
+  if (reply.k != k_) {
+    refuse_reply(
+        i, envelope.reply_with,
+        "state.k = " + std::to_string(reply.k) + ": step " + std::to_string(k_) + " is awaited");
+    return;
+  }
+  if (reply.t != t) {
+    refuse_reply(i, envelope.reply_with,
+                 "state.t = " + format_number(reply.t) + ": step " + std::to_string(k_) +
+                     " has t = " + format_number(t));
+    return;
+  }
+  if (envelope.in_reply_to != reply_with_) {
+    refuse_reply(i, envelope.reply_with,
+                 ":in-reply-to = '" + envelope.in_reply_to + "': the step's :reply-with is '" +
+                     reply_with_ + "'");
+    return;
+  }
+  if (reply.status != ont::FollowerStatus::kTracking) {
+    refuse_reply(i, envelope.reply_with,
+                 "state.status = " + std::string(ont::to_string(reply.status)) +
+                     ": a lockstep follower is always tracking");
+    return;
+  }
+  f.awaited = false;
+  f.state = formation::RobotState{reply.robot.pose, reply.robot.twist};
+  f.commanded = reply.commanded;
+  state_[1 + i] = f.state;
+  if (--pending_ == 0) {
+    ++level_;
+    send_level();
+  }
+}
+
+void LockstepClock::complete_step() {
+  // Every follower's row of step k from what it reported: the same calls in
+  // the same order as simulate(). (The leader's row too is recorded only
+  // now, so that a run ended mid-step leaves every trace at the same step.)
+  context_.recorder.record_leader(leader_);
+  for (const std::size_t i : context_.plan.order) {
+    gather(i);
+    FollowerModel& model = observers_[i];
+    const Follower& f = followers_[i];
+    model.observe(static_cast<long>(k_), f.state.pose, f.state.twist, given_, f.commanded);
+    context_.recorder.record_follower(i, model, given_);
+  }
+  if (k_ < context_.scenario.steps()) leader_.advance();
+  ++k_;
+  // The next step starts from the executor, not from this call stack.
+  boost::asio::post(context_.executor, [this] { start_step(); });
+}
+
+void LockstepClock::on_lost(std::size_t i, const std::string& why) {
+  if (stopped_) return;
+  context_.end(kExitRunFailed, ont::CancelReason::kPeerLost,
+               "follower " + context_.roster.name(i) + " lost at step " + std::to_string(k_) +
+                   " (" + why + "); the run ends with every robot's trace complete up to step " +
+                   std::to_string(k_ - 1));
+}
+
+}  // namespace piconet::leader

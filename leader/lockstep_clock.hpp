@@ -1,0 +1,71 @@
+#pragma once
+// The lockstep clock (DESIGN.md section 3): per step k and per level of the
+// formation graph, an inform to each follower of the level with the states
+// and inputs at t_k of the robots it follows; the next level starts when
+// every reply of this one is in (a reply carries the follower's input over
+// step k, which the next level needs). Once the last level has answered, every
+// follower's row is recorded in formation_order() from what it reported, with
+// the calls simulate() makes, and the leader advances.
+//
+// A reply is taken only for the step and level awaited from its follower:
+// :k, :t (bit for bit) and :in-reply-to must be the step's, the status
+// `tracking`. Anything else is answered not-understood naming the field and
+// ignored; the step then waits for a correct reply, until reply_timeout.
+
+#include <boost/asio/steady_timer.hpp>
+#include <chrono>
+#include <optional>
+#include <vector>
+
+#include "common/robot_model.hpp"
+#include "leader/clock_policy.hpp"
+
+namespace piconet::leader {
+
+class LockstepClock final : public ClockPolicy {
+ public:
+  explicit LockstepClock(const RunContext& context);
+
+  void start() override;
+  void on_reply(std::size_t i, const acl::ontology::StepReply& reply,
+                const acl::ontology::Envelope& envelope) override;
+  void on_lost(std::size_t i, const std::string& why) override;
+  void stop() override;
+  long step() const override { return static_cast<long>(k_); }
+  std::string_view clock() const override { return "lockstep"; }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  /// One follower's part of the running step.
+  struct Follower {
+    bool awaited = false;            ///< sent step k_, no reply taken yet
+    formation::RobotState state;     ///< reported at t_k: pose and input over step k
+    std::optional<Twist> commanded;  ///< the law's input before the limits, when they changed it
+  };
+
+  void start_step();
+  void send_level();
+  void complete_step();
+  void arm_reply_timer();
+  /// The states at t_k of the robots follower i follows.
+  void gather(std::size_t i);
+  void refuse_reply(std::size_t i, const std::string& in_reply_to, const std::string& text);
+
+  RunContext context_;
+  LeaderModel leader_;
+  std::vector<FollowerModel> observers_;  ///< fed each follower's report: its rows are simulate()'s
+  std::vector<Follower> followers_;
+  std::vector<formation::RobotState> state_;  ///< robot index -> state at t_k this step
+  std::vector<formation::RobotState> given_;  ///< scratch
+  boost::asio::steady_timer reply_timer_;
+  bool reply_timer_armed_ = false;
+  Clock::time_point level_deadline_;
+  std::int64_t k_ = 0;
+  int level_ = 1;
+  std::size_t pending_ = 0;
+  std::string reply_with_;  ///< step-K of the running step
+  std::string step_text_;   ///< the content of the step being sent
+  bool stopped_ = false;
+};
+
+}  // namespace piconet::leader

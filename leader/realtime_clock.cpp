@@ -1,0 +1,222 @@
+#include "leader/realtime_clock.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <boost/asio/post.hpp>
+#include <cmath>
+#include <iterator>
+#include <utility>
+
+#include "common/trace.hpp"
+#include "common/unicycle.hpp"
+#include "net/timestamp.hpp"
+
+namespace piconet::leader {
+namespace {
+
+namespace ont = acl::ontology;
+
+/// p-th percentile (0..100) of samples by the nearest-rank method; 0 when empty.
+double percentile(std::vector<double> samples, double p) {
+  if (samples.empty()) return 0.0;
+  std::sort(samples.begin(), samples.end());
+  const auto n = samples.size();
+  auto rank = static_cast<std::size_t>(std::ceil(p / 100.0 * static_cast<double>(n)));
+  rank = std::clamp<std::size_t>(rank, 1, n);
+  return samples[rank - 1];
+}
+
+nlohmann::json percentiles(const char* what, const std::vector<double>& samples) {
+  return {{"what", what},
+          {"count", samples.size()},
+          {"p50", percentile(samples, 50)},
+          {"p99", percentile(samples, 99)},
+          {"max", percentile(samples, 100)}};
+}
+
+/// Steps kept per follower for matching late replies.
+constexpr std::int64_t kSentWindow = 256;
+
+}  // namespace
+
+RealtimeClock::RealtimeClock(const RunContext& context)
+    : context_(context),
+      leader_(context.scenario.leader, context.scenario.dt),
+      followers_(context.scenario.followers.size()),
+      tick_timer_(context.executor) {
+  for (const auto& f : context.scenario.followers) observers_.emplace_back(f, context.scenario.dt);
+}
+
+void RealtimeClock::start() {
+  started_ = Clock::now();
+  period_ = net::steady_duration(1.0 / context_.scenario.clock.rate_hz);
+  for (auto& f : followers_) f.heard = started_;
+  boost::asio::post(context_.executor, [this] { on_tick(); });
+}
+
+void RealtimeClock::stop() {
+  stopped_ = true;
+  tick_timer_.cancel();
+}
+
+formation::RobotState RealtimeClock::state_of(std::size_t robot) const {
+  if (robot == 0) return leader_state_;
+  const std::size_t i = robot - 1;
+  const Follower& f = followers_[i];
+  if (!f.state) return {context_.scenario.followers[i].initial_pose, Twist{}};
+  if (context_.roster.lost(i)) return {f.state->pose, Twist{}};
+  const auto ahead = k_ - f.state_k;
+  if (ahead <= 0) return *f.state;
+  return {
+      integrate(f.state->pose, f.state->twist, static_cast<double>(ahead) * context_.scenario.dt),
+      f.state->twist};
+}
+
+void RealtimeClock::on_tick() {
+  if (stopped_) return;
+  const auto scheduled = started_ + period_ * k_;
+  const auto now = Clock::now();
+  if (now - scheduled > period_) {
+    ++leader_overruns_;
+    spdlog::debug("leader: tick {} is {:.3f} ms late", k_,
+                  std::chrono::duration<double, std::milli>(now - scheduled).count());
+  }
+  // Replies to the previous tick that are not in by now missed their deadline.
+  if (k_ > 0) {
+    for (std::size_t i = 0; i < followers_.size(); ++i) {
+      const Follower& f = followers_[i];
+      if (context_.roster.active(i) && f.sent.contains(k_ - 1) && f.replied_k < k_ - 1) {
+        ++late_replies_;
+      }
+    }
+  }
+  if (k_ > context_.scenario.steps()) {
+    context_.end(kExitOk, ont::CancelReason::kRunComplete, "run complete");
+    return;
+  }
+  // A link can die without a word (a radio link that is out of range or
+  // whose adapter is gone closes only after its supervision timeout).
+  for (std::size_t i = 0; i < followers_.size(); ++i) {
+    if (context_.roster.active(i) &&
+        now - followers_[i].heard > net::steady_duration(context_.reply_timeout)) {
+      const std::string why = "no reply for " + format_number(context_.reply_timeout) + " s";
+      context_.roster.drop(i, why);
+      on_lost(i, why);
+    }
+  }
+  leader_.compute(static_cast<long>(k_));
+  leader_state_ = leader_.state();
+  context_.recorder.record_leader(leader_);
+  if (k_ < context_.scenario.steps()) leader_.advance();
+  const double t = context_.scenario.time(static_cast<long>(k_));
+  const std::string reply_with = ont::step_reply_with(k_);
+  for (const std::size_t i : context_.plan.order) {
+    if (!context_.roster.active(i)) continue;
+    ont::Step step;
+    step.k = k_;
+    step.t = t;
+    Sent sent;
+    const auto& robots = context_.plan.leader_robots[i];
+    for (std::size_t n = 0; n < robots.size(); ++n) {
+      const formation::RobotState s = state_of(robots[n]);
+      step.robots.push_back({context_.plan.leader_names[i][n], s.pose, s.twist});
+      sent.leaders.push_back(s);
+    }
+    step.sent = net::wall_clock_seconds();
+    sent.steady = Clock::now();
+    sent.wall = step.sent;
+    Follower& f = followers_[i];
+    f.sent[k_] = std::move(sent);
+    while (!f.sent.empty() && f.sent.begin()->first < k_ - kSentWindow)
+      f.sent.erase(f.sent.begin());
+    step_text_.clear();
+    ont::encode_content(ont::Content{std::move(step)}, step_text_);
+    context_.roster.send(i, acl::Performative::kInform, step_text_, reply_with);
+  }
+  ++ticks_;
+  ++k_;
+  tick_timer_.expires_at(started_ + period_ * k_);
+  tick_timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (!ec) on_tick();
+  });
+}
+
+void RealtimeClock::refuse_reply(std::size_t i, const std::string& in_reply_to,
+                                 const std::string& text) {
+  spdlog::warn("leader: {}: {}; ignored", context_.roster.name(i), text);
+  context_.roster.not_understood(i, ont::NotUnderstoodReason::kUnexpected, text, in_reply_to);
+}
+
+void RealtimeClock::on_reply(std::size_t i, const ont::StepReply& reply,
+                             const ont::Envelope& envelope) {
+  if (stopped_) return;
+  Follower& f = followers_[i];
+  f.heard = Clock::now();
+  if (reply.status == ont::FollowerStatus::kBraking) {
+    if (reply.k >= k_) {
+      refuse_reply(i, envelope.reply_with,
+                   "state.k = " + std::to_string(reply.k) + ": braking after a step not sent yet");
+      return;
+    }
+    spdlog::warn("leader: {} reports braking to (0, 0) after step {}", context_.roster.name(i),
+                 reply.k);
+    f.state = formation::RobotState{reply.robot.pose, Twist{}};
+    f.state_k = std::max(f.state_k, reply.k);
+    return;
+  }
+  const auto it = f.sent.find(reply.k);
+  if (it == f.sent.end() || reply.k <= f.replied_k) {
+    refuse_reply(i, envelope.reply_with,
+                 "state.k = " + std::to_string(reply.k) + ": not a step awaited (last answered " +
+                     std::to_string(f.replied_k) + ", newest sent " + std::to_string(k_ - 1) + ")");
+    return;
+  }
+  const double t = context_.scenario.time(static_cast<long>(reply.k));
+  if (reply.t != t) {
+    refuse_reply(i, envelope.reply_with,
+                 "state.t = " + format_number(reply.t) + ": step " + std::to_string(reply.k) +
+                     " has t = " + format_number(t));
+    return;
+  }
+  if (envelope.in_reply_to != ont::step_reply_with(reply.k)) {
+    refuse_reply(i, envelope.reply_with,
+                 ":in-reply-to = '" + envelope.in_reply_to + "': the step's :reply-with is '" +
+                     ont::step_reply_with(reply.k) + "'");
+    return;
+  }
+  const auto now = Clock::now();
+  latency_.push_back(reply.sent - it->second.wall);
+  round_trip_.push_back(std::chrono::duration<double>(now - it->second.steady).count());
+  f.replied_k = reply.k;
+  f.state = formation::RobotState{reply.robot.pose, reply.robot.twist};
+  f.state_k = reply.k;
+  FollowerModel& model = observers_[i];
+  model.observe(static_cast<long>(reply.k), reply.robot.pose, reply.robot.twist, it->second.leaders,
+                reply.commanded);
+  context_.recorder.record_follower(i, model, it->second.leaders);
+  f.sent.erase(f.sent.begin(), std::next(it));
+}
+
+void RealtimeClock::on_lost(std::size_t i, const std::string& why) {
+  spdlog::warn("leader: {} lost at step {} ({}); carrying on without it", context_.roster.name(i),
+               k_, why);
+}
+
+void RealtimeClock::summarize(nlohmann::json& extra) const {
+  const ClockSpec& clock = context_.scenario.clock;
+  extra["realtime"] = {
+      {"rate_hz", clock.rate_hz},
+      {"stale_after", clock.stale_after},
+      {"ticks", ticks_},
+      {"deadline_misses", leader_overruns_ + late_replies_},
+      {"leader_overruns", leader_overruns_},
+      {"late_replies", late_replies_},
+      {"latency", percentiles("follower's reply send time - leader's step send time (wall "
+                              "clocks) [s]",
+                              latency_)},
+      {"round_trip",
+       percentiles("step sent -> reply received on the leader's steady clock [s]", round_trip_)}};
+}
+
+}  // namespace piconet::leader

@@ -1,0 +1,339 @@
+#include "leader/roster.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <utility>
+
+#include "acl/codec.hpp"
+#include "common/trace.hpp"
+#include "net/timestamp.hpp"
+
+namespace piconet::leader {
+
+namespace ont = acl::ontology;
+
+Roster::Roster(const boost::asio::any_io_executor& executor, const Scenario& scenario,
+               const FormationPlan& plan, net::PeerNetwork& network, RosterOptions options,
+               Events events)
+    : executor_(executor),
+      scenario_(scenario),
+      plan_(plan),
+      network_(network),
+      options_(options),
+      events_(std::move(events)),
+      members_(scenario.followers.size()) {
+  self_.name = scenario.leader.name;
+}
+
+void Roster::on_connect(const net::Peer& peer) {
+  if (closed_) return;
+  spdlog::debug("leader: connection from {} (peer {})", peer.address, peer.id);
+  auto timer = std::make_unique<boost::asio::steady_timer>(executor_);
+  timer->expires_after(net::steady_duration(options_.handshake_timeout));
+  timer->async_wait([this, peer](const boost::system::error_code& ec) {
+    if (ec || closed_) return;
+    if (handshakes_.erase(peer.id) == 0) return;
+    if (!by_peer_.contains(peer.id)) {
+      spdlog::warn("leader: {} has not joined within {} s; closing it", peer.address,
+                   options_.handshake_timeout);
+      network_.close(peer.id);
+    }
+  });
+  handshakes_[peer.id] = std::move(timer);
+}
+
+void Roster::on_frame(const net::Peer& peer, std::string body) {
+  if (closed_) return;
+  const std::optional<std::size_t> member = member_of(peer);
+  // The hot path: a joined follower's state in the canonical form. The
+  // general path below gives the same for it, and answers everything else.
+  if (member) {
+    if (auto fast = ont::decode_canonical(body)) {
+      if (const auto* reply = std::get_if<ont::StepReply>(&fast->content)) {
+        on_reply(*member, *reply, fast->envelope);
+        return;
+      }
+    }
+  }
+  acl::Message message;
+  try {
+    message = acl::parse_message(body);
+  } catch (const acl::ParseError& e) {
+    spdlog::warn("leader: {} sent a frame that is not a message: {}", describe(peer), e.what());
+    not_understood(peer, nullptr, ont::NotUnderstoodReason::kBadMessage, e.what());
+    return;
+  }
+  ont::Received received;
+  try {
+    received = ont::decode_message(message);
+  } catch (const ont::OntologyError& e) {
+    on_bad_message(peer, message, e);
+    return;
+  }
+  if (member) {
+    on_joined_content(*member, peer, &message, received);
+    return;
+  }
+  if (const auto* join = std::get_if<ont::Join>(&received.content)) {
+    on_join(peer, received, *join);
+    return;
+  }
+  spdlog::warn("leader: {} sent {} before joining", describe(peer),
+               acl::to_string(message.performative));
+  not_understood(peer, &message, ont::NotUnderstoodReason::kUnexpected,
+                 "join with subscribe first");
+}
+
+void Roster::on_joined_content(std::size_t i, const net::Peer& peer, const acl::Message* message,
+                               const ont::Received& received) {
+  if (const auto* reply = std::get_if<ont::StepReply>(&received.content)) {
+    on_reply(i, *reply, received.envelope);
+  } else if (const auto* cancel = std::get_if<ont::Cancellation>(&received.content)) {
+    on_left(i, "left: " + std::string(ont::to_string(cancel->reason)) +
+                   (cancel->text.empty() ? "" : ": " + cancel->text));
+  } else if (const auto* nu = std::get_if<ont::NotUnderstood>(&received.content)) {
+    spdlog::warn("leader: {} did not understand us: {}: {}", name(i), ont::to_string(nu->reason),
+                 nu->text);
+  } else {
+    not_understood(peer, message, ont::NotUnderstoodReason::kUnexpected,
+                   std::string(acl::to_string(message->performative)) +
+                       " has no place in a running formation");
+  }
+}
+
+void Roster::on_reply(std::size_t i, const ont::StepReply& reply, const ont::Envelope& envelope) {
+  const Member& m = members_[i];
+  if (reply.robot.name != name(i)) {
+    spdlog::warn("leader: {} sent a state of '{}'; refused", name(i), reply.robot.name);
+    not_understood(i, ont::NotUnderstoodReason::kBadContent,
+                   "state.robot.name: '" + reply.robot.name + "' is not this connection's robot '" +
+                       name(i) + "'",
+                   envelope.reply_with);
+    return;
+  }
+  if (envelope.conversation_id != m.envelope.conversation_id) {
+    spdlog::warn("leader: {} answered in conversation '{}'; refused", name(i),
+                 envelope.conversation_id);
+    not_understood(i, ont::NotUnderstoodReason::kUnexpected,
+                   ":conversation-id: '" + envelope.conversation_id + "' is not the join's '" +
+                       m.envelope.conversation_id + "'",
+                   envelope.reply_with);
+    return;
+  }
+  if (running_ && events_.reply) events_.reply(i, reply, envelope);
+}
+
+void Roster::on_bad_message(const net::Peer& peer, const acl::Message& message,
+                            const ont::OntologyError& e) {
+  using Kind = ont::OntologyError::Kind;
+  if (message.performative == acl::Performative::kSubscribe && !member_of(peer)) {
+    const ont::RefuseReason reason = e.kind() == Kind::kOntology ? ont::RefuseReason::kBadOntology
+                                     : e.kind() == Kind::kProtocol
+                                         ? ont::RefuseReason::kBadProtocol
+                                         : ont::RefuseReason::kBadParameters;
+    refuse(peer, message, reason, e.what());
+    return;
+  }
+  spdlog::warn("leader: not understood from {}: {}", describe(peer), e.what());
+  const ont::NotUnderstoodReason reason =
+      e.kind() == Kind::kOntology       ? ont::NotUnderstoodReason::kBadOntology
+      : e.kind() == Kind::kProtocol     ? ont::NotUnderstoodReason::kBadProtocol
+      : e.kind() == Kind::kPerformative ? ont::NotUnderstoodReason::kUnexpected
+                                        : ont::NotUnderstoodReason::kBadContent;
+  not_understood(peer, &message, reason, e.what());
+}
+
+void Roster::on_join(const net::Peer& peer, const ont::Received& received, const ont::Join& join) {
+  if (network_.full()) {
+    refuse(peer, received.envelope, ont::RefuseReason::kPiconetFull,
+           "the piconet holds its maximum of " + std::to_string(network_.limit()) + " followers");
+    return;
+  }
+  const std::optional<std::size_t> found = plan_.follower(join.robot);
+  if (!found) {
+    refuse(peer, received.envelope, ont::RefuseReason::kUnknownRobot,
+           "scenario '" + scenario_.name + "' has no follower '" + join.robot + "'");
+    return;
+  }
+  Member& m = members_[*found];
+  if (m.peer || running_) {
+    refuse(peer, received.envelope, ont::RefuseReason::kDuplicateRobot,
+           m.peer ? "'" + join.robot + "' has joined already"
+                  : "the run has started; '" + join.robot + "' can not rejoin");
+    return;
+  }
+  const net::JoinResult result = network_.join(peer.id, join.robot);
+  if (result != net::JoinResult::kJoined) {
+    refuse(peer, received.envelope,
+           result == net::JoinResult::kFull ? ont::RefuseReason::kPiconetFull
+                                            : ont::RefuseReason::kDuplicateRobot,
+           std::string(net::to_string(result)));
+    return;
+  }
+  handshakes_.erase(peer.id);
+  m.peer = peer.id;
+  m.address = peer.address;
+  m.lost = false;
+  m.envelope = reply_envelope(received.envelope);
+  by_peer_[peer.id] = *found;
+  ont::Assignment assignment;
+  assignment.follower = scenario_.followers[*found];
+  assignment.dt = scenario_.dt;
+  assignment.steps = scenario_.steps();
+  assignment.duration = scenario_.duration;
+  assignment.clock = scenario_.clock;
+  body_.clear();
+  ont::encode(m.envelope, ont::Content{assignment}, body_);  // :in-reply-to the subscribe
+  network_.send(peer.id, body_);
+  ++joined_;
+  spdlog::info("leader: {} joined from {} ({}/{})", join.robot, peer.address, joined_,
+               members_.size());
+  if (joined_ == members_.size() && events_.all_joined) events_.all_joined();
+}
+
+void Roster::on_disconnect(const net::Peer& peer, const net::SessionEnd& why) {
+  handshakes_.erase(peer.id);
+  if (closed_) return;
+  const std::optional<std::size_t> member = member_of(peer);
+  if (!member) {
+    spdlog::info("leader: {} went away before joining: {}", peer.address, why.what);
+    return;
+  }
+  by_peer_.erase(peer.id);
+  members_[*member].peer.reset();
+  on_left(*member, "connection ended: " + why.what);
+}
+
+void Roster::on_left(std::size_t i, const std::string& why) {
+  Member& m = members_[i];
+  if (m.lost) return;
+  if (m.peer) {
+    by_peer_.erase(*m.peer);
+    network_.close(*m.peer);
+    m.peer.reset();
+  }
+  if (!running_) {
+    --joined_;  // before the run: the place is free again
+    spdlog::warn("leader: {} left before the run started ({}); waiting for it again", name(i), why);
+    return;
+  }
+  m.lost = true;
+  if (events_.lost) events_.lost(i, why);
+}
+
+void Roster::drop(std::size_t i, const std::string& why) {
+  Member& m = members_[i];
+  if (m.lost) return;
+  spdlog::warn("leader: {} dropped: {}", name(i), why);
+  if (m.peer) {
+    by_peer_.erase(*m.peer);
+    network_.close(*m.peer);
+    m.peer.reset();
+  }
+  m.lost = true;
+}
+
+std::size_t Roster::cancel_all(ont::CancelReason reason, const std::string& text) {
+  if (closed_) return 0;
+  closed_ = true;
+  handshakes_.clear();
+  std::size_t sent = 0;
+  for (auto& m : members_) {
+    if (!m.peer) continue;
+    ont::Envelope e = m.envelope;
+    e.in_reply_to.clear();
+    network_.send_and_close(
+        *m.peer, acl::encode_message(ont::make_message(e, ont::Cancellation{reason, text})));
+    by_peer_.erase(*m.peer);
+    m.peer.reset();
+    ++sent;
+  }
+  return sent;
+}
+
+bool Roster::active(std::size_t i) const {
+  return !closed_ && members_[i].peer.has_value() && !members_[i].lost;
+}
+
+std::string Roster::missing() const {
+  std::string out;
+  for (std::size_t i = 0; i < members_.size(); ++i) {
+    if (!members_[i].peer && !members_[i].lost) out += (out.empty() ? "" : ", ") + name(i);
+  }
+  return out;
+}
+
+void Roster::send(std::size_t i, acl::Performative performative, std::string_view content_text,
+                  const std::string& reply_with) {
+  const Member& m = members_[i];
+  if (!active(i)) return;
+  ont::Envelope e = m.envelope;
+  e.reply_with = reply_with;
+  e.in_reply_to.clear();
+  body_.clear();
+  ont::encode(e, performative, content_text, body_);
+  network_.send(*m.peer, body_);
+}
+
+void Roster::not_understood(std::size_t i, ont::NotUnderstoodReason reason, const std::string& text,
+                            const std::string& in_reply_to) {
+  const Member& m = members_[i];
+  if (!active(i)) return;
+  ont::Envelope e = m.envelope;
+  e.in_reply_to = in_reply_to;
+  network_.send(*m.peer,
+                acl::encode_message(ont::make_message(e, ont::NotUnderstood{reason, text})));
+}
+
+ont::Envelope Roster::reply_envelope(const ont::Envelope& request) const {
+  ont::Envelope e;
+  e.sender = self_;
+  e.receivers = {request.sender};
+  e.conversation_id = request.conversation_id;
+  e.in_reply_to = request.reply_with;
+  return e;
+}
+
+void Roster::refuse(const net::Peer& peer, const ont::Envelope& request, ont::RefuseReason reason,
+                    const std::string& text) {
+  spdlog::warn("leader: refused {} (subscribe) from {}: {}: {}", request.sender.name, peer.address,
+               ont::to_string(reason), text);
+  network_.send_and_close(peer.id, acl::encode_message(ont::make_message(
+                                       reply_envelope(request), ont::Refusal{reason, text})));
+}
+
+void Roster::refuse(const net::Peer& peer, const acl::Message& message, ont::RefuseReason reason,
+                    const std::string& text) {
+  ont::Envelope request;
+  request.sender = message.sender.value_or(acl::AgentIdentifier{"unknown", {}, {}, {}});
+  request.conversation_id = message.conversation_id ? message.conversation_id->text : "";
+  request.reply_with = message.reply_with ? message.reply_with->text : "";
+  refuse(peer, request, reason, text);
+}
+
+void Roster::not_understood(const net::Peer& peer, const acl::Message* message,
+                            ont::NotUnderstoodReason reason, const std::string& text) {
+  ont::Envelope e;
+  e.sender = self_;
+  e.receivers = {acl::AgentIdentifier{"unknown", {}, {}, {}}};
+  if (message) {
+    if (message->sender) e.receivers = {*message->sender};
+    if (message->conversation_id) e.conversation_id = message->conversation_id->text;
+    if (message->reply_with) e.in_reply_to = message->reply_with->text;
+  }
+  network_.send(peer.id,
+                acl::encode_message(ont::make_message(e, ont::NotUnderstood{reason, text})));
+}
+
+std::optional<std::size_t> Roster::member_of(const net::Peer& peer) const {
+  const auto it = by_peer_.find(peer.id);
+  if (it == by_peer_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::string Roster::describe(const net::Peer& peer) const {
+  const auto member = member_of(peer);
+  return member ? name(*member) + " (" + peer.address + ")" : peer.address;
+}
+
+}  // namespace piconet::leader

@@ -1,0 +1,130 @@
+#pragma once
+// The leader's roster (DESIGN.md section 8): who is connected and who has
+// joined as which follower of the scenario. It owns the join handshake
+// (subscribe -> agree with the follower's parameters, or refuse with the
+// reason), answers what cannot be understood, notices disconnects and a
+// follower's own cancel, and addresses every message to a follower. It reads
+// and decodes every frame; a joined follower's state reply goes to the clock
+// policy once it is known to come from that follower's conversation.
+//
+// It talks to the network only through net::PeerNetwork (the hub, or a test's
+// fake) and is fed the network's events by its owner: on_connect, on_frame,
+// on_disconnect. Timers (the handshake timeout) run on the given executor.
+
+#include <boost/asio/any_io_executor.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <cstddef>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "acl/ontology.hpp"
+#include "common/scenario.hpp"
+#include "leader/formation_plan.hpp"
+#include "net/peer_network.hpp"
+#include "net/session.hpp"
+
+namespace piconet::leader {
+
+struct RosterOptions {
+  /// Close a connection that has not joined within this long [s].
+  double handshake_timeout = 5.0;
+};
+
+class Roster {
+ public:
+  struct Events {
+    /// Every follower of the scenario has joined (called once).
+    std::function<void()> all_joined;
+    /// A state reply of follower i, from its own conversation (robot name
+    /// and :conversation-id checked); `envelope` for the policy's checks.
+    std::function<void(std::size_t i, const acl::ontology::StepReply& reply,
+                       const acl::ontology::Envelope& envelope)>
+        reply;
+    /// Follower i is gone after the run started (its session ended, or it
+    /// left with cancel); the roster has closed it.
+    std::function<void(std::size_t i, const std::string& why)> lost;
+  };
+
+  Roster(const boost::asio::any_io_executor& executor, const Scenario& scenario,
+         const FormationPlan& plan, net::PeerNetwork& network, RosterOptions options,
+         Events events);
+
+  // The network's events.
+  void on_connect(const net::Peer& peer);
+  void on_frame(const net::Peer& peer, std::string body);
+  void on_disconnect(const net::Peer& peer, const net::SessionEnd& why);
+
+  /// The run starts: no join is taken from now on.
+  void close_joining() { running_ = true; }
+  /// Every joined follower gets cancel with the reason; nothing is received
+  /// afterwards. Returns how many were sent one.
+  std::size_t cancel_all(acl::ontology::CancelReason reason, const std::string& text);
+
+  /// Joined and neither lost nor cancelled.
+  bool active(std::size_t i) const;
+  bool lost(std::size_t i) const { return members_[i].lost; }
+  std::size_t joined() const { return joined_; }
+  std::size_t size() const { return members_.size(); }
+  /// Names of the followers that have not joined, ", "-separated.
+  std::string missing() const;
+  const std::string& name(std::size_t i) const { return scenario_.followers[i].name; }
+
+  /// One message to follower i in its conversation: a content encoded
+  /// beforehand (encode_content's text) with :reply-with.
+  void send(std::size_t i, acl::Performative performative, std::string_view content_text,
+            const std::string& reply_with);
+  /// not-understood to follower i, :in-reply-to the message it answers.
+  void not_understood(std::size_t i, acl::ontology::NotUnderstoodReason reason,
+                      const std::string& text, const std::string& in_reply_to);
+  /// Follower i is lost to the run: closed, and never addressed again.
+  void drop(std::size_t i, const std::string& why);
+
+ private:
+  struct Member {
+    std::optional<net::PeerId> peer;
+    std::string address;
+    acl::ontology::Envelope envelope;  ///< addressing of its conversation (from its subscribe)
+    bool lost = false;
+  };
+
+  void on_join(const net::Peer& peer, const acl::ontology::Received& received,
+               const acl::ontology::Join& join);
+  void on_bad_message(const net::Peer& peer, const acl::Message& message,
+                      const acl::ontology::OntologyError& e);
+  void on_joined_content(std::size_t i, const net::Peer& peer, const acl::Message* message,
+                         const acl::ontology::Received& received);
+  void on_reply(std::size_t i, const acl::ontology::StepReply& reply,
+                const acl::ontology::Envelope& envelope);
+  void on_left(std::size_t i, const std::string& why);
+  acl::ontology::Envelope reply_envelope(const acl::ontology::Envelope& request) const;
+  void refuse(const net::Peer& peer, const acl::ontology::Envelope& request,
+              acl::ontology::RefuseReason reason, const std::string& text);
+  void refuse(const net::Peer& peer, const acl::Message& message,
+              acl::ontology::RefuseReason reason, const std::string& text);
+  void not_understood(const net::Peer& peer, const acl::Message* message,
+                      acl::ontology::NotUnderstoodReason reason, const std::string& text);
+  std::optional<std::size_t> member_of(const net::Peer& peer) const;
+  std::string describe(const net::Peer& peer) const;
+
+  boost::asio::any_io_executor executor_;
+  const Scenario& scenario_;
+  const FormationPlan& plan_;
+  net::PeerNetwork& network_;
+  RosterOptions options_;
+  Events events_;
+  acl::AgentIdentifier self_;
+  std::vector<Member> members_;
+  std::map<net::PeerId, std::size_t> by_peer_;
+  std::map<net::PeerId, std::unique_ptr<boost::asio::steady_timer>> handshakes_;
+  std::size_t joined_ = 0;
+  bool running_ = false;
+  bool closed_ = false;
+  std::string body_;  ///< the frame body being sent
+};
+
+}  // namespace piconet::leader
