@@ -200,7 +200,6 @@ struct WriteContent {
     w.open("state").integer("k", r.k).number("t", r.t).number("sent", r.sent);
     w.word("status", to_string(r.status)).key("robot").robot(r.robot);
     if (r.commanded) w.twist("commanded", *r.commanded);
-    if (r.next) w.pose("next", *r.next);
     w.close();
   }
   void operator()(const Cancellation& c) const { reason("end", to_string(c.reason), c.text); }
@@ -505,7 +504,6 @@ StepReply read_state(const Fields& f) {
   if (const Expression* commanded = f.find("commanded")) {
     r.commanded = read_twist(*commanded, f.path("commanded"));
   }
-  if (const Expression* next = f.find("next")) r.next = read_pose(*next, f.path("next"));
   return r;
 }
 

@@ -20,8 +20,7 @@
 //                      :robots ((robot :name NAME :x X :y Y :theta TH :v V :omega W) ...))
 //   inform (reply)  (state :k K :t T :sent WALL :status tracking|braking
 //                      :robot (robot :name NAME :x X :y Y :theta TH :v V :omega W)
-//                      [:commanded (twist :v V :omega W)]
-//                      [:next (pose :x X :y Y :theta TH)])
+//                      [:commanded (twist :v V :omega W)])
 //   cancel          (end :reason REASON :text "why")
 //   not-understood  (error :reason REASON :text "why")
 //
@@ -63,7 +62,7 @@ struct Join {
 struct Assignment {
   FollowerSpec follower;
   double dt = 0.01;        ///< step [s]
-  std::int64_t steps = 0;  ///< number of steps k = 0 .. steps-1
+  std::int64_t steps = 0;  ///< the last step: steps come for k = 0 .. steps
   double duration = 0.0;   ///< [s]
   ClockSpec clock;         ///< mode, rate_hz, stale_after
 };
@@ -118,7 +117,6 @@ struct StepReply {
   /// The law's input for step k before the follower's input limits scaled
   /// it into robot.twist; sent only on the steps where they did.
   std::optional<Twist> commanded;
-  std::optional<Pose> next;  ///< pose at t_k+1, when the follower sends it
   friend bool operator==(const StepReply&, const StepReply&) = default;
 };
 

@@ -210,8 +210,7 @@ std::optional<Step> read_step(Cursor& c) {
   return s;
 }
 
-/// (state :k K :t T :sent S :status WORD :robot ROBOT [:commanded (twist ...)]
-///  [:next (pose ...)])
+/// (state :k K :t T :sent S :status WORD :robot ROBOT [:commanded (twist ...)])
 std::optional<StepReply> read_state(Cursor& c) {
   StepReply r;
   read_timing(c, "(state :k ", r);
@@ -227,10 +226,6 @@ std::optional<StepReply> read_state(Cursor& c) {
   r.robot = read_robot(c);
   if (c.take(" :commanded (twist")) {
     r.commanded = read_twist_fields(c);
-    c.expect(")");
-  }
-  if (c.take(" :next (pose ")) {
-    r.next = read_pose_fields(c);
     c.expect(")");
   }
   c.expect(")");

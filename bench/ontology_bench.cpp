@@ -39,7 +39,7 @@ ont::Step step() {
   return s;
 }
 
-/// The follower's answer: its pose and input at t_12 and its pose at t_13.
+/// The follower's answer: its pose at t_12 and its input over step 12.
 ont::StepReply state() {
   ont::StepReply r;
   r.k = 12;
@@ -48,7 +48,6 @@ ont::StepReply state() {
   r.robot = {"f2",
              {-1.3412170301196544, -1.9587310716003112, 0.10683149436418012},
              {1.2207744405436396, 0.3305185939917651}};
-  r.next = piconet::Pose{-1.3290757870318484, -1.9574276700497335, 0.11013667902366311};
   return r;
 }
 

@@ -302,7 +302,6 @@ class Follower {
     reply.status = ont::FollowerStatus::kTracking;
     reply.robot = ont::RobotReport{options_.name, pose, input};
     if (model_->commanded() != input) reply.commanded = model_->commanded();
-    if (step.k < assignment_->steps) reply.next = model_->pose();
     reply.sent = wall_clock_seconds();
     send(reply, "", reply_with);
     next_k_ = step.k + 1;

@@ -16,9 +16,11 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "acl/codec.hpp"
 #include "acl/number.hpp"
+#include "common/unicycle.hpp"
 #include "random_count.hpp"
 
 namespace piconet::acl::ontology {
@@ -114,10 +116,6 @@ void expect_same(const StepReply& a, const StepReply& b) {
   if (a.commanded) {
     EXPECT_EQ(bits(a.commanded->v), bits(b.commanded->v));
     EXPECT_EQ(bits(a.commanded->omega), bits(b.commanded->omega));
-  }
-  ASSERT_EQ(a.next.has_value(), b.next.has_value());
-  if (a.next) {
-    expect_same(*a.next, *b.next, "next");
   }
 }
 
@@ -226,7 +224,6 @@ StepReply random_reply(RandomDoubles& r) {
   s.status = r.u() % 2 ? FollowerStatus::kBraking : FollowerStatus::kTracking;
   s.robot = random_robot(r);
   if (r.u() % 2) s.commanded = Twist{r(), r()};
-  if (r.u() % 2) s.next = Pose{r(), r(), r()};
   return s;
 }
 
@@ -418,9 +415,6 @@ TEST(Ontology, ContentErrorsNameTheFieldAndTheReason) {
       "(state :k 1 :t 0 :sent 0 :status sleeping :robot " + std::string(kRobot) + ")",
       "state.status: expected one of tracking, braking, got word sleeping");
   expect_content_error("(state :k 1 :t 0 :sent 0 :status tracking :robot " + std::string(kRobot) +
-                           " :next (pose :x 1 :y 2 :theta \"3\"))",
-                       "state.next.theta: expected a number, got string \"3\"");
-  expect_content_error("(state :k 1 :t 0 :sent 0 :status tracking :robot " + std::string(kRobot) +
                            " :commanded (twist :v 1))",
                        "state.commanded: missing :omega");
   expect_content_error("(state :k 1 :t 0 :sent 0 :status tracking :robot " + std::string(kRobot) +
@@ -482,6 +476,35 @@ TEST(Ontology, KeysAreCaseInsensitiveAndUnknownKeysIgnored) {
       decode_content("(STEP :K 3 :T 0.03 :Sent 2 :future-field (anything 1 2) :robots ())"));
   EXPECT_EQ(s.k, 3);
   EXPECT_EQ(bits(s.t), bits(0.03));
+}
+
+TEST(Ontology, AStateThatStillCarriesNextIsReadAsIfItHadNone) {
+  // :next (the pose at t_k+1) left the protocol: a reply from an older
+  // follower that still sends it is read like any unknown key, ignored
+  // whatever its value, by the general path; the canonical reader declines it.
+  Envelope e;
+  e.sender.name = "f2";
+  e.receivers = {AgentIdentifier{"leader", {}, {}, {}}};
+  e.conversation_id = "formation-f2";
+  e.in_reply_to = "step-12";
+  StepReply reply;
+  reply.k = 12;
+  reply.t = 0.12;
+  reply.sent = 1797100200.25;
+  reply.robot = RobotReport{"f2", Pose{1.5, -2.0, 0.25}, Twist{0.5, 0.125}};
+  const std::string body = encode(e, reply);
+  const auto close = body.find(")\" :language");
+  ASSERT_NE(close, std::string::npos) << body;
+  for (const std::string next :
+       {" :next (pose :x 1.5 :y -1.75 :theta 0.5)", " :next (pose :x \\\"not a number\\\")"}) {
+    std::string with_next = body;
+    with_next.insert(close, next);
+    SCOPED_TRACE(with_next);
+    EXPECT_FALSE(decode_canonical(with_next).has_value());
+    const Received r = decode_message(parse_message(with_next));
+    EXPECT_EQ(std::get<StepReply>(r.content), reply);
+    EXPECT_EQ(r.envelope, e);
+  }
 }
 
 TEST(Ontology, ContentThatIsNotAnExpression) {
@@ -572,35 +595,85 @@ TEST(Ontology, NameExpressionUsesWordsOnlyWhenSafe) {
   }
 }
 
-TEST(Ontology, ProtocolDocumentExamplesAreWhatTheEncoderWrites) {
-  // Every example of section 4 of acl/PROTOCOL.md decodes, and encoding what
-  // it decodes to gives back the example byte for byte.
+/// The examples of section 4 of acl/PROTOCOL.md, each with the length its
+/// heading gives ("### inform (state) (434 bytes)").
+struct DocumentExample {
+  std::string heading;
+  std::size_t stated_bytes = 0;
+  std::string line;
+};
+
+std::vector<DocumentExample> protocol_document_examples() {
   const auto doc = std::filesystem::path(__FILE__).parent_path() / "../../acl/PROTOCOL.md";
   std::ifstream in(doc);
-  ASSERT_TRUE(in) << "cannot open " << doc;
+  EXPECT_TRUE(in) << "cannot open " << doc;
   std::stringstream buffer;
   buffer << in.rdbuf();
   const std::string text = buffer.str();
   const auto begin = text.find("\n## 4.");
   const auto end = text.find("\n## 5.");
-  ASSERT_NE(begin, std::string::npos);
-  ASSERT_NE(end, std::string::npos);
+  EXPECT_NE(begin, std::string::npos);
+  EXPECT_NE(end, std::string::npos);
+  if (begin == std::string::npos || end == std::string::npos) return {};
   std::istringstream section(text.substr(begin, end - begin));
-  std::string line;
+  std::vector<DocumentExample> examples;
+  std::string line, heading;
   bool in_block = false;
-  int examples = 0;
   while (std::getline(section, line)) {
+    if (line.starts_with("### ")) heading = line;
     if (line.starts_with("```")) {
       in_block = !in_block;
       continue;
     }
     if (!in_block) continue;
-    SCOPED_TRACE(line);
-    const Received r = decode_message(parse_message(line));
-    EXPECT_EQ(encode_message(make_message(r.envelope, r.content)), line);
-    ++examples;
+    DocumentExample e{heading, 0, line};
+    const auto open = heading.rfind(" (");
+    if (open != std::string::npos)
+      e.stated_bytes = std::strtoull(heading.c_str() + open + 2, nullptr, 10);
+    examples.push_back(std::move(e));
   }
-  EXPECT_EQ(examples, 10);
+  return examples;
+}
+
+TEST(Ontology, ProtocolDocumentExamplesAreWhatTheEncoderWrites) {
+  // Every example of section 4 of acl/PROTOCOL.md decodes, encoding what it
+  // decodes to gives back the example byte for byte, and its heading states
+  // its length.
+  const auto examples = protocol_document_examples();
+  for (const auto& e : examples) {
+    SCOPED_TRACE(e.line);
+    const Received r = decode_message(parse_message(e.line));
+    EXPECT_EQ(encode_message(make_message(r.envelope, r.content)), e.line);
+    EXPECT_EQ(e.stated_bytes, e.line.size()) << e.heading;
+  }
+  EXPECT_EQ(examples.size(), 10u);
+}
+
+TEST(Ontology, ProtocolDocumentBrakingExampleFollowsTheStateExample) {
+  // The braking state is sent without :in-reply-to, for the last step acted
+  // on, with the pose that step's input reached: the arc of its pose and
+  // input over the examples' dt (0.01 s, as in their agree).
+  const auto examples = protocol_document_examples();
+  const DocumentExample* tracking = nullptr;
+  const DocumentExample* braking = nullptr;
+  for (const auto& e : examples) {
+    if (e.heading.starts_with("### inform (state)")) tracking = &e;
+    if (e.heading.starts_with("### inform (state, braking)")) braking = &e;
+  }
+  ASSERT_TRUE(tracking && braking);
+  const Received t = decode_message(parse_message(tracking->line));
+  const Received b = decode_message(parse_message(braking->line));
+  const auto& state = std::get<StepReply>(t.content);
+  const auto& brake = std::get<StepReply>(b.content);
+  EXPECT_EQ(t.envelope.in_reply_to, step_reply_with(state.k));
+  EXPECT_EQ(b.envelope.in_reply_to, "");
+  EXPECT_EQ(b.envelope.reply_with, "");
+  EXPECT_EQ(brake.status, FollowerStatus::kBraking);
+  EXPECT_EQ(brake.k, state.k);
+  EXPECT_EQ(bits(brake.t), bits(state.t));
+  EXPECT_EQ(brake.robot.pose, integrate(state.robot.pose, state.robot.twist, 0.01));
+  EXPECT_EQ(brake.robot.twist, Twist{});
+  EXPECT_FALSE(brake.commanded.has_value());
 }
 
 // ------------------------------------------------------------ the hot path
@@ -753,7 +826,6 @@ TEST(HotPath, DecodeCanonicalLeavesEverythingElseToTheGeneralPath) {
   reply.sent = 1797100200.25;
   reply.robot = RobotReport{"f2", Pose{1.5, -2.0, 0.25}, Twist{0.5, 0.125}};
   reply.commanded = Twist{0.75, 0.1875};
-  reply.next = Pose{1.5, -1.75, 0.5};
   const std::string body = encode(e, reply);
   ASSERT_TRUE(decode_canonical(body).has_value()) << body;
   EXPECT_EQ(std::get<StepReply>(decode_canonical(body)->content), reply);
