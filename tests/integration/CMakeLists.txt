@@ -120,3 +120,26 @@ if(CMAKE_BUILD_TYPE STREQUAL "Release")
                        RESOURCE_LOCK piconet_integration)
 endif()
 # --- end of scripts/test-bluetooth ----------------------------------------------
+
+# --- acl/PROTOCOL.md held to the code: a follower written from it alone ------
+# doc_follower.py (standard-library Python plus C's libm through ctypes) joins
+# runs of the real leader over TCP loopback; in lockstep its trace must equal
+# `leader --local`'s byte for byte (position_error emptied), and the leader's
+# traces of every robot too. One test per case; the realtime one only checks
+# that the run completes and the traces parse. See doc_follower_test.py.
+set(PICONET_DOC_FOLLOWER_STEPS 1000 CACHE STRING
+    "Steps of the shortened scenarios of the doc_follower tests")
+foreach(case sbc_ssc bearing_schedule input_limits deep_mixed realtime)
+  add_test(NAME integration.doc_follower.${case}
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/doc_follower_test.py
+                   --bin ${PROJECT_BINARY_DIR}
+                   --source ${PROJECT_SOURCE_DIR}
+                   --work ${CMAKE_CURRENT_BINARY_DIR}/doc_follower
+                   --steps ${PICONET_DOC_FOLLOWER_STEPS}
+                   ${case})
+  set_tests_properties(integration.doc_follower.${case} PROPERTIES
+                       LABELS integration
+                       TIMEOUT 900
+                       RESOURCE_LOCK piconet_integration)
+endforeach()
+# --- end of acl/PROTOCOL.md held to the code ----------------------------------
