@@ -85,6 +85,8 @@ def shortened(source, steps, out_dir):
                 entry["t"] = duration / 2 + moved * dt
                 moved += 1
     scenario.setdefault("name", Path(source).stem)
+    # Seven Python followers start slowly on a loaded machine: wait for them.
+    scenario.setdefault("transport", {})["join_timeout"] = 120.0
     path = Path(out_dir) / Path(source).name
     path.write_text(json.dumps(scenario, indent=1))
     return path, scenario
