@@ -121,36 +121,23 @@ void LockstepClock::on_reply(std::size_t i, const ont::StepReply& reply,
                              const ont::Envelope& envelope) {
   if (stopped_) return;
   Follower& f = followers_[i];
-  const std::string where = "state for step " + std::to_string(reply.k);
-  if (!f.awaited) {
-    refuse_reply(i, envelope.reply_with,
-                 where + ": no step is awaited from " + context_.roster.name(i) + " (step " +
-                     std::to_string(k_) + " runs at level " + std::to_string(level_) + ")");
-    return;
-  }
+  // PROTOCOL.md section 7: only the state of the step awaited from i.
   const double t = context_.scenario.time(static_cast<long>(k_));
-  if (reply.k != k_) {
-    refuse_reply(
-        i, envelope.reply_with,
-        "state.k = " + std::to_string(reply.k) + ": step " + std::to_string(k_) + " is awaited");
-    return;
+  std::string text;
+  if (!f.awaited) {
+    text = "state.k: got " + std::to_string(reply.k) + ", expected no state (step " +
+           std::to_string(k_) + " awaits level " + std::to_string(level_) + ")";
+  } else if (reply.k != k_) {
+    text = "state.k: got " + std::to_string(reply.k) + ", expected " + std::to_string(k_);
+  } else if (reply.t != t) {
+    text = "state.t: got " + format_number(reply.t) + ", expected " + format_number(t);
+  } else if (envelope.in_reply_to != reply_with_) {
+    text = ":in-reply-to: got " + envelope.in_reply_to + ", expected " + reply_with_;
+  } else if (reply.status != ont::FollowerStatus::kTracking) {
+    text = "state.status: got " + std::string(ont::to_string(reply.status)) + ", expected tracking";
   }
-  if (reply.t != t) {
-    refuse_reply(i, envelope.reply_with,
-                 "state.t = " + format_number(reply.t) + ": step " + std::to_string(k_) +
-                     " has t = " + format_number(t));
-    return;
-  }
-  if (envelope.in_reply_to != reply_with_) {
-    refuse_reply(i, envelope.reply_with,
-                 ":in-reply-to = '" + envelope.in_reply_to + "': the step's :reply-with is '" +
-                     reply_with_ + "'");
-    return;
-  }
-  if (reply.status != ont::FollowerStatus::kTracking) {
-    refuse_reply(i, envelope.reply_with,
-                 "state.status = " + std::string(ont::to_string(reply.status)) +
-                     ": a lockstep follower is always tracking");
+  if (!text.empty()) {
+    refuse_reply(i, envelope.reply_with, text);
     return;
   }
   f.awaited = false;

@@ -152,11 +152,24 @@ void RealtimeClock::on_reply(std::size_t i, const ont::StepReply& reply,
                              const ont::Envelope& envelope) {
   if (stopped_) return;
   Follower& f = followers_[i];
-  f.heard = Clock::now();
+  f.heard = Clock::now();  // alive, whatever it says
+  // PROTOCOL.md section 7: a tracking state answers a step sent to i; a
+  // braking state says where i stopped after a step it was sent.
+  const std::int64_t newest = k_ - 1;
+  const double t = context_.scenario.time(static_cast<long>(reply.k));
+  const auto kt = [&]() -> std::string {
+    if (reply.k < 0 || reply.k > newest) {
+      return "state.k: got " + std::to_string(reply.k) + ", expected a step sent (0.." +
+             std::to_string(newest) + ")";
+    }
+    if (reply.t != t) {
+      return "state.t: got " + format_number(reply.t) + ", expected " + format_number(t);
+    }
+    return "";
+  };
   if (reply.status == ont::FollowerStatus::kBraking) {
-    if (reply.k >= k_) {
-      refuse_reply(i, envelope.reply_with,
-                   "state.k = " + std::to_string(reply.k) + ": braking after a step not sent yet");
+    if (const std::string text = kt(); !text.empty()) {
+      refuse_reply(i, envelope.reply_with, text);
       return;
     }
     spdlog::warn("leader: {} reports braking to (0, 0) after step {}", context_.roster.name(i),
@@ -165,24 +178,19 @@ void RealtimeClock::on_reply(std::size_t i, const ont::StepReply& reply,
     f.state_k = std::max(f.state_k, reply.k);
     return;
   }
+  if (reply.k <= f.replied_k) return;  // late or repeated: counted as a deadline miss
   const auto it = f.sent.find(reply.k);
-  if (it == f.sent.end() || reply.k <= f.replied_k) {
-    refuse_reply(i, envelope.reply_with,
-                 "state.k = " + std::to_string(reply.k) + ": not a step awaited (last answered " +
-                     std::to_string(f.replied_k) + ", newest sent " + std::to_string(k_ - 1) + ")");
-    return;
+  std::string text = kt();
+  if (text.empty() && it == f.sent.end()) {
+    text = "state.k: got " + std::to_string(reply.k) + ", expected a step sent to " +
+           context_.roster.name(i);
   }
-  const double t = context_.scenario.time(static_cast<long>(reply.k));
-  if (reply.t != t) {
-    refuse_reply(i, envelope.reply_with,
-                 "state.t = " + format_number(reply.t) + ": step " + std::to_string(reply.k) +
-                     " has t = " + format_number(t));
-    return;
+  if (text.empty() && envelope.in_reply_to != ont::step_reply_with(reply.k)) {
+    text =
+        ":in-reply-to: got " + envelope.in_reply_to + ", expected " + ont::step_reply_with(reply.k);
   }
-  if (envelope.in_reply_to != ont::step_reply_with(reply.k)) {
-    refuse_reply(i, envelope.reply_with,
-                 ":in-reply-to = '" + envelope.in_reply_to + "': the step's :reply-with is '" +
-                     ont::step_reply_with(reply.k) + "'");
+  if (!text.empty()) {
+    refuse_reply(i, envelope.reply_with, text);
     return;
   }
   const auto now = Clock::now();

@@ -102,22 +102,19 @@ void Roster::on_joined_content(std::size_t i, const net::Peer& peer, const acl::
 }
 
 void Roster::on_reply(std::size_t i, const ont::StepReply& reply, const ont::Envelope& envelope) {
+  // PROTOCOL.md section 7: the state must come from this follower's own
+  // conversation; the clock policy checks the step it answers.
   const Member& m = members_[i];
+  std::string text;
   if (reply.robot.name != name(i)) {
-    spdlog::warn("leader: {} sent a state of '{}'; refused", name(i), reply.robot.name);
-    not_understood(i, ont::NotUnderstoodReason::kBadContent,
-                   "state.robot.name: '" + reply.robot.name + "' is not this connection's robot '" +
-                       name(i) + "'",
-                   envelope.reply_with);
-    return;
+    text = "state.robot.name: got " + reply.robot.name + ", expected " + name(i);
+  } else if (envelope.conversation_id != m.envelope.conversation_id) {
+    text = ":conversation-id: got " + envelope.conversation_id + ", expected " +
+           m.envelope.conversation_id;
   }
-  if (envelope.conversation_id != m.envelope.conversation_id) {
-    spdlog::warn("leader: {} answered in conversation '{}'; refused", name(i),
-                 envelope.conversation_id);
-    not_understood(i, ont::NotUnderstoodReason::kUnexpected,
-                   ":conversation-id: '" + envelope.conversation_id + "' is not the join's '" +
-                       m.envelope.conversation_id + "'",
-                   envelope.reply_with);
+  if (!text.empty()) {
+    spdlog::warn("leader: {}: {}; ignored", name(i), text);
+    not_understood(i, ont::NotUnderstoodReason::kUnexpected, text, envelope.reply_with);
     return;
   }
   if (running_ && events_.reply) events_.reply(i, reply, envelope);

@@ -1,0 +1,325 @@
+// The leader's units (roster, lockstep and realtime clocks, the run) driven
+// with a fake network and in-process followers: no sockets, no processes.
+#include "leader/leader_run.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <boost/asio/io_context.hpp>
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/scenario_json.hpp"
+#include "common/simulate.hpp"
+#include "fake_piconet.hpp"
+
+namespace piconet::leader {
+namespace {
+
+using testing::FakeFollower;
+using testing::FakeNetwork;
+using ::testing::HasSubstr;
+namespace ont = acl::ontology;
+
+/// A three-level formation: f1 follows the leader, f2 follows f1, f3 (SSC)
+/// follows f1 and f2.
+nlohmann::json three_levels(double duration = 1.0) {
+  return nlohmann::json::parse(R"({
+    "name": "three_levels", "duration": 1.0, "dt": 0.01,
+    "transport": {"join_timeout": 5},
+    "leader": {"initial_pose": {"x": 0, "y": 0, "theta": 0}, "trajectory": {"type": "eight"},
+               "controller": {"type": "dynamic_feedback"}},
+    "followers": [
+      {"name": "f3", "initial_pose": {"x": -5, "y": 0.5, "theta": 0},
+       "controller": {"type": "ssc", "leader_1": "f1", "leader_2": "f2",
+                      "target": {"l_1d": 2.5, "l_2d": 2.5, "d": 1, "phi_1d": "-3*pi/4"}}},
+      {"name": "f1", "initial_pose": {"x": -2.5, "y": 2.5, "theta": 0},
+       "controller": {"type": "sbc", "leader": "leader",
+                      "target": {"l_d": 2.5, "phi_d": "2*pi/3", "d": 1}},
+       "limits": {"omega_max": 0.5}},
+      {"name": "f2", "initial_pose": {"x": -2.5, "y": -2.5, "theta": 0.3},
+       "controller": {"type": "sbc", "leader": "f1",
+                      "target": {"l_d": 2.5, "phi_d": "-2*pi/3", "d": 1}}}
+    ]})")
+      .patch(nlohmann::json::parse(R"([{"op": "replace", "path": "/duration", "value": )" +
+                                   std::to_string(duration) + "}]"));
+}
+
+class LeaderRunTest : public ::testing::Test {
+ protected:
+  void make(const nlohmann::json& j, std::size_t limit = 7) {
+    scenario_ = scenario_from_json(j);
+    network_ = std::make_unique<FakeNetwork>(io_, limit);
+    run_ = std::make_unique<LeaderRun>(io_.get_executor(), scenario_, options_, *network_,
+                                       "fake://leader", [this] { shut_down_ = true; });
+    network_->attach(*run_);
+    for (const auto& f : scenario_.followers) {
+      followers_.push_back(std::make_unique<FakeFollower>(*network_, f.name));
+    }
+    run_->start();
+  }
+  FakeFollower& follower(const std::string& name) {
+    for (auto& f : followers_) {
+      if (f->assignment ? f->assignment->follower.name == name : false) return *f;
+    }
+    for (std::size_t i = 0; i < scenario_.followers.size(); ++i) {
+      if (scenario_.followers[i].name == name) return *followers_[i];
+    }
+    throw std::logic_error("no follower " + name);
+  }
+  void join_all() {
+    for (auto& f : followers_) f->join();
+  }
+  /// Runs until the run has ended and shut its network down (or `limit`).
+  bool run_to_end(std::chrono::milliseconds limit = std::chrono::seconds(20)) {
+    const auto until = std::chrono::steady_clock::now() + limit;
+    while (!shut_down_ && std::chrono::steady_clock::now() < until) {
+      io_.run_for(std::chrono::milliseconds(10));
+      io_.restart();
+    }
+    return shut_down_;
+  }
+  void run_for(std::chrono::milliseconds d) {
+    io_.run_for(d);
+    io_.restart();
+  }
+  static nlohmann::json without_network(nlohmann::json summary) {
+    summary.erase("network");
+    return summary;
+  }
+
+  boost::asio::io_context io_;
+  NetworkOptions options_;
+  Scenario scenario_;
+  std::unique_ptr<FakeNetwork> network_;
+  std::unique_ptr<LeaderRun> run_;
+  std::vector<std::unique_ptr<FakeFollower>> followers_;
+  bool shut_down_ = false;
+};
+
+TEST_F(LeaderRunTest, LockstepThroughAThreeLevelFormationEqualsSimulate) {
+  make(three_levels());
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitOk);
+  const SimulationResult sim = simulate(scenario_);
+  const Recorder& rec = run_->recorder();
+  ASSERT_EQ(rec.robot_count(), sim.robots.size());
+  for (std::size_t r = 0; r < sim.robots.size(); ++r) {
+    SCOPED_TRACE(sim.robots[r].name);
+    EXPECT_EQ(rec.run(r).rows, sim.robots[r].rows);  // bit for bit
+  }
+  // Each follower's own rows (its law fed the states relayed to it) are
+  // simulate()'s too: f2 got f1's state of the same step, f3 both.
+  for (std::size_t i = 0; i < scenario_.followers.size(); ++i) {
+    auto expected = sim.robots[1 + i].rows;
+    for (auto& row : expected) row.position_error.reset();
+    EXPECT_EQ(followers_[i]->rows, expected) << scenario_.followers[i].name;
+  }
+  EXPECT_EQ(without_network(run_->summary()), summary_to_json(sim.summary));
+  EXPECT_EQ(run_->summary()["network"]["levels"], 3);
+  EXPECT_EQ(run_->summary()["network"]["completed_steps"], 101);
+  // Every follower got its agree, 101 steps and the final cancel.
+  for (const auto& f : followers_) {
+    EXPECT_EQ(f->contents<ont::Step>().size(), 101u);
+    ASSERT_EQ(f->contents<ont::Cancellation>().size(), 1u);
+    EXPECT_EQ(f->contents<ont::Cancellation>()[0].reason, ont::CancelReason::kRunComplete);
+  }
+}
+
+TEST_F(LeaderRunTest, TheStepToADeeperLevelRelaysTheReportOfTheSameStep) {
+  make(three_levels(0.1));
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  const auto f3_steps = follower("f3").contents<ont::Step>();
+  ASSERT_EQ(f3_steps.size(), 11u);
+  const SimulationResult sim = simulate(scenario_);
+  for (const auto& step : f3_steps) {
+    ASSERT_EQ(step.robots.size(), 2u);
+    EXPECT_EQ(step.robots[0].name, "f1");
+    EXPECT_EQ(step.robots[1].name, "f2");
+    EXPECT_EQ(step.robots[0].pose, sim.robots[2].rows[static_cast<std::size_t>(step.k)].pose);
+    EXPECT_EQ(step.robots[1].twist, sim.robots[3].rows[static_cast<std::size_t>(step.k)].twist);
+  }
+}
+
+TEST_F(LeaderRunTest, RefusesUnknownAndDuplicateRobotsAndAnswersWhatComesBeforeAJoin) {
+  make(three_levels(0.05));
+  FakeFollower stranger(*network_, "nobody");
+  stranger.join();
+  FakeFollower early(*network_, "early");
+  const auto early_peer = network_->connect(&early).id;
+  network_->deliver(early_peer, "(inform :sender (agent-identifier :name x))");
+  FakeFollower garbage(*network_, "garbage");
+  const auto garbage_peer = network_->connect(&garbage).id;
+  network_->deliver(garbage_peer, "not a message");
+  run_for(std::chrono::milliseconds(50));
+  ASSERT_EQ(stranger.contents<ont::Refusal>().size(), 1u);
+  EXPECT_EQ(stranger.contents<ont::Refusal>()[0].reason, ont::RefuseReason::kUnknownRobot);
+  EXPECT_FALSE(network_->is_open(stranger.peer()));
+  ASSERT_EQ(garbage.contents<ont::NotUnderstood>().size(), 1u);
+  EXPECT_EQ(garbage.contents<ont::NotUnderstood>()[0].reason,
+            ont::NotUnderstoodReason::kBadMessage);
+  EXPECT_THAT(garbage.contents<ont::NotUnderstood>()[0].text, HasSubstr("offset"));
+
+  followers_[1]->join();  // f1
+  FakeFollower impostor(*network_, "f1");
+  run_for(std::chrono::milliseconds(20));
+  impostor.join();
+  run_for(std::chrono::milliseconds(20));
+  ASSERT_EQ(impostor.contents<ont::Refusal>().size(), 1u);
+  EXPECT_EQ(impostor.contents<ont::Refusal>()[0].reason, ont::RefuseReason::kDuplicateRobot);
+  EXPECT_EQ(follower("f1").contents<ont::Assignment>().size(), 1u);
+  followers_[0]->join();
+  followers_[2]->join();
+  network_->hang_up(early_peer);
+  network_->hang_up(garbage_peer);
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitOk);
+}
+
+TEST_F(LeaderRunTest, AFullPiconetRefusesAndTheJoinTimeoutNamesWhoIsMissing) {
+  auto j = three_levels(0.05);
+  j["transport"]["join_timeout"] = 0.1;
+  make(j, 2);
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  std::size_t refused = 0;
+  for (const auto& f : followers_) {
+    for (const auto& r : f->contents<ont::Refusal>()) {
+      EXPECT_EQ(r.reason, ont::RefuseReason::kPiconetFull);
+      EXPECT_THAT(r.text, HasSubstr("maximum of 2"));
+      ++refused;
+    }
+  }
+  EXPECT_EQ(refused, 1u);
+  EXPECT_EQ(run_->exit_code(), kExitRunFailed);
+  EXPECT_THAT(run_->summary()["network"]["error"].get<std::string>(),
+              HasSubstr("2 of 3 followers have joined; missing: f2"));
+}
+
+TEST_F(LeaderRunTest, ALockstepReplyToTheWrongStepIsRefusedAndTheStepTimesOut) {
+  options_.reply_timeout = 0.2;
+  make(three_levels(0.1));
+  follower("f2").tamper = [](ont::StepReply& reply, ont::Envelope&) {
+    if (reply.k == 3) reply.k = 2;  // a late answer, as if to the step before
+  };
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitRunFailed);
+  const auto nu = follower("f2").contents<ont::NotUnderstood>();
+  ASSERT_EQ(nu.size(), 1u);
+  EXPECT_EQ(nu[0].reason, ont::NotUnderstoodReason::kUnexpected);
+  EXPECT_EQ(nu[0].text, "state.k: got 2, expected 3");
+  EXPECT_THAT(run_->summary()["network"]["error"].get<std::string>(),
+              HasSubstr("no reply to step 3 within 0.2 s from f2"));
+  EXPECT_EQ(run_->recorder().leader_rows(), 3u);  // steps 0..2, every robot
+  for (std::size_t r = 0; r < run_->recorder().robot_count(); ++r) {
+    EXPECT_EQ(run_->recorder().run(r).rows.size(), 3u);
+  }
+}
+
+TEST_F(LeaderRunTest, ALockstepReplyMustMatchTheStepInEveryField) {
+  struct Case {
+    std::function<void(ont::StepReply&, ont::Envelope&)> tamper;
+    std::string text;
+  };
+  const std::vector<Case> cases = {
+      {[](ont::StepReply& r, ont::Envelope&) { r.t += 1e-15; },
+       "state.t: got 0.010000000000001, expected 0.01"},
+      {[](ont::StepReply&, ont::Envelope& e) { e.in_reply_to = "step-0"; },
+       ":in-reply-to: got step-0, expected step-1"},
+      {[](ont::StepReply& r, ont::Envelope&) { r.status = ont::FollowerStatus::kBraking; },
+       "state.status: got braking, expected tracking"},
+      {[](ont::StepReply& r, ont::Envelope&) { r.robot.name = "f3"; },
+       "state.robot.name: got f3, expected f1"},
+      {[](ont::StepReply&, ont::Envelope& e) { e.conversation_id = "formation-f3"; },
+       ":conversation-id: got formation-f3, expected formation-f1"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.text);
+    followers_.clear();
+    shut_down_ = false;
+    options_.reply_timeout = 0.1;
+    make(three_levels(0.05));
+    follower("f1").tamper = [&c](ont::StepReply& r, ont::Envelope& e) {
+      if (r.k == 1) c.tamper(r, e);
+    };
+    join_all();
+    ASSERT_TRUE(run_to_end());
+    EXPECT_EQ(run_->exit_code(), kExitRunFailed);
+    const auto nu = follower("f1").contents<ont::NotUnderstood>();
+    ASSERT_EQ(nu.size(), 1u);
+    EXPECT_EQ(nu[0].text, c.text);
+    EXPECT_EQ(run_->recorder().leader_rows(), 1u);
+  }
+}
+
+TEST_F(LeaderRunTest, AFollowerLostInLockstepEndsTheRunWithCompleteTraces) {
+  make(three_levels(0.5));
+  follower("f2").hang_up_at = 10;
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitRunFailed);
+  EXPECT_THAT(run_->summary()["network"]["error"].get<std::string>(),
+              HasSubstr("follower f2 lost at step 10"));
+  EXPECT_EQ(run_->summary()["network"]["lost"], nlohmann::json::array({"f2"}));
+  for (std::size_t r = 0; r < run_->recorder().robot_count(); ++r) {
+    EXPECT_EQ(run_->recorder().run(r).rows.size(), 10u);
+  }
+  for (const char* name : {"f1", "f3"}) {
+    const auto cancels = follower(name).contents<ont::Cancellation>();
+    ASSERT_EQ(cancels.size(), 1u) << name;
+    EXPECT_EQ(cancels[0].reason, ont::CancelReason::kPeerLost);
+  }
+}
+
+TEST_F(LeaderRunTest, RealtimeCarriesOnWithoutALostFollower) {
+  auto j = three_levels(0.2);
+  j["clock"] = {{"mode", "realtime"}, {"rate_hz", 500}, {"stale_after", 0.1}};
+  make(j);
+  follower("f3").hang_up_at = 20;
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitOk);
+  const auto& s = run_->summary();
+  EXPECT_EQ(s["clock"], "realtime");
+  EXPECT_EQ(s["network"]["lost"], nlohmann::json::array({"f3"}));
+  EXPECT_EQ(s["realtime"]["ticks"], 21);
+  EXPECT_EQ(run_->recorder().leader_rows(), 21u);
+  EXPECT_LE(run_->recorder().run(1).rows.size(), 20u);  // f3: nothing from step 20 on
+  EXPECT_GT(s["realtime"]["round_trip"]["count"].get<long>(), 0);
+  EXPECT_EQ(follower("f1").contents<ont::Cancellation>().size(), 1u);
+}
+
+TEST_F(LeaderRunTest, RealtimeRefusesAStateForAStepNeverSent) {
+  auto j = three_levels(0.1);
+  j["clock"] = {{"mode", "realtime"}, {"rate_hz", 500}, {"stale_after", 0.1}};
+  make(j);
+  follower("f1").tamper = [](ont::StepReply& r, ont::Envelope& e) {
+    if (r.k == 2) {
+      r.k = 1000;
+      e.in_reply_to = "step-1000";
+    }
+  };
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitOk);
+  const auto nu = follower("f1").contents<ont::NotUnderstood>();
+  ASSERT_EQ(nu.size(), 1u);
+  EXPECT_THAT(nu[0].text, HasSubstr("state.k: got 1000, expected a step sent"));
+}
+
+TEST_F(LeaderRunTest, AConnectionThatDoesNotJoinIsClosedAfterTheHandshakeTimeout) {
+  options_.handshake_timeout = 0.02;
+  make(three_levels(0.05));
+  FakeFollower mute(*network_, "mute");
+  const auto peer = network_->connect(&mute).id;
+  run_for(std::chrono::milliseconds(100));
+  EXPECT_TRUE(network_->was_closed(peer));
+}
+
+}  // namespace
+}  // namespace piconet::leader
