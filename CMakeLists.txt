@@ -25,10 +25,12 @@ find_package(Boost 1.74 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(Threads REQUIRED)
 
-# Layers: dependencies point down only (leader, follower -> net -> acl -> common)
+# Layers: dependencies point down only (leader -> view -> net, follower -> net;
+# net -> acl -> common)
 add_subdirectory(common)
 add_subdirectory(acl)
 add_subdirectory(net)
+add_subdirectory(view)
 add_subdirectory(leader)
 add_subdirectory(follower)
 

@@ -5,10 +5,10 @@
 # progress line) form a library the tests link (tests/leader).
 add_library(piconet_leader_units STATIC terminal_progress.cpp view_feed.cpp)
 target_include_directories(piconet_leader_units PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(piconet_leader_units PUBLIC piconet::net piconet::common)
+target_link_libraries(piconet_leader_units PUBLIC piconet::view piconet::net piconet::common)
 piconet_target_options(piconet_leader_units)
 add_executable(leader main.cpp local_run.cpp network_run.cpp)
 target_include_directories(leader PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(leader PRIVATE piconet_leader_units piconet::net piconet::acl piconet::common spdlog::spdlog
-                                     CLI11::CLI11)
+target_link_libraries(leader PRIVATE piconet_leader_units piconet::view piconet::net piconet::acl
+                                     piconet::common spdlog::spdlog CLI11::CLI11)
 piconet_target_options(leader)

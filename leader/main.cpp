@@ -30,7 +30,7 @@
 #include "leader/terminal_progress.hpp"
 #include "leader/view_feed.hpp"
 #include "net/endpoint.hpp"
-#include "net/live_view.hpp"
+#include "view/live_view.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"piconet leader: runs a formation scenario (paper section 7 and others)"};
@@ -118,13 +118,13 @@ int main(int argc, char** argv) {
     }
   }
   try {
-    std::unique_ptr<piconet::net::LiveView> view;
+    std::unique_ptr<piconet::view::LiveView> view;
     if (view_port) {
       const char* clock = local                                                        ? "local"
                           : scenario.clock.mode == piconet::ClockSpec::Mode::kRealtime ? "realtime"
                                                                                        : "lockstep";
-      view = std::make_unique<piconet::net::LiveView>(piconet::net::scene_of(scenario, clock),
-                                                      static_cast<std::uint16_t>(*view_port));
+      view = std::make_unique<piconet::view::LiveView>(piconet::view::scene_of(scenario, clock),
+                                                       static_cast<std::uint16_t>(*view_port));
       std::printf("view %s\n", view->url().c_str());
       std::fflush(stdout);
       spdlog::info("leader: live view on {}", view->url());

@@ -29,8 +29,8 @@
 #include "leader/view_feed.hpp"
 #include "net/endpoint.hpp"
 #include "net/hub.hpp"
-#include "net/live_view.hpp"
 #include "net/timestamp.hpp"
+#include "view/live_view.hpp"
 
 namespace piconet::leader {
 namespace {
@@ -722,14 +722,14 @@ class NetworkRun {
   void do_view() {
     if (options_.view->wants())
       options_.view->publish(view_snapshot(running_ ? "running" : "waiting"));
-    view_timer_.expires_after(std::chrono::microseconds(1'000'000 / net::LiveView::kRateHz));
+    view_timer_.expires_after(std::chrono::microseconds(1'000'000 / view::LiveView::kRateHz));
     view_timer_.async_wait([this](const boost::system::error_code& ec) {
       if (!ec && !finished_) do_view();
     });
   }
 
-  net::ViewSnapshot view_snapshot(const char* phase) const {
-    net::ViewSnapshot s;
+  view::ViewSnapshot view_snapshot(const char* phase) const {
+    view::ViewSnapshot s;
     s.phase = phase;
     if (!leader_rows_.empty()) {
       s.k = leader_rows_.back().k;

@@ -23,7 +23,7 @@
 
 #include "common/scenario.hpp"
 
-namespace piconet::net {
+namespace piconet::view {
 class LiveView;
 }
 
@@ -43,7 +43,7 @@ struct NetworkOptions {
   double reply_timeout = 60.0;
   /// The live view to feed (`--view`), or none. Fed from a timer on the
   /// run's io_context at the view's rate, never from the step itself.
-  net::LiveView* view = nullptr;
+  view::LiveView* view = nullptr;
 };
 
 /// Process exit codes of a network run.

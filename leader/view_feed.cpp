@@ -7,8 +7,8 @@
 
 namespace piconet::leader {
 
-net::ViewRobot view_robot(const std::string& name, const TraceRow& row, std::string link) {
-  net::ViewRobot r;
+view::ViewRobot view_robot(const std::string& name, const TraceRow& row, std::string link) {
+  view::ViewRobot r;
   r.name = name;
   r.pose = row.pose;
   r.twist = row.twist;
@@ -21,8 +21,8 @@ net::ViewRobot view_robot(const std::string& name, const TraceRow& row, std::str
 
 namespace {
 
-net::ViewSnapshot snapshot_at(const SimulationResult& result, std::size_t i, const char* phase) {
-  net::ViewSnapshot s;
+view::ViewSnapshot snapshot_at(const SimulationResult& result, std::size_t i, const char* phase) {
+  view::ViewSnapshot s;
   s.phase = phase;
   for (const auto& robot : result.robots) {
     const TraceRow& row = robot.rows[std::min(i, robot.rows.size() - 1)];
@@ -35,13 +35,13 @@ net::ViewSnapshot snapshot_at(const SimulationResult& result, std::size_t i, con
 
 }  // namespace
 
-void replay(const SimulationResult& result, net::LiveView& view, double speed) {
+void replay(const SimulationResult& result, view::LiveView& view, double speed) {
   if (result.robots.empty() || result.robots.front().rows.empty()) return;
   const auto& rows = result.robots.front().rows;
   const double dt = rows.size() > 1 ? rows[1].t - rows[0].t : 1.0;
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
-  const auto frame = std::chrono::microseconds(1'000'000 / net::LiveView::kRateHz);
+  const auto frame = std::chrono::microseconds(1'000'000 / view::LiveView::kRateHz);
   for (auto next = start;; next += frame) {
     std::this_thread::sleep_until(next);
     const double t = speed * std::chrono::duration<double>(Clock::now() - start).count();

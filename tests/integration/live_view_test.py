@@ -32,7 +32,7 @@ SKIP = 77
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
                   "--no-first-run", "--disable-background-networking",
                   "--disable-component-update", "--disable-sync", "--window-size=1280,800"]
-# The page's robot colours, in scene order (net/live_view_page.cpp).
+# The page's robot colours, in scene order (view/live_view_page.cpp).
 COLOURS = [(0x1f, 0x4e, 0x9c), (0xd1, 0x48, 0x1a), (0x2a, 0x9d, 0x3a), (0x8e, 0x3b, 0xb5)]
 
 

@@ -1,4 +1,4 @@
-#include "net/live_view.hpp"
+#include "view/live_view.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -17,7 +17,7 @@
 #include "common/formation/sbc.hpp"
 #include "net/endpoint.hpp"
 
-namespace piconet::net {
+namespace piconet::view {
 namespace {
 
 namespace asio = boost::asio;
@@ -366,8 +366,8 @@ LiveView::LiveView(ViewScene scene, std::uint16_t port)
   if (!ec) impl_->acceptor.bind(where, ec);
   if (!ec) impl_->acceptor.listen(asio::socket_base::max_listen_connections, ec);
   if (ec) {
-    throw NetError("view: cannot listen on 127.0.0.1:" + std::to_string(port) + ": " +
-                   ec.message());
+    throw net::NetError("view: cannot listen on 127.0.0.1:" + std::to_string(port) + ": " +
+                        ec.message());
   }
   port_ = impl_->acceptor.local_endpoint().port();
   impl_->do_accept();
@@ -399,4 +399,4 @@ void LiveView::stop() {
   thread_.join();
 }
 
-}  // namespace piconet::net
+}  // namespace piconet::view

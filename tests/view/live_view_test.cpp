@@ -1,4 +1,4 @@
-#include "net/live_view.hpp"
+#include "view/live_view.hpp"
 
 #include <gtest/gtest.h>
 
@@ -15,7 +15,7 @@
 
 #include "common/trajectory.hpp"
 
-namespace piconet::net {
+namespace piconet::view {
 namespace {
 
 namespace asio = boost::asio;
@@ -245,4 +245,4 @@ TEST(LiveView, ABrowserThatNeverReadsDoesNotSlowThePublisher) {
 }
 
 }  // namespace
-}  // namespace piconet::net
+}  // namespace piconet::view

@@ -6,9 +6,9 @@
 // errors and connection states. For tests it writes into the DOM:
 // #messages (states received), #sim-time (t of the last one), and the
 // attribute data-robots-drawn on <body> (robots drawn in the last frame).
-#include "net/live_view.hpp"
+#include "view/live_view.hpp"
 
-namespace piconet::net {
+namespace piconet::view {
 
 const std::string& live_view_page() {
   static const std::string page = R"PAGE(<!DOCTYPE html>
@@ -258,4 +258,4 @@ connect();
   return page;
 }
 
-}  // namespace piconet::net
+}  // namespace piconet::view

@@ -30,7 +30,7 @@
 #include "common/pose.hpp"
 #include "common/scenario.hpp"
 
-namespace piconet::net {
+namespace piconet::view {
 
 /// A one-value mailbox between one writer that must never wait and one
 /// reader: publish() replaces the value (newest wins), take() returns it once.
@@ -126,7 +126,7 @@ class LiveView {
   static constexpr int kRateHz = 30;
 
   /// Binds 127.0.0.1:port (0: the OS chooses) and starts the view's thread.
-  /// Throws NetError when it cannot bind.
+  /// Throws net::NetError when it cannot bind.
   LiveView(ViewScene scene, std::uint16_t port);
   ~LiveView();
   LiveView(const LiveView&) = delete;
@@ -167,4 +167,4 @@ class LiveView {
   std::thread thread_;
 };
 
-}  // namespace piconet::net
+}  // namespace piconet::view

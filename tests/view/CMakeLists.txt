@@ -1,0 +1,1 @@
+piconet_add_test_folder(view LIBS piconet::view)
