@@ -63,7 +63,7 @@ struct Join {
 struct Assignment {
   FollowerSpec follower;
   double dt = 0.01;        ///< step [s]
-  std::int64_t steps = 0;  ///< number of steps k = 0 .. steps-1
+  std::int64_t steps = 0;  ///< number of steps; the run has rows k = 0 .. steps
   double duration = 0.0;   ///< [s]
   ClockSpec clock;         ///< mode, rate_hz, stale_after
 };

@@ -803,53 +803,6 @@ Scenario load_scenario(const std::filesystem::path& file) {
   return scenario_from_json(j);
 }
 
-FollowerSpec follower_from_json(const json& j, const std::string& path) {
-  return read_follower(j, path);
-}
-
-json to_json(const FollowerSpec& f) {
-  json out;
-  out["name"] = f.name;
-  out["initial_pose"] = {
-      {"x", f.initial_pose.x}, {"y", f.initial_pose.y}, {"theta", f.initial_pose.theta}};
-  json c;
-  if (const auto* sbc = std::get_if<SbcLaw>(&f.law)) {
-    c["type"] = "sbc";
-    c["leader"] = sbc->leader;
-    c["target"] = {{"l_d", sbc->target.l_d}, {"phi_d", sbc->target.phi_d}, {"d", sbc->target.d}};
-    c["gains"] = {{"k_1", sbc->gains.k_1}, {"k_2", sbc->gains.k_2}};
-  } else {
-    const auto& ssc = std::get<SscLaw>(f.law);
-    c["type"] = "ssc";
-    c["leader_1"] = ssc.leader_1;
-    c["leader_2"] = ssc.leader_2;
-    json t = {{"l_1d", ssc.target.l_1d},
-              {"l_2d", ssc.target.l_2d},
-              {"d", ssc.target.d},
-              {"min_sin", ssc.target.min_sin}};
-    if (ssc.phi_1d) t["phi_1d"] = *ssc.phi_1d;
-    if (ssc.phi_2d) t["phi_2d"] = *ssc.phi_2d;
-    c["target"] = t;
-    c["gains"] = {{"k_1", ssc.gains.k_1}, {"k_2", ssc.gains.k_2}};
-  }
-  out["controller"] = c;
-  if (!f.schedule.empty()) {
-    json schedule = json::array();
-    for (const auto& e : f.schedule) {
-      json entry = {{"t", e.t}};
-      if (e.l_d) entry["l_d"] = *e.l_d;
-      if (e.phi_d) entry["phi_d"] = *e.phi_d;
-      if (e.l_1d) entry["l_1d"] = *e.l_1d;
-      if (e.l_2d) entry["l_2d"] = *e.l_2d;
-      schedule.push_back(entry);
-    }
-    out["schedule"] = schedule;
-  }
-  if (!f.via.empty()) out["via"] = f.via;
-  if (f.limits.any()) out["limits"] = to_json(f.limits);
-  return out;
-}
-
 json to_json(const InputLimits& limits) {
   json out = json::object();
   if (limits.v_max) out["v_max"] = *limits.v_max;

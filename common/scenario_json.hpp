@@ -23,14 +23,6 @@ Scenario scenario_from_json(const nlohmann::json& j);
 /// the file's stem when the file has no "name".
 Scenario load_scenario(const std::filesystem::path& file);
 
-/// One follower alone (as the leader's `agree` carries it): validates the
-/// follower's own fields; the names of its leaders are checked only for form.
-/// `path` prefixes error messages. Throws ScenarioError.
-FollowerSpec follower_from_json(const nlohmann::json& j, const std::string& path = "follower");
-
-/// The JSON form of a follower, as read by follower_from_json (every field
-/// written, numbers as doubles, so that a round trip gives the same doubles).
-nlohmann::json to_json(const FollowerSpec& follower);
 /// {"v_max": .., "omega_max": ..} with the limits given (the scenario's
 /// "limits" object; also summary.json's).
 nlohmann::json to_json(const InputLimits& limits);

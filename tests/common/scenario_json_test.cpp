@@ -360,31 +360,6 @@ TEST(ScenarioJson, ExpressionReader) {
             "at offset 3, found 'x'");
 }
 
-TEST(ScenarioJson, FollowerRoundTrip) {
-  json j = base();
-  j["followers"][0]["schedule"] = json::parse(R"([{"t": 100, "phi_d": "pi + pi/3", "l_d": 2.5}])");
-  j["followers"][0]["via"] = "hci1";
-  const Scenario s = scenario_from_json(j);
-  for (const auto& f : s.followers) {
-    const json once = to_json(f);
-    const FollowerSpec back = follower_from_json(json::parse(once.dump()));
-    EXPECT_EQ(to_json(back), once);
-    EXPECT_EQ(back.initial_pose, f.initial_pose);
-    EXPECT_EQ(leaders_of(back), leaders_of(f));
-  }
-  const auto& back = follower_from_json(to_json(s.followers[0]));
-  EXPECT_EQ(*back.schedule[0].phi_d, *s.followers[0].schedule[0].phi_d);  // bit for bit
-  json bad = to_json(s.followers[0]);
-  bad["controller"]["gains"]["k_1"] = -1;
-  try {
-    follower_from_json(bad, "agree.follower");
-    ADD_FAILURE() << "no error";
-  } catch (const ScenarioError& e) {
-    EXPECT_STREQ(e.what(), "agree.follower.controller.gains.k_1 = -1: must be > 0");
-    EXPECT_EQ(e.path(), "agree.follower.controller.gains.k_1");
-  }
-}
-
 TEST(ScenarioJson, InputLimits) {
   json j = base();
   j["leader"]["limits"] = {{"v_max", 1.5}, {"omega_max", "pi/2"}};
@@ -395,8 +370,6 @@ TEST(ScenarioJson, InputLimits) {
   EXPECT_EQ(s.followers[0].limits.v_max, 2.0);
   EXPECT_FALSE(s.followers[0].limits.omega_max.has_value());
   EXPECT_FALSE(s.followers[1].limits.any());
-  const FollowerSpec back = follower_from_json(to_json(s.followers[0]));
-  EXPECT_EQ(back.limits, s.followers[0].limits);
 
   j = base();
   j["leader"]["limits"] = {{"v_max", -1}};
