@@ -443,6 +443,9 @@ std::variant<SbcLaw, SscLaw> read_law(const Expression& e, const Path& path) {
 
 Join read_join(const Fields& f) { return Join{f.name("robot"), f.integer("version", 1)}; }
 
+/// The agree's fields for form only, and the rules of the wire-only ones
+/// (dt > 0, steps >= 0). The follower's own rules (gains, targets, schedule,
+/// limits) are validate()'s (common/scenario.hpp), which the follower calls.
 Assignment read_assignment(const Fields& f) {
   Assignment a;
   a.follower.name = f.name("robot");
@@ -471,13 +474,8 @@ Assignment read_assignment(const Fields& f) {
     a.follower.schedule.push_back(entry);
   }
   a.follower.via = f.text("via");
-  const auto limit = [&f](std::string_view key) {
-    const std::optional<double> v = f.optional_number(key);
-    if (v && !(*v > 0.0)) fail(f.path(key), format_double(*v) + " must be > 0");
-    return v;
-  };
-  a.follower.limits.v_max = limit("v-max");
-  a.follower.limits.omega_max = limit("omega-max");
+  a.follower.limits.v_max = f.optional_number("v-max");
+  a.follower.limits.omega_max = f.optional_number("omega-max");
   return a;
 }
 

@@ -59,7 +59,9 @@ struct Join {
 };
 
 /// agree: everything a follower needs to run: its own parameters and the
-/// run's timing. Its name is follower.name.
+/// run's timing. Its name is follower.name. Decoding checks the follower's
+/// fields for form only; their rules are validate(follower, "agree")'s
+/// (common/scenario.hpp), which the follower applies before it runs.
 struct Assignment {
   FollowerSpec follower;
   double dt = 0.01;        ///< step [s]

@@ -3,7 +3,14 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/validation.hpp"
+
 namespace piconet {
+
+void InputLimits::validate() const {
+  if (v_max) require_positive("v_max", *v_max);
+  if (omega_max) require_positive("omega_max", *omega_max);
+}
 
 Twist saturate(const Twist& u, const InputLimits& limits) {
   double s = 1.0;

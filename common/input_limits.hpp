@@ -25,13 +25,16 @@ struct InputLimits {
   std::optional<double> omega_max;  ///< |omega| <= omega_max [rad/s], > 0
 
   bool any() const { return v_max.has_value() || omega_max.has_value(); }
+  /// Throws std::invalid_argument "v_max = -1: must be > 0" (each limit
+  /// given must be > 0 and finite).
+  void validate() const;
   friend bool operator==(const InputLimits&, const InputLimits&) = default;
 };
 
 /// The input a robot with `limits` applies when commanded `u`: `u` itself
 /// when it is within them (bit for bit), else s u with the factor above, each
 /// component then clamped to its limit against rounding. Limits are > 0
-/// (the scenario reader and the ontology refuse others).
+/// (InputLimits::validate(); the scenario reader and the follower refuse others).
 Twist saturate(const Twist& u, const InputLimits& limits);
 
 }  // namespace piconet

@@ -1,8 +1,10 @@
 #include "common/scenario.hpp"
 
 #include <cassert>
+#include <cctype>
 #include <cmath>
 #include <map>
+#include <string_view>
 #include <type_traits>
 
 namespace piconet {
@@ -86,5 +88,19 @@ std::string controller_name(const FollowerSpec& follower) {
 
 ScenarioError::ScenarioError(std::string path, const std::string& message)
     : std::runtime_error(path + message), path_(std::move(path)) {}
+
+ScenarioError ScenarioError::of_field(const std::string& parent, const std::string& message) {
+  std::size_t end = 0;
+  while (end < message.size() &&
+         (std::isalnum(static_cast<unsigned char>(message[end])) || message[end] == '_')) {
+    ++end;
+  }
+  const std::string_view rest = std::string_view(message).substr(end);
+  if (end > 0 && (rest.rfind(" = ", 0) == 0 || rest.rfind(": ", 0) == 0)) {
+    const std::string field = message.substr(0, end);
+    return ScenarioError(parent.empty() ? field : parent + "." + field, std::string(rest));
+  }
+  return ScenarioError(parent, ": " + message);
+}
 
 }  // namespace piconet

@@ -1,6 +1,8 @@
 #pragma once
 // The scenario model: what a run is made of. Read from JSON by
-// common/scenario_json.hpp (every field validated, errors name the JSON path).
+// common/scenario_json.hpp (every field validated, errors name the JSON path);
+// a follower's own rules are validate()'s, below, for the scenario file and
+// the leader's agree alike.
 
 #include <cstddef>
 #include <optional>
@@ -132,6 +134,21 @@ std::vector<std::string> leaders_of(const FollowerSpec& follower);
 /// graph must be acyclic and every leader name known (scenario_from_json checks).
 std::vector<std::size_t> formation_order(const Scenario& scenario);
 
+/// Every rule a follower's own fields must satisfy (the scenario file's and
+/// the agree's): name, initial pose finite, the law's leaders (SSC: two
+/// different robots), targets (d > 0, separations >= 2 d, min_sin in (0, 1),
+/// finite bearings), gains (> 0), schedule (t >= 0 and increasing, only the
+/// law's fields, at least one change, separations >= 2 d), limits (> 0).
+/// `path` prefixes the field paths, which are the scenario file's
+/// ("followers[1]" gives "followers[1].controller.gains.k_1 = -2: must be > 0").
+/// Throws ScenarioError.
+void validate(const FollowerSpec& follower, const std::string& path);
+
+/// The rule of a robot's name, which names files and agents: 1 to 32
+/// characters of A-Z a-z 0-9 _ -, starting with a letter. Throws
+/// ScenarioError naming `path` (`path = "f 1": must be 1 to 32 ...`).
+void validate_robot_name(const std::string& name, const std::string& path);
+
 /// The controller's name as in the scenario file ("dynamic_feedback", "sbc", ...).
 std::string controller_name(const LeaderSpec& leader);
 std::string controller_name(const FollowerSpec& follower);
@@ -144,6 +161,12 @@ class ScenarioError : public std::runtime_error {
  public:
   ScenarioError(std::string path, const std::string& message);
   const std::string& path() const noexcept { return path_; }
+
+  /// The error for a struct's own validate() message ("<field> = <value>:
+  /// <rule>", e.g. "k_1 = -2: must be > 0") when the struct sits at `parent`:
+  /// path "parent.k_1", what() "parent.k_1 = -2: must be > 0". A message that
+  /// does not start with a field name is kept whole after `parent`.
+  static ScenarioError of_field(const std::string& parent, const std::string& message);
 
  private:
   std::string path_;

@@ -8,7 +8,6 @@
 #include <map>
 #include <numbers>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 #include <utility>
 
@@ -155,18 +154,16 @@ std::string choice(const json& value, const std::string& path,
   fail(path, value, "must be one of " + quoted_list(choices));
 }
 
-/// A robot name: used in file names and agent names.
-std::string robot_name(const json& value, const std::string& path) {
+/// A string (a follower's names: validate() holds their rule).
+std::string string_value(const json& value, const std::string& path) {
   if (!value.is_string()) fail(path, value, "must be a string");
-  const auto name = value.get<std::string>();
-  const bool ok = !name.empty() && name.size() <= 32 &&
-                  std::isalpha(static_cast<unsigned char>(name[0])) &&
-                  std::all_of(name.begin(), name.end(), [](char c) {
-                    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
-                  });
-  if (!ok) {
-    fail(path, value, "must be 1 to 32 characters of A-Z a-z 0-9 _ -, starting with a letter");
-  }
+  return value.get<std::string>();
+}
+
+/// The leader's name: a string, then the rule of robot names.
+std::string robot_name(const json& value, const std::string& path) {
+  std::string name = string_value(value, path);
+  validate_robot_name(name, path);
   return name;
 }
 
@@ -190,44 +187,39 @@ Pose read_pose(const json& j, const std::string& path) {
 }
 
 // ---------------------------------------------------------------------------
-// Gains: read the named fields, then the struct's own validate().
+// Gains: read the named fields, then (the leader's) the struct's own validate().
 
 template <class Gains>
 using GainFields = std::vector<std::pair<std::string, double Gains::*>>;
 
-/// Turns a gains struct's validate() message ("k_p1 = -1: must be > 0") into a
-/// ScenarioError with the full path. A message that does not start with one of
-/// the field names is kept whole after the gains' path.
-[[noreturn]] void rethrow_gains_error(const std::string& path, const std::string& message,
-                                      const std::vector<std::string>& fields) {
-  for (const auto& field : fields) {
-    if (message.size() > field.size() && message.compare(0, field.size(), field) == 0) {
-      const char next = message[field.size()];
-      if (next == ' ' || next == ':' || next == '=') {
-        std::string rest = message.substr(field.size());
-        if (next == ' ' && rest.rfind(" =", 0) != 0 && rest.rfind(" :", 0) != 0) rest = ":" + rest;
-        throw ScenarioError(join_path(path, field), rest);
-      }
-    }
+/// A struct's own validate() (gains, limits) with the struct's JSON path in
+/// front of the field its message names ("k_p1 = -1: must be > 0").
+template <class Rules>
+void check_rules(const Rules& rules, const std::string& path) {
+  try {
+    rules.validate();
+  } catch (const std::invalid_argument& e) {
+    throw ScenarioError::of_field(path, e.what());
   }
-  throw ScenarioError(path, ": " + message);
 }
 
+/// The named fields only (a follower's gains: validate() holds their rules).
 template <class Gains>
-Gains read_gains(const json* j, const std::string& path, const GainFields<Gains>& fields) {
+Gains read_gain_fields(const json* j, const std::string& path, const GainFields<Gains>& fields) {
   Gains gains;
   if (j != nullptr) {
     Object o(*j, path);
     for (const auto& [name, member] : fields) gains.*member = o.real(name, gains.*member);
     o.finish();
   }
-  try {
-    gains.validate();
-  } catch (const std::invalid_argument& e) {
-    std::vector<std::string> names;
-    for (const auto& field : fields) names.push_back(field.first);
-    rethrow_gains_error(path, e.what(), names);
-  }
+  return gains;
+}
+
+/// The leader's gains: the named fields, then their rules.
+template <class Gains>
+Gains read_gains(const json* j, const std::string& path, const GainFields<Gains>& fields) {
+  Gains gains = read_gain_fields(j, path, fields);
+  check_rules(gains, path);
   return gains;
 }
 
@@ -371,12 +363,13 @@ PostureController read_posture_controller(Object& c) {
   return controller;
 }
 
-/// "limits": {"v_max": .., "omega_max": ..}, both optional, both > 0.
+/// "limits": {"v_max": .., "omega_max": ..}, both optional (their rule, > 0,
+/// is InputLimits::validate()).
 InputLimits read_limits(const json& j, const std::string& path) {
   Object o(j, path);
   InputLimits limits;
-  if (const json* v = o.find("v_max")) limits.v_max = positive(*v, o.path("v_max"));
-  if (const json* w = o.find("omega_max")) limits.omega_max = positive(*w, o.path("omega_max"));
+  if (const json* v = o.find("v_max")) limits.v_max = real_value(*v, o.path("v_max"));
+  if (const json* w = o.find("omega_max")) limits.omega_max = real_value(*w, o.path("omega_max"));
   o.finish();
   return limits;
 }
@@ -386,7 +379,10 @@ LeaderSpec read_leader(const json& j, const std::string& path) {
   LeaderSpec leader;
   if (const json* name = o.find("name")) leader.name = robot_name(*name, o.path("name"));
   leader.initial_pose = read_pose(o.required("initial_pose"), o.path("initial_pose"));
-  if (const json* limits = o.find("limits")) leader.limits = read_limits(*limits, o.path("limits"));
+  if (const json* limits = o.find("limits")) {
+    leader.limits = read_limits(*limits, o.path("limits"));
+    check_rules(leader.limits, o.path("limits"));
+  }
   const json* trajectory = o.find("trajectory");
   const json* goal = o.find("goal");
   if (trajectory != nullptr && goal != nullptr) {
@@ -414,112 +410,56 @@ LeaderSpec read_leader(const json& j, const std::string& path) {
 }
 
 // ---------------------------------------------------------------------------
-// Followers
-
-/// The collision rule of paper section 2: a separation must exceed 2 d. The
-/// paper's own Eq. (47) and (49) ask for l = 2 d exactly, so a desired
-/// separation may equal 2 d (the formation then just touches the limit).
-double separation(const json& value, const std::string& path, double d) {
-  std::ostringstream rule;
-  rule << "must be >= 2 d = " << 2.0 * d << " (collision limit of paper section 2)";
-  return checked(
-      value, path, [d](double l) { return l >= 2.0 * d; }, rule.str());
-}
+// Followers: the JSON's shape here; the rules of the values are validate()'s
+// (common/scenario_validation.cpp), called once the follower is read.
 
 SbcLaw read_sbc(Object& c) {
   SbcLaw law;
-  law.leader = robot_name(c.required("leader"), c.path("leader"));
+  law.leader = string_value(c.required("leader"), c.path("leader"));
   if (const json* tj = c.find("target")) {
     Object t(*tj, c.path("target"));
-    if (const json* d = t.find("d")) law.target.d = positive(*d, t.path("d"));
-    if (const json* l = t.find("l_d")) law.target.l_d = separation(*l, t.path("l_d"), law.target.d);
+    law.target.d = t.real("d", law.target.d);
+    law.target.l_d = t.real("l_d", law.target.l_d);
     law.target.phi_d = t.real("phi_d", law.target.phi_d);
     t.finish();
   }
-  if (law.target.l_d < 2.0 * law.target.d) {
-    fail(c.path("target.l_d"), law.target.l_d, "must be >= 2 d (default l_d with this d)");
-  }
-  try {
-    law.target.validate();  // the struct's own rules, after ours (which name the field's path)
-  } catch (const std::invalid_argument& e) {
-    rethrow_gains_error(c.path("target"), e.what(), {"l_d", "phi_d", "d"});
-  }
   using G = formation::SbcGains;
-  law.gains = read_gains<G>(c.find("gains"), c.path("gains"), {{"k_1", &G::k_1}, {"k_2", &G::k_2}});
+  law.gains =
+      read_gain_fields<G>(c.find("gains"), c.path("gains"), {{"k_1", &G::k_1}, {"k_2", &G::k_2}});
   return law;
 }
 
 SscLaw read_ssc(Object& c) {
   SscLaw law;
-  law.leader_1 = robot_name(c.required("leader_1"), c.path("leader_1"));
-  law.leader_2 = robot_name(c.required("leader_2"), c.path("leader_2"));
-  if (law.leader_1 == law.leader_2) {
-    fail(c.path("leader_2"), json(law.leader_2), "must differ from leader_1");
-  }
+  law.leader_1 = string_value(c.required("leader_1"), c.path("leader_1"));
+  law.leader_2 = string_value(c.required("leader_2"), c.path("leader_2"));
   if (const json* tj = c.find("target")) {
     Object t(*tj, c.path("target"));
-    if (const json* d = t.find("d")) law.target.d = positive(*d, t.path("d"));
-    const double d = law.target.d;
-    if (const json* l = t.find("l_1d")) law.target.l_1d = separation(*l, t.path("l_1d"), d);
-    if (const json* l = t.find("l_2d")) law.target.l_2d = separation(*l, t.path("l_2d"), d);
-    if (const json* m = t.find("min_sin")) {
-      law.target.min_sin = checked(
-          *m, t.path("min_sin"), [](double x) { return x > 0.0 && x < 1.0; },
-          "must be > 0 and < 1");
-    }
+    law.target.d = t.real("d", law.target.d);
+    law.target.l_1d = t.real("l_1d", law.target.l_1d);
+    law.target.l_2d = t.real("l_2d", law.target.l_2d);
+    law.target.min_sin = t.real("min_sin", law.target.min_sin);
     if (const json* p = t.find("phi_1d")) law.phi_1d = real_value(*p, t.path("phi_1d"));
     if (const json* p = t.find("phi_2d")) law.phi_2d = real_value(*p, t.path("phi_2d"));
     t.finish();
   }
-  if (law.target.l_1d < 2.0 * law.target.d) {
-    fail(c.path("target.l_1d"), law.target.l_1d, "must be >= 2 d (default l_1d with this d)");
-  }
-  if (law.target.l_2d < 2.0 * law.target.d) {
-    fail(c.path("target.l_2d"), law.target.l_2d, "must be >= 2 d (default l_2d with this d)");
-  }
-  try {
-    law.target.validate();
-  } catch (const std::invalid_argument& e) {
-    rethrow_gains_error(c.path("target"), e.what(), {"l_1d", "l_2d", "d", "min_sin"});
-  }
   using G = formation::SscGains;
-  law.gains = read_gains<G>(c.find("gains"), c.path("gains"), {{"k_1", &G::k_1}, {"k_2", &G::k_2}});
+  law.gains =
+      read_gain_fields<G>(c.find("gains"), c.path("gains"), {{"k_1", &G::k_1}, {"k_2", &G::k_2}});
   return law;
 }
 
-std::vector<ScheduleEntry> read_schedule(const json& j, const std::string& path,
-                                         const FollowerSpec& follower) {
+std::vector<ScheduleEntry> read_schedule(const json& j, const std::string& path) {
   if (!j.is_array()) fail(path, j, "must be an array");
-  const bool is_sbc = std::holds_alternative<SbcLaw>(follower.law);
-  const double d =
-      is_sbc ? std::get<SbcLaw>(follower.law).target.d : std::get<SscLaw>(follower.law).target.d;
   std::vector<ScheduleEntry> schedule;
   for (std::size_t i = 0; i < j.size(); ++i) {
     Object o(j[i], index_path(path, i));
     ScheduleEntry e;
-    const json& tj = o.required("t");
-    e.t = checked(
-        tj, o.path("t"), [](double t) { return t >= 0.0; }, "must be >= 0");
-    if (!schedule.empty() && e.t <= schedule.back().t) {
-      fail(o.path("t"), tj, "must be later than the previous entry's t");
-    }
-    const std::vector<std::string> sbc_fields = {"l_d", "phi_d"};
-    const std::vector<std::string> ssc_fields = {"l_1d", "l_2d"};
-    for (const auto& field : is_sbc ? ssc_fields : sbc_fields) {
-      if (const json* v = o.find(field)) {
-        fail(o.path(field), *v,
-             is_sbc ? "applies to \"ssc\" followers only" : "applies to \"sbc\" followers only");
-      }
-    }
-    if (is_sbc) {
-      if (const json* v = o.find("l_d")) e.l_d = separation(*v, o.path("l_d"), d);
-      if (const json* v = o.find("phi_d")) e.phi_d = real_value(*v, o.path("phi_d"));
-      if (!e.l_d && !e.phi_d) fail(o.path(), "must change \"l_d\" or \"phi_d\"");
-    } else {
-      if (const json* v = o.find("l_1d")) e.l_1d = separation(*v, o.path("l_1d"), d);
-      if (const json* v = o.find("l_2d")) e.l_2d = separation(*v, o.path("l_2d"), d);
-      if (!e.l_1d && !e.l_2d) fail(o.path(), "must change \"l_1d\" or \"l_2d\"");
-    }
+    e.t = real_value(o.required("t"), o.path("t"));
+    if (const json* v = o.find("l_d")) e.l_d = real_value(*v, o.path("l_d"));
+    if (const json* v = o.find("phi_d")) e.phi_d = real_value(*v, o.path("phi_d"));
+    if (const json* v = o.find("l_1d")) e.l_1d = real_value(*v, o.path("l_1d"));
+    if (const json* v = o.find("l_2d")) e.l_2d = real_value(*v, o.path("l_2d"));
     o.finish();
     schedule.push_back(e);
   }
@@ -584,7 +524,7 @@ void check_graph(const Scenario& s) {
 FollowerSpec read_follower(const json& j, const std::string& path) {
   Object o(j, path);
   FollowerSpec f;
-  f.name = robot_name(o.required("name"), o.path("name"));
+  f.name = string_value(o.required("name"), o.path("name"));
   f.initial_pose = read_pose(o.required("initial_pose"), o.path("initial_pose"));
   {
     Object c(o.required("controller"), o.path("controller"));
@@ -597,7 +537,7 @@ FollowerSpec read_follower(const json& j, const std::string& path) {
     c.finish();
   }
   if (const json* schedule = o.find("schedule")) {
-    f.schedule = read_schedule(*schedule, o.path("schedule"), f);
+    f.schedule = read_schedule(*schedule, o.path("schedule"));
   }
   if (const json* via = o.find("via")) {
     if (!via->is_string() || via->get<std::string>().empty()) {
@@ -607,6 +547,7 @@ FollowerSpec read_follower(const json& j, const std::string& path) {
   }
   if (const json* limits = o.find("limits")) f.limits = read_limits(*limits, o.path("limits"));
   o.finish();
+  validate(f, path);
   return f;
 }
 

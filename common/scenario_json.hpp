@@ -14,8 +14,9 @@
 
 namespace piconet {
 
-/// Reads and validates a whole scenario: every field, then the formation graph
-/// (unique names, known leaders, no cycle). Throws ScenarioError.
+/// Reads and validates a whole scenario: every field (JSON shape here, each
+/// follower's own rules by validate() of common/scenario.hpp), then the
+/// formation graph (unique names, known leaders, no cycle). Throws ScenarioError.
 Scenario scenario_from_json(const nlohmann::json& j);
 
 /// Reads a scenario file. A file that cannot be read or is not JSON is a

@@ -78,9 +78,9 @@ struct SbcTarget {
   double phi_d = 1.0471975511965976;  ///< desired bearing [rad]
   double d = 1.0;                     ///< castor offset [m], > 0
   /// Throws std::invalid_argument: "d = 0: must be > 0",
-  /// "l_d = 1.5: must be >= 2d = 2" (the collision condition l > 2d of
-  /// section 2.1, relaxed to equality: the paper's Eq. (47) has l_d = 2d),
-  /// "phi_d = nan: must be finite".
+  /// "l_d = 1.5: must be >= 2 d = 2 (collision limit of paper section 2)"
+  /// (the collision condition l > 2d of section 2.1, relaxed to equality: the
+  /// paper's Eq. (47) has l_d = 2d), "phi_d = nan: must be finite".
   void validate() const;
 };
 

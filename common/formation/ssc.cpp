@@ -17,8 +17,8 @@ void SscTarget::validate() const {
   require_positive("d", d);
   detail::require_at_least_two_d("l_1d", l_1d, d);
   detail::require_at_least_two_d("l_2d", l_2d, d);
-  require_positive("min_sin", min_sin);
-  if (!(min_sin <= 1.0)) detail::fail("min_sin", min_sin, "must be <= 1");
+  // min_sin = 1 would replace every denominator: the law would be gone.
+  if (!(min_sin > 0.0 && min_sin < 1.0)) detail::fail("min_sin", min_sin, "must be > 0 and < 1");
 }
 
 Twist ssc(const RobotState& robot_1, const RobotState& robot_2, const Pose& follower,

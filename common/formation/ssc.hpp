@@ -66,10 +66,10 @@ struct SscTarget {
   double l_1d = 2.0;      ///< desired separation from robot 1 [m], >= 2d
   double l_2d = 2.0;      ///< desired separation from robot 2 [m], >= 2d
   double d = 1.0;         ///< castor offset [m]
-  double min_sin = 1e-3;  ///< guard on |sin(gamma_1 - gamma_2)|
+  double min_sin = 1e-3;  ///< guard on |sin(gamma_1 - gamma_2)|, in (0, 1)
   /// Throws std::invalid_argument: "d = 0: must be > 0",
-  /// "l_1d = 1.5: must be >= 2d = 2", "min_sin = 0: must be > 0",
-  /// "min_sin = 2: must be <= 1".
+  /// "l_1d = 1.5: must be >= 2 d = 2 (collision limit of paper section 2)",
+  /// "min_sin = 1: must be > 0 and < 1".
   void validate() const;
 };
 

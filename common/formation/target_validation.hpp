@@ -23,9 +23,14 @@ inline void require_finite(std::string_view name, double value) {
 
 /// value >= 2d: the collision condition l > 2d of paper sections 2.1-2.2,
 /// relaxed to equality because the paper's own experiments sit on it
-/// (Eq. 47 and 49: l_d = 2, d = 1).
+/// (Eq. 47 and 49: l_d = 2, d = 1). Every desired separation obeys it: the
+/// targets' and the schedule's ("l_d = 1.5: must be >= 2 d = 2 (collision
+/// limit of paper section 2)").
 inline void require_at_least_two_d(std::string_view name, double value, double d) {
-  if (!(value >= 2.0 * d)) fail(name, value, "must be >= 2d = " + format_double(2.0 * d));
+  if (!(value >= 2.0 * d)) {
+    fail(name, value,
+         "must be >= 2 d = " + format_double(2.0 * d) + " (collision limit of paper section 2)");
+  }
   require_finite(name, value);
 }
 

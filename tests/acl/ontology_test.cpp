@@ -472,9 +472,45 @@ TEST(Ontology, AssignmentErrorsNameTheField) {
   const auto limited =
       std::get<Assignment>(decode_content(head + law + ":schedule () :v-max 1.5 :omega-max 2)"));
   EXPECT_EQ(limited.follower.limits, (InputLimits{1.5, 2.0}));
-  expect_content_error(head + law + ":schedule () :v-max -1)", "assignment.v-max: -1 must be > 0");
-  expect_content_error(head + law + ":schedule () :omega-max 0)",
-                       "assignment.omega-max: 0 must be > 0");
+}
+
+// The follower's own fields are read for form only: their rules are
+// validate()'s (common/scenario.hpp), the scenario file's, which the follower
+// applies to what it is sent. A leader that sends k_1 = -2, d = 0, a limit of
+// -1 or a schedule entry of the other law is refused by it, with the
+// scenario file's field names under "agree".
+TEST(Ontology, AssignmentRulesAreTheScenarioRules) {
+  const std::string head =
+      "(assignment :robot f1 :dt 0.01 :steps 10 :duration 0.1 "
+      ":clock (clock :mode lockstep :rate-hz 50 :stale-after 0.2) "
+      ":initial-pose (pose :x 0 :y 0 :theta 0) ";
+  const auto rule_broken = [](const std::string& text) {
+    const auto a = std::get<Assignment>(decode_content(text));  // decodes: the form is fine
+    try {
+      validate(a.follower, "agree");
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string sbc = ":law (sbc :leader leader :l-d 2 :phi-d 1 :d 1 :k-1 1 :k-2 1) ";
+  EXPECT_EQ(rule_broken(head + sbc + ":schedule ())"), "");
+  EXPECT_EQ(rule_broken(head + ":law (sbc :leader leader :l-d 2 :phi-d 1 :d 1 :k-1 -2 :k-2 1) " +
+                        ":schedule ())"),
+            "agree.controller.gains.k_1 = -2: must be > 0");
+  EXPECT_EQ(rule_broken(head + ":law (sbc :leader leader :l-d 2 :phi-d 1 :d 0 :k-1 1 :k-2 1) " +
+                        ":schedule ())"),
+            "agree.controller.target.d = 0: must be > 0");
+  EXPECT_EQ(rule_broken(head + sbc + ":schedule ((change :t 1 :l-1d 3)))"),
+            "agree.schedule[0].l_1d = 3: applies to \"ssc\" followers only");
+  EXPECT_EQ(rule_broken(head + sbc + ":schedule () :v-max -1)"),
+            "agree.limits.v_max = -1: must be > 0");
+  EXPECT_EQ(rule_broken(head + sbc + ":schedule () :omega-max 0)"),
+            "agree.limits.omega_max = 0: must be > 0");
+  EXPECT_EQ(
+      rule_broken(head + ":law (ssc :leader-1 a :leader-2 a :l-1d 2 :l-2d 2 :d 1 :min-sin 0.001 "
+                         ":k-1 1 :k-2 1) :schedule ())"),
+      "agree.controller.leader_2 = \"a\": must differ from leader_1");
 }
 
 TEST(Ontology, KeysAreCaseInsensitiveAndUnknownKeysIgnored) {

@@ -267,7 +267,7 @@ TEST(SbcTarget, ValidateNamesFieldValueAndRule) {
   EXPECT_EQ(message_of([] {
               SbcTarget{1.5, 0.0, 1.0}.validate();
             }),
-            "l_d = 1.5: must be >= 2d = 2");
+            "l_d = 1.5: must be >= 2 d = 2 (collision limit of paper section 2)");
   EXPECT_EQ(message_of([] { SbcTarget{2.0, 0.0, 0.0}.validate(); }), "d = 0: must be > 0");
   EXPECT_EQ(message_of([] { SbcTarget{2.0, 0.0, -0.5}.validate(); }), "d = -0.5: must be > 0");
   EXPECT_EQ(message_of([] {

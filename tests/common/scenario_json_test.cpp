@@ -244,7 +244,8 @@ TEST(ScenarioJson, FollowerRules) {
   j = base();
   j["followers"][0]["controller"]["target"] = {{"d", 1.5}};
   EXPECT_EQ(error_of(j),
-            "followers[0].controller.target.l_d = 2.0: must be >= 2 d (default l_d with this d)");
+            "followers[0].controller.target.l_d = 2: must be >= 2 d = 3 (collision limit of "
+            "paper section 2)");
   j = base();
   j["followers"][0]["controller"]["target"]["d"] = 0;
   EXPECT_EQ(error_of(j), "followers[0].controller.target.d = 0: must be > 0");

@@ -290,20 +290,25 @@ TEST(SscTarget, ValidateNamesFieldValueAndRule) {
   EXPECT_EQ(message_of([] {
               SscTarget{1.5, 2.0, 1.0, 1e-3}.validate();
             }),
-            "l_1d = 1.5: must be >= 2d = 2");
+            "l_1d = 1.5: must be >= 2 d = 2 (collision limit of paper section 2)");
   EXPECT_EQ(message_of([] {
               SscTarget{2.0, 0.5, 0.5, 1e-3}.validate();
             }),
-            "l_2d = 0.5: must be >= 2d = 1");
+            "l_2d = 0.5: must be >= 2 d = 1 (collision limit of paper section 2)");
   EXPECT_EQ(message_of([] { SscTarget{2.0, 2.0, 0.0, 1e-3}.validate(); }), "d = 0: must be > 0");
   EXPECT_EQ(message_of([] {
               SscTarget{2.0, 2.0, 1.0, 0.0}.validate();
             }),
-            "min_sin = 0: must be > 0");
+            "min_sin = 0: must be > 0 and < 1");
   EXPECT_EQ(message_of([] {
               SscTarget{2.0, 2.0, 1.0, 2.0}.validate();
             }),
-            "min_sin = 2: must be <= 1");
+            "min_sin = 2: must be > 0 and < 1");
+  // min_sin = 1 would replace every denominator of Eq. (43).
+  EXPECT_EQ(message_of([] {
+              SscTarget{2.0, 2.0, 1.0, 1.0}.validate();
+            }),
+            "min_sin = 1: must be > 0 and < 1");
 }
 
 }  // namespace
