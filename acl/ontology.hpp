@@ -58,11 +58,13 @@ struct Join {
 };
 
 /// agree: everything a follower needs to run: its own parameters and the
-/// run's timing. Its name is follower.name.
+/// run's timing. Its name is follower.name. Decoding checks the follower's
+/// fields for form only; their rules are validate(follower, "agree")'s
+/// (common/scenario.hpp), which the follower applies before it runs.
 struct Assignment {
   FollowerSpec follower;
   double dt = 0.01;        ///< step [s]
-  std::int64_t steps = 0;  ///< the last step: steps come for k = 0 .. steps
+  std::int64_t steps = 0;  ///< number of steps; the run has rows k = 0 .. steps
   double duration = 0.0;   ///< [s]
   ClockSpec clock;         ///< mode, rate_hz, stale_after
 };

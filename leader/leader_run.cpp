@@ -204,14 +204,14 @@ void LeaderRun::do_view() {
   if (options_.view->wants()) {
     options_.view->publish(view_snapshot(running_ ? "running" : "waiting"));
   }
-  view_timer_.expires_after(std::chrono::microseconds(1'000'000 / net::LiveView::kRateHz));
+  view_timer_.expires_after(std::chrono::microseconds(1'000'000 / view::LiveView::kRateHz));
   view_timer_.async_wait([this](const boost::system::error_code& ec) {
     if (!ec && !finished_) do_view();
   });
 }
 
-net::ViewSnapshot LeaderRun::view_snapshot(const char* phase) const {
-  net::ViewSnapshot s;
+view::ViewSnapshot LeaderRun::view_snapshot(const char* phase) const {
+  view::ViewSnapshot s;
   s.phase = phase;
   const auto& leader_rows = recorder_.run(0).rows;
   if (!leader_rows.empty()) {

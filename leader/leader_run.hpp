@@ -25,7 +25,7 @@
 #include "leader/formation_plan.hpp"
 #include "leader/roster.hpp"
 #include "leader/terminal_progress.hpp"
-#include "net/live_view.hpp"
+#include "view/live_view.hpp"
 #include "net/peer_network.hpp"
 #include "net/session.hpp"
 
@@ -45,7 +45,7 @@ struct NetworkOptions {
   double reply_timeout = 60.0;
   /// The live view to feed (`--view`), or none. Fed from a timer on the
   /// run's executor at the view's rate, never from the step itself.
-  net::LiveView* view = nullptr;
+  view::LiveView* view = nullptr;
   /// The link layer of each follower's session (net::HubOptions::make_link);
   /// empty = the ideal link.
   std::function<std::shared_ptr<net::LinkLayer>(const net::Peer&)> make_link;
@@ -86,7 +86,7 @@ class LeaderRun {
   void do_progress();
   void print_progress();
   void do_view();
-  net::ViewSnapshot view_snapshot(const char* phase) const;
+  view::ViewSnapshot view_snapshot(const char* phase) const;
 
   boost::asio::any_io_executor executor_;
   const Scenario& scenario_;
