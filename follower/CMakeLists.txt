@@ -1,6 +1,12 @@
-# The follower (piconet slave) executable: follower_run.cpp is the process,
-# main.cpp its command line.
-add_executable(follower main.cpp follower_run.cpp)
-target_link_libraries(follower PRIVATE piconet::net piconet::acl piconet::common
-                                       spdlog::spdlog CLI11::CLI11)
+# The follower (piconet slave). Its units form a library the tests link
+# (tests/follower): the step (follower_step.cpp), the link to the leader
+# (leader_link.cpp) and the run that puts them together (follower_run.cpp).
+# main.cpp is the command line.
+add_library(piconet_follower_units STATIC follower_step.cpp leader_link.cpp follower_run.cpp)
+target_include_directories(piconet_follower_units PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(piconet_follower_units PUBLIC piconet::net piconet::acl piconet::common
+                                                    spdlog::spdlog)
+piconet_target_options(piconet_follower_units)
+add_executable(follower main.cpp)
+target_link_libraries(follower PRIVATE piconet_follower_units spdlog::spdlog CLI11::CLI11)
 piconet_target_options(follower)

@@ -1,15 +1,25 @@
 #pragma once
-// A follower process (a piconet slave): joins the formation with a
-// `subscribe`, learns its parameters from the `agree`, then for every step the
-// leader relays computes its input with the same FollowerModel that
-// simulate() uses, integrates its own kinematics, answers with its state, and
-// writes its own trace. Ends on `cancel` (exit 0), on a refusal, a leader that
-// vanishes or falls silent, or SIGINT/SIGTERM (non-zero), its trace flushed
-// in every case.
+// A follower process (a piconet slave), put together from its units (DESIGN.md
+// section 8): the link to the leader (follower/leader_link.hpp), the step
+// (follower/follower_step.hpp: the same FollowerModel as simulate()), and its
+// trace. It joins the formation with a `subscribe`, checks the `agree` as
+// strictly as a scenario file, then answers every step the leader relays;
+// it ends on `cancel` (exit 0), on a refusal, on a leader that vanishes,
+// falls silent or sends what cannot be acted on, or on SIGINT/SIGTERM
+// (non-zero), its trace written in every case once it has its agree.
 
+#include <boost/asio/any_io_executor.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <chrono>
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <string>
+#include <utility>
+
+#include "acl/ontology.hpp"
+#include "follower/follower_step.hpp"
+#include "follower/leader_link.hpp"
 
 namespace piconet::follower {
 
@@ -24,6 +34,8 @@ struct Options {
   /// Realtime: give up after this long without a command (the follower has
   /// braked after stale_after already).
   std::chrono::milliseconds leader_timeout{60000};
+  /// The session's link layer (net::SessionOptions::link); null = ideal.
+  std::shared_ptr<net::LinkLayer> link;
 };
 
 /// Process exit codes.
@@ -31,13 +43,61 @@ enum ExitCode : int {
   kExitOk = 0,           ///< the leader ended the run with cancel
   kExitError = 1,        ///< a local error (cannot write the trace, bad option)
   kExitRefused = 3,      ///< the leader refused the join
-  kExitLeaderLost = 4,   ///< the leader vanished, fell silent or was not understood
+  kExitLeaderLost = 4,   ///< the leader vanished, fell silent, was not understood or sent
+                         ///< what cannot be acted on (a bad agree, a step out of order)
   kExitConnect = 5,      ///< could not connect
   kExitInterrupted = 6,  ///< SIGINT or SIGTERM
 };
 
-/// Runs the follower to its end on one io_context thread; returns the exit
-/// code. Every notable event is one log line (spdlog).
+class FollowerRun {
+ public:
+  /// `on_finished` runs once the run has ended (the owner stops what else
+  /// it keeps running, e.g. its signal wait).
+  FollowerRun(const boost::asio::any_io_executor& executor, Options options, LeaderLink& link,
+              std::function<void()> on_finished = {});
+
+  void start();
+  /// SIGINT or SIGTERM: leaves the formation with cancel.
+  void interrupt(int signo);
+
+  bool finished() const { return finished_; }
+  int exit_code() const { return exit_code_; }
+  /// The step, once the agree has been taken.
+  const FollowerStep* step() const { return step_ ? &*step_ : nullptr; }
+
+ private:
+  void on_received(acl::ontology::Received received);
+  void on_assignment(const acl::ontology::Received& received,
+                     const acl::ontology::Assignment& assignment);
+  void on_step(const acl::ontology::Received& received, acl::ontology::Step step);
+  void act_realtime();
+  void unexpected(const acl::ontology::Received& received, const std::string& what);
+  void arm_stale_timer();
+  void arm_silence_timer();
+  /// Ends the run: a cancel to the leader when `leave` says why.
+  void finish(int code, const std::string& why,
+              std::optional<acl::ontology::Cancellation> leave = std::nullopt);
+  void write_trace_file();
+
+  boost::asio::any_io_executor executor_;
+  Options options_;
+  LeaderLink& link_;
+  std::function<void()> on_finished_;
+  boost::asio::steady_timer silence_timer_;
+  std::chrono::steady_clock::time_point last_heard_;  ///< newest frame from the leader
+  boost::asio::steady_timer stale_timer_;
+  std::optional<FollowerStep> step_;
+  /// Realtime: the newest step not yet acted on (frames that arrived in one
+  /// read are delivered one after the other; only the last one is acted on).
+  std::optional<std::pair<std::string, acl::ontology::Step>> pending_;
+  bool act_posted_ = false;
+  bool braking_ = false;
+  bool finished_ = false;
+  int exit_code_ = kExitOk;
+};
+
+/// Runs the follower to its end on one io_context thread (with SIGINT and
+/// SIGTERM handled); returns the exit code.
 int run(const Options& options);
 
 }  // namespace piconet::follower

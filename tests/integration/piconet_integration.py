@@ -187,13 +187,18 @@ def read_csv(path):
         return list(csv.DictReader(f))
 
 
-def compare_robot_stats(local, network, names):
-    """summary.json of the network run: the same robots with the same statistics."""
+def compare_summaries(local, network):
+    """summary.json of a lockstep network run equals leader --local's in every
+    field but the ones only a network run has (its "network" section)."""
     a = load_json(Path(local) / "summary.json")
     b = load_json(Path(network) / "summary.json")
-    check(a["robots"] == b["robots"],
-          f"summary.json robots differ:\n  local:   {a['robots']}\n  network: {b['robots']}")
-    check(a.get("collisions") == b.get("collisions"), "summary.json collisions differ")
+    check("network" in b, f"the network run's summary.json has no network section: {b}")
+    b.pop("network")
+    for key in sorted(set(a) | set(b)):
+        check(a.get(key) == b.get(key),
+              f"summary.json field {key!r} differs:\n  local:   {a.get(key)}\n"
+              f"  network: {b.get(key)}")
+    return a
 
 
 def lockstep_equals_local(scenario, name, hosts=None):
@@ -205,11 +210,12 @@ def lockstep_equals_local(scenario, name, hosts=None):
     names = ["leader"] + follower_names(scenario)
     compare_traces(local, network, names)
     compare_follower_own_traces(local, network, follower_names(scenario))
-    compare_robot_stats(local, network, names)
+    summary = compare_summaries(local, network)
     steps = len(read_csv(Path(network) / "trace_leader.csv"))
-    log(f"{scenario.name}: {len(names)} robots, {steps} rows, equal to simulate() bit for bit "
-        f"(network run {elapsed:.2f} s)")
-    return work
+    log(f"{scenario.name}: {len(names)} robots, {steps} rows, equal to simulate() bit for bit, "
+        f"summary.json equal ({summary['collision_count']} collision episodes; "
+        f"network run {elapsed:.2f} s)")
+    return work, summary
 
 
 class Leader:
@@ -358,6 +364,15 @@ def test_deep_formation():
     work = work_dir("deep_formation_short")
     short = shortened(scenario, ARGS.steps, work)
     lockstep_equals_local(short, "deep_formation")
+
+
+def test_collisions():
+    """A formation that starts inside the collision limit: the lockstep run's
+    summary.json, with its collision episodes, equals leader --local's."""
+    scenario = scenario_file("integration", "collisions.json")
+    _, summary = lockstep_equals_local(scenario, "collisions")
+    check(summary["collision_count"] >= 2,
+          f"the scenario should break l > 2d on both links: {summary['collisions']}")
 
 
 def test_realtime():
@@ -533,7 +548,7 @@ def test_netns():
         }
         hosts_file = work / "hosts.json"
         hosts_file.write_text(json.dumps(hosts, indent=1))
-        run_dir = lockstep_equals_local(short, "netns/run", hosts=hosts_file)
+        run_dir, _ = lockstep_equals_local(short, "netns/run", hosts=hosts_file)
         records = load_json(run_dir / "network" / "processes.json")
         for n in names:
             check(records[n]["argv"][:3] == ["ip", "netns", "exec"],

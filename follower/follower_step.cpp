@@ -1,0 +1,92 @@
+#include "follower/follower_step.hpp"
+
+#include <algorithm>
+
+#include "common/scenario.hpp"
+#include "common/unicycle.hpp"
+#include "net/timestamp.hpp"
+
+namespace piconet::follower {
+
+namespace ont = acl::ontology;
+
+namespace {
+
+const ont::Assignment& checked(const std::string& name, const ont::Assignment& a) {
+  if (a.follower.name != name) {
+    throw std::invalid_argument("agree.robot: got " + a.follower.name + ", expected " + name);
+  }
+  validate(a.follower, "agree");
+  return a;
+}
+
+}  // namespace
+
+FollowerStep::FollowerStep(const std::string& name, const ont::Assignment& assignment)
+    : name_(name),
+      assignment_(checked(name, assignment)),
+      model_(assignment_.follower, assignment_.dt) {}
+
+ont::StepReply FollowerStep::lockstep(const ont::Step& step) {
+  if (step.k != next_k_) {
+    throw StepError("the leader sent step " + std::to_string(step.k) + " where step " +
+                    std::to_string(next_k_) + " was due");
+  }
+  return act(step);
+}
+
+std::optional<ont::StepReply> FollowerStep::realtime(const ont::Step& step) {
+  if (step.k < next_k_) return std::nullopt;  // older than what we acted on
+  if (step.k > model_.step()) {
+    // The steps in between passed with the input held (or braked).
+    const Twist held = braked_ ? Twist{} : held_;
+    Pose pose = model_.pose();
+    for (long j = model_.step(); j < step.k; ++j) pose = integrate(pose, held, assignment_.dt);
+    model_.restart(static_cast<long>(step.k), pose);
+  }
+  braked_ = false;
+  return act(step);
+}
+
+ont::StepReply FollowerStep::act(const ont::Step& step) {
+  leaders_.clear();
+  for (const std::string& name : model_.leaders()) {
+    const auto it = std::find_if(step.robots.begin(), step.robots.end(),
+                                 [&](const ont::RobotReport& r) { return r.name == name; });
+    if (it == step.robots.end()) {
+      throw StepError("step " + std::to_string(step.k) + " lacks the state of " + name);
+    }
+    leaders_.push_back({it->pose, it->twist});
+  }
+  const Pose pose = model_.pose();
+  const Twist input = model_.compute(static_cast<long>(step.k), leaders_);
+  held_ = input;
+  poses_.clear();
+  for (const auto& l : leaders_) poses_.push_back(l.pose);
+  TraceRow row = model_.row(poses_);
+  row.position_error.reset();
+  rows_.push_back(row);
+  if (step.k < assignment_.steps) model_.advance();
+  ont::StepReply reply;
+  reply.k = step.k;
+  reply.t = step.t;
+  reply.status = ont::FollowerStatus::kTracking;
+  reply.robot = ont::RobotReport{name_, pose, input};
+  if (model_.commanded() != input) reply.commanded = model_.commanded();
+  reply.sent = net::wall_clock_seconds();
+  next_k_ = step.k + 1;
+  return reply;
+}
+
+ont::StepReply FollowerStep::brake() {
+  braked_ = true;
+  ont::StepReply reply;
+  reply.k = next_k_ > 0 ? next_k_ - 1 : 0;
+  reply.t = static_cast<double>(reply.k) * assignment_.dt;
+  reply.status = ont::FollowerStatus::kBraking;
+  reply.robot = ont::RobotReport{name_, model_.pose(), Twist{}};
+  reply.sent = net::wall_clock_seconds();
+  return reply;
+}
+
+}  // namespace piconet::follower

@@ -1,0 +1,72 @@
+#pragma once
+// A follower's step (DESIGN.md section 8; acl/PROTOCOL.md section 6): from
+// the leader's assignment and each step it relays, the follower's input by
+// the same FollowerModel that simulate() uses, its own trace row, and the
+// state reply. No I/O and no clock: the process (follower/follower_run.hpp)
+// decides when a step is acted on.
+//
+// - lockstep: every step in order, none skipped;
+// - realtime: the newest step only; over the steps it did not hear about the
+//   robot moved with its held input (or (0, 0) after braking), integrated
+//   one step of dt at a time; a step older than the last one acted on is
+//   dropped.
+
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "acl/ontology.hpp"
+#include "common/robot_model.hpp"
+#include "common/trace.hpp"
+
+namespace piconet::follower {
+
+/// A step the follower cannot act on (out of order in lockstep, a robot's
+/// state missing); what() names the step and the rule.
+class StepError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class FollowerStep {
+ public:
+  /// Checks the assignment as strictly as a scenario file (validate() of
+  /// common/scenario.hpp, paths under "agree"), and that it is for `name`.
+  /// Throws ScenarioError or std::invalid_argument naming what is wrong.
+  FollowerStep(const std::string& name, const acl::ontology::Assignment& assignment);
+
+  const acl::ontology::Assignment& assignment() const { return assignment_; }
+  bool realtime() const { return assignment_.clock.mode == ClockSpec::Mode::kRealtime; }
+
+  /// Lockstep: acts on step k, which must be the next one. Throws StepError.
+  acl::ontology::StepReply lockstep(const acl::ontology::Step& step);
+  /// Realtime: acts on the newest step; nullopt for a step older than the
+  /// last one acted on. Throws StepError.
+  std::optional<acl::ontology::StepReply> realtime(const acl::ontology::Step& step);
+  /// Realtime: the follower stops; the state reply that says so (the pose it
+  /// has reached, input (0, 0), :k the last step acted on).
+  acl::ontology::StepReply brake();
+
+  /// The next step due (lockstep) or the one after the last acted on.
+  std::int64_t next_k() const { return next_k_; }
+  /// This follower's own trace: simulate()'s rows of this robot, but for the
+  /// position error, which needs the mission reference only the leader has.
+  const std::vector<TraceRow>& rows() const { return rows_; }
+
+ private:
+  acl::ontology::StepReply act(const acl::ontology::Step& step);
+
+  std::string name_;
+  acl::ontology::Assignment assignment_;
+  FollowerModel model_;
+  std::vector<formation::RobotState> leaders_;  ///< scratch
+  std::vector<Pose> poses_;                     ///< scratch
+  std::vector<TraceRow> rows_;
+  std::int64_t next_k_ = 0;
+  Twist held_;           ///< the input of the last step acted on
+  bool braked_ = false;  ///< the held input is (0, 0) until the next step
+};
+
+}  // namespace piconet::follower

@@ -1,0 +1,92 @@
+#pragma once
+// A follower's link to its leader (DESIGN.md section 8): the connection, the
+// conversation's addressing, and the decoding of every frame. A frame that is
+// no message, or whose content does not follow the ontology, is answered
+// not-understood here and not passed on; what passes on is a decoded
+// message. FollowerRun (follower/follower_run.hpp) works with the LeaderLink
+// interface, so a unit test can stand in for the network; SessionLink is the
+// real one over a net::Session (TCP or RFCOMM).
+
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <boost/asio/any_io_executor.hpp>
+
+#include "acl/ontology.hpp"
+#include "net/endpoint.hpp"
+#include "net/session.hpp"
+#include "net/socket.hpp"
+
+namespace piconet::follower {
+
+class LeaderLink {
+ public:
+  struct Events {
+    /// Connected: the follower may ask to join.
+    std::function<void()> connected;
+    /// Could not connect (the reason).
+    std::function<void(const std::string& why)> unreachable;
+    /// A message from the leader, decoded.
+    std::function<void(acl::ontology::Received received)> received;
+    /// The connection ended other than by stop() (the reason).
+    std::function<void(const std::string& why)> ended;
+  };
+  virtual ~LeaderLink() = default;
+
+  virtual void start(Events events) = 0;
+  /// One message in the conversation (:conversation-id formation-NAME) to
+  /// the leader (the agree's sender once known).
+  virtual void send(const acl::ontology::Content& content, const std::string& reply_with,
+                    const std::string& in_reply_to) = 0;
+  /// The last message (a cancel); the link closes once it is written.
+  virtual void send_and_close(const acl::ontology::Content& content) = 0;
+  /// The leader's agent identifier, from its agree.
+  virtual void set_leader(const acl::AgentIdentifier& leader) = 0;
+  /// Closes at once; no event follows.
+  virtual void stop() = 0;
+};
+
+struct SessionLinkOptions {
+  std::string name;     ///< the follower's robot name
+  std::string connect;  ///< the leader's endpoint URI
+  std::string adapter;  ///< rfcomm: local adapter "hciN"; empty: any
+  std::chrono::milliseconds connect_timeout{10000};
+  /// The session's link layer (net::SessionOptions::link); null = ideal.
+  std::shared_ptr<net::LinkLayer> link;
+};
+
+class SessionLink final : public LeaderLink {
+ public:
+  /// Throws net::EndpointError for a bad URI and std::invalid_argument for
+  /// a bad adapter.
+  SessionLink(const boost::asio::any_io_executor& executor, SessionLinkOptions options);
+  ~SessionLink() override;
+
+  void start(Events events) override;
+  void send(const acl::ontology::Content& content, const std::string& reply_with,
+            const std::string& in_reply_to) override;
+  void send_and_close(const acl::ontology::Content& content) override;
+  void set_leader(const acl::AgentIdentifier& leader) override { leader_ = leader; }
+  void stop() override;
+
+ private:
+  void on_frame(std::string body);
+  acl::ontology::Envelope envelope(const std::string& reply_with,
+                                   const std::string& in_reply_to) const;
+
+  boost::asio::any_io_executor executor_;
+  SessionLinkOptions options_;
+  net::Endpoint remote_;
+  net::ConnectOptions connect_options_;
+  Events events_;
+  std::shared_ptr<net::Session> session_;
+  acl::AgentIdentifier self_, leader_;
+  std::string conversation_;
+  std::string body_;  ///< the frame body being sent
+  bool stopped_ = false;
+};
+
+}  // namespace piconet::follower

@@ -1,0 +1,299 @@
+// The follower's units: the step against simulate(), the checks of the
+// agree and of each step, realtime's held input and braking, and the run
+// driven through a fake link to the leader.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <boost/asio/io_context.hpp>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "common/scenario_json.hpp"
+#include "common/simulate.hpp"
+#include "common/unicycle.hpp"
+#include "follower/follower_run.hpp"
+#include "follower/follower_step.hpp"
+
+namespace piconet::follower {
+namespace {
+
+namespace ont = acl::ontology;
+using ::testing::HasSubstr;
+
+Scenario two_robots(const std::string& clock = "lockstep") {
+  auto j = nlohmann::json::parse(R"({
+    "name": "pair", "duration": 0.5, "dt": 0.01,
+    "leader": {"initial_pose": {"x": 0, "y": 0, "theta": 0}, "trajectory": {"type": "eight"},
+               "controller": {"type": "dynamic_feedback"}},
+    "followers": [
+      {"name": "f1", "initial_pose": {"x": -2.5, "y": 2.5, "theta": 0.2},
+       "controller": {"type": "sbc", "leader": "leader",
+                      "target": {"l_d": 2.5, "phi_d": "2*pi/3", "d": 1}},
+       "limits": {"omega_max": 0.4}}]})");
+  j["clock"] = {{"mode", clock}, {"rate_hz", 200}, {"stale_after", 0.03}};
+  return scenario_from_json(j);
+}
+
+ont::Assignment assignment_of(const Scenario& s) {
+  ont::Assignment a;
+  a.follower = s.followers[0];
+  a.dt = s.dt;
+  a.steps = s.steps();
+  a.duration = s.duration;
+  a.clock = s.clock;
+  return a;
+}
+
+/// The step the leader sends at k: the leader's state from simulate().
+ont::Step step_of(const SimulationResult& sim, std::int64_t k) {
+  const TraceRow& row = sim.robots[0].rows[static_cast<std::size_t>(k)];
+  ont::Step step;
+  step.k = k;
+  step.t = row.t;
+  step.robots = {{"leader", row.pose, row.twist}};
+  return step;
+}
+
+TEST(FollowerStep, LockstepRowsAndRepliesAreSimulatesBitForBit) {
+  const Scenario s = two_robots();
+  const SimulationResult sim = simulate(s);
+  FollowerStep step("f1", assignment_of(s));
+  for (std::int64_t k = 0; k <= s.steps(); ++k) {
+    const ont::StepReply reply = step.lockstep(step_of(sim, k));
+    const TraceRow& expected = sim.robots[1].rows[static_cast<std::size_t>(k)];
+    EXPECT_EQ(reply.k, k);
+    EXPECT_EQ(reply.t, expected.t);
+    EXPECT_EQ(reply.status, ont::FollowerStatus::kTracking);
+    EXPECT_EQ(reply.robot.name, "f1");
+    EXPECT_EQ(reply.robot.pose, expected.pose);
+    EXPECT_EQ(reply.robot.twist, expected.twist);
+    EXPECT_EQ(reply.commanded.has_value(), expected.at_limit());
+  }
+  auto rows = sim.robots[1].rows;
+  for (auto& r : rows) r.position_error.reset();
+  EXPECT_EQ(step.rows(), rows);
+}
+
+TEST(FollowerStep, LockstepRefusesAStepOutOfOrderOrWithoutItsLeader) {
+  const Scenario s = two_robots();
+  const SimulationResult sim = simulate(s);
+  FollowerStep step("f1", assignment_of(s));
+  step.lockstep(step_of(sim, 0));
+  try {
+    step.lockstep(step_of(sim, 2));
+    FAIL() << "expected StepError";
+  } catch (const StepError& e) {
+    EXPECT_STREQ(e.what(), "the leader sent step 2 where step 1 was due");
+  }
+  ont::Step other = step_of(sim, 1);
+  other.robots[0].name = "f9";
+  try {
+    step.lockstep(other);
+    FAIL() << "expected StepError";
+  } catch (const StepError& e) {
+    EXPECT_STREQ(e.what(), "step 1 lacks the state of leader");
+  }
+}
+
+TEST(FollowerStep, AnAgreeIsCheckedAsStrictlyAsAScenarioFile) {
+  const Scenario s = two_robots();
+  ont::Assignment a = assignment_of(s);
+  std::get<SbcLaw>(a.follower.law).gains.k_1 = -2;
+  EXPECT_THROW(
+      {
+        try {
+          FollowerStep("f1", a);
+        } catch (const ScenarioError& e) {
+          EXPECT_STREQ(e.what(), "agree.controller.gains.k_1 = -2: must be > 0");
+          throw;
+        }
+      },
+      ScenarioError);
+  a = assignment_of(s);
+  std::get<SbcLaw>(a.follower.law).target.d = 0;
+  EXPECT_THROW(FollowerStep("f1", a), ScenarioError);
+  a = assignment_of(s);
+  EXPECT_THROW(
+      {
+        try {
+          FollowerStep("f2", a);
+        } catch (const std::invalid_argument& e) {
+          EXPECT_STREQ(e.what(), "agree.robot: got f1, expected f2");
+          throw;
+        }
+      },
+      std::invalid_argument);
+}
+
+TEST(FollowerStep, RealtimeHoldsItsInputOverMissedStepsAndDropsOldOnes) {
+  const Scenario s = two_robots("realtime");
+  const SimulationResult sim = simulate(s);
+  FollowerStep step("f1", assignment_of(s));
+  const ont::StepReply first = *step.realtime(step_of(sim, 0));
+  const ont::StepReply later = *step.realtime(step_of(sim, 3));
+  Pose expected = first.robot.pose;
+  for (int j = 0; j < 3; ++j) expected = integrate(expected, first.robot.twist, s.dt);
+  EXPECT_EQ(later.robot.pose, expected);
+  EXPECT_FALSE(step.realtime(step_of(sim, 2)).has_value());
+  // Braking: (0, 0) from the pose reached, and held until the next command.
+  const ont::StepReply braking = step.brake();
+  EXPECT_EQ(braking.status, ont::FollowerStatus::kBraking);
+  EXPECT_EQ(braking.k, 3);
+  EXPECT_EQ(braking.t, 3 * s.dt);
+  EXPECT_EQ(braking.robot.twist, Twist{});
+  const Pose stopped = braking.robot.pose;
+  EXPECT_EQ(stopped, integrate(later.robot.pose, later.robot.twist, s.dt));
+  const ont::StepReply resumed = *step.realtime(step_of(sim, 7));
+  EXPECT_EQ(resumed.robot.pose, stopped);  // steps 4..6 passed at (0, 0)
+}
+
+/// A link that records what the follower sends; the test plays the leader.
+class FakeLink final : public LeaderLink {
+ public:
+  void start(Events events) override { events_ = std::move(events); }
+  void send(const ont::Content& content, const std::string& reply_with,
+            const std::string& in_reply_to) override {
+    sent.push_back({content, reply_with, in_reply_to});
+  }
+  void send_and_close(const ont::Content& content) override {
+    sent.push_back({content, "", ""});
+    closed = true;
+  }
+  void set_leader(const acl::AgentIdentifier& l) override { leader = l.name; }
+  void stop() override { closed = true; }
+
+  void deliver(ont::Content content, const std::string& reply_with = "") {
+    ont::Received r;
+    r.envelope.sender.name = "boss";
+    r.envelope.reply_with = reply_with;
+    r.content = std::move(content);
+    events_.received(std::move(r));
+  }
+  struct Sent {
+    ont::Content content;
+    std::string reply_with, in_reply_to;
+  };
+  Events events_;
+  std::vector<Sent> sent;
+  std::string leader;
+  bool closed = false;
+};
+
+class FollowerRunTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    options_.name = "f1";
+    options_.out = std::filesystem::path(::testing::TempDir()) / "follower_run_test";
+    std::filesystem::remove_all(options_.out);
+  }
+  FakeLink link_;
+  Options options_;
+  boost::asio::io_context io_;
+};
+
+TEST_F(FollowerRunTest, JoinsAnswersEveryStepAndEndsOnCancelWithItsTrace) {
+  const Scenario s = two_robots();
+  const SimulationResult sim = simulate(s);
+  FollowerRun run(io_.get_executor(), options_, link_);
+  run.start();
+  link_.events_.connected();
+  ASSERT_EQ(link_.sent.size(), 1u);
+  EXPECT_EQ(std::get<ont::Join>(link_.sent[0].content).robot, "f1");
+  EXPECT_EQ(link_.sent[0].reply_with, "join-f1");
+  link_.deliver(assignment_of(s));
+  EXPECT_EQ(link_.leader, "boss");
+  for (std::int64_t k = 0; k <= s.steps(); ++k) {
+    link_.deliver(step_of(sim, k), ont::step_reply_with(k));
+  }
+  ASSERT_EQ(link_.sent.size(), 2u + static_cast<std::size_t>(s.steps()));
+  const auto& last = link_.sent.back();
+  EXPECT_EQ(last.in_reply_to, ont::step_reply_with(s.steps()));
+  EXPECT_EQ(std::get<ont::StepReply>(last.content).robot.pose, sim.robots[1].rows.back().pose);
+  link_.deliver(ont::Cancellation{ont::CancelReason::kRunComplete, "run complete"});
+  EXPECT_TRUE(run.finished());
+  EXPECT_EQ(run.exit_code(), kExitOk);
+  std::ifstream trace(options_.out / "trace_f1.csv");
+  std::stringstream expected;
+  write_trace(expected, run.step()->rows());
+  std::stringstream got;
+  got << trace.rdbuf();
+  EXPECT_EQ(got.str(), expected.str());
+  EXPECT_EQ(run.step()->rows().size(), static_cast<std::size_t>(s.steps()) + 1);
+}
+
+TEST_F(FollowerRunTest, ABadAgreeIsNotFollowed) {
+  const Scenario s = two_robots();
+  ont::Assignment a = assignment_of(s);
+  std::get<SbcLaw>(a.follower.law).target.d = 0;
+  FollowerRun run(io_.get_executor(), options_, link_);
+  run.start();
+  link_.events_.connected();
+  link_.deliver(a);
+  EXPECT_TRUE(run.finished());
+  EXPECT_EQ(run.exit_code(), kExitLeaderLost);
+  EXPECT_TRUE(link_.closed);
+  const auto& cancel = std::get<ont::Cancellation>(link_.sent.back().content);
+  EXPECT_EQ(cancel.reason, ont::CancelReason::kError);
+  EXPECT_THAT(cancel.text, HasSubstr("agree.controller.target.d = 0: must be > 0"));
+  EXPECT_FALSE(std::filesystem::exists(options_.out / "trace_f1.csv"));
+}
+
+TEST_F(FollowerRunTest, ARefusalAStepBeforeTheAgreeAndAStepOutOfOrder) {
+  const Scenario s = two_robots();
+  const SimulationResult sim = simulate(s);
+  {
+    FakeLink link;
+    FollowerRun run(io_.get_executor(), options_, link);
+    run.start();
+    link.events_.connected();
+    link.deliver(step_of(sim, 0), "step-0");
+    const auto& nu = std::get<ont::NotUnderstood>(link.sent.back().content);
+    EXPECT_EQ(nu.reason, ont::NotUnderstoodReason::kUnexpected);
+    EXPECT_EQ(link.sent.back().in_reply_to, "step-0");
+    EXPECT_FALSE(run.finished());
+    link.deliver(ont::Refusal{ont::RefuseReason::kPiconetFull, "full"});
+    EXPECT_EQ(run.exit_code(), kExitRefused);
+  }
+  {
+    FakeLink link;
+    FollowerRun run(io_.get_executor(), options_, link);
+    run.start();
+    link.events_.connected();
+    link.deliver(assignment_of(s));
+    link.deliver(step_of(sim, 0), "step-0");
+    link.deliver(step_of(sim, 5), "step-5");
+    EXPECT_TRUE(run.finished());
+    EXPECT_EQ(run.exit_code(), kExitLeaderLost);
+    EXPECT_EQ(run.step()->rows().size(), 1u);
+    EXPECT_TRUE(std::filesystem::exists(options_.out / "trace_f1.csv"));
+  }
+}
+
+TEST_F(FollowerRunTest, RealtimeBrakesWhenCommandsStopAndSaysSo) {
+  const Scenario s = two_robots("realtime");
+  const SimulationResult sim = simulate(s);
+  FollowerRun run(io_.get_executor(), options_, link_);
+  run.start();
+  link_.events_.connected();
+  link_.deliver(assignment_of(s));
+  link_.deliver(step_of(sim, 0), "step-0");
+  link_.deliver(step_of(sim, 1), "step-1");  // in one read: only the newest is acted on
+  io_.run_for(std::chrono::milliseconds(200));
+  std::vector<ont::StepReply> replies;
+  for (const auto& s : link_.sent) {
+    if (const auto* r = std::get_if<ont::StepReply>(&s.content)) replies.push_back(*r);
+  }
+  ASSERT_EQ(replies.size(), 2u);
+  EXPECT_EQ(replies[0].k, 1);
+  EXPECT_EQ(replies[1].status, ont::FollowerStatus::kBraking);
+  EXPECT_EQ(replies[1].k, 1);
+  run.interrupt(SIGTERM);
+  EXPECT_EQ(run.exit_code(), kExitInterrupted);
+  const auto& cancel = std::get<ont::Cancellation>(link_.sent.back().content);
+  EXPECT_EQ(cancel.reason, ont::CancelReason::kShutdown);
+  EXPECT_EQ(cancel.text, "SIGTERM received");
+}
+
+}  // namespace
+}  // namespace piconet::follower
