@@ -27,7 +27,7 @@ tracking::DynamicFeedbackOutput dynamic_feedback_posture(
     const Pose& actual, const Pose& goal, const tracking::DynamicFeedbackState& state,
     const DynamicFeedbackPostureGains& gains) {
   const Pose p = relative_pose(goal, actual);
-  const double xi = tracking::guarded_xi(state.xi, gains.xi_min);
+  const double xi = state.xi;
   const double dx = xi * std::cos(p.theta);
   const double dy = xi * std::sin(p.theta);
   const Point r{-gains.k_p1 * p.x - gains.k_d1 * dx, -gains.k_p2 * p.y - gains.k_d2 * dy};

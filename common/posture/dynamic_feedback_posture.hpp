@@ -21,10 +21,13 @@
 //  - initial_state() starts xi at +xi_0 if the goal lies ahead of the robot
 //    (cos of the bearing to the goal seen from the robot >= 0) and at -xi_0
 //    if it lies behind, so the first motion points towards the goal;
-//  - during the run |xi| < xi_min is replaced by xi_min with the sign of xi
-//    (tracking::guarded_xi), as in the tracking law. Near the goal xi tends
-//    to 0 with the position error, so the guard ends the run with a creep of
-//    at most xi_min.
+//  - during the run, as in the tracking law, the guard only keeps omega
+//    finite: omega's denominator is tracking::guarded_xi(xi) (xi_min with
+//    the sign of xi where |xi| < xi_min), while v = xi and
+//    (x', y') = xi (cos(theta), sin(theta)) use the state's own xi, also
+//    inside the band. Near the goal xi tends to 0 with the position error and
+//    the robot stops with it (no creep at +-xi_min): the Fig. 18 and 19 runs
+//    (60 s, dt 0.01 s) end 1.4e-14 and 2.0e-9 m from the goal.
 //
 // Paper corrections: Eq. (20) prints r_1 = -k_p1 (x) - k_d1 (x'): these are
 // the coordinates of the robot relative to the goal (not the world frame

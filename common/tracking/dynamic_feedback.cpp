@@ -20,19 +20,18 @@ double guarded_xi(double xi, double xi_min) {
 }
 
 DynamicFeedbackOutput dynamic_compensator(double theta, double xi, Point r, double xi_min) {
-  const double xi_used = guarded_xi(xi, xi_min);
   const double c = std::cos(theta);
   const double s = std::sin(theta);
   DynamicFeedbackOutput out;
-  out.twist.v = xi_used;
-  out.twist.omega = (r.y * c - r.x * s) / xi_used;
+  out.twist.v = xi;
+  out.twist.omega = (r.y * c - r.x * s) / guarded_xi(xi, xi_min);
   out.a = r.x * c + r.y * s;
   return out;
 }
 
 DynamicFeedbackOutput dynamic_feedback(const Pose& actual, const DynamicFeedbackState& state,
                                        const Reference& ref, const DynamicFeedbackGains& gains) {
-  const double xi = guarded_xi(state.xi, gains.xi_min);
+  const double xi = state.xi;
   const double dx = xi * std::cos(actual.theta);
   const double dy = xi * std::sin(actual.theta);
   const FlatOutput& f = ref.flat;

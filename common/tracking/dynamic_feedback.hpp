@@ -19,9 +19,14 @@
 // k_p [1/s^2], k_d [1/s], (x_d, y_d) and derivatives from the trajectory.
 //
 // Guard: omega is singular at xi = 0 (Eq. 30's decoupling matrix has
-// determinant xi). Where |xi| < xi_min, the law uses xi_min with the sign of
-// xi (+xi_min for xi = 0) in place of xi, for v, omega and (x', y'); the
-// caller's state keeps its own value and is stepped with a as usual.
+// determinant xi). The guard only keeps omega finite: omega's denominator is
+// guarded_xi(xi) = xi if |xi| >= xi_min, else xi_min with the sign of xi
+// (+xi_min for xi = +0, -xi_min for xi = -0). Everything else uses the
+// state's own xi, also inside the band |xi| < xi_min: v = xi exactly
+// (Eq. 32), x' = xi cos(theta), y' = xi sin(theta) in r (Eq. 33), and a does
+// not depend on xi. So the law is Eq. (32)-(35) wherever |xi| >= xi_min and
+// differs from it only in omega inside the band; the caller's state is
+// stepped with a as usual.
 //
 // Paper corrections: Table 1 writes "zeta(0) = v(0)" for the initial
 // compensator state; it is xi(0) = v_d(0) (and Table 1's v_d(0) = 0.0125
@@ -49,7 +54,7 @@ struct DynamicFeedbackState {
 };
 
 struct DynamicFeedbackOutput {
-  Twist twist;     ///< (v, omega) to hold over the step; v = xi
+  Twist twist;     ///< (v, omega) to hold over the step; v = xi (unguarded)
   double a = 0.0;  ///< xi' [m/s^2]; the caller steps xi += a*dt
 };
 
@@ -58,7 +63,9 @@ struct DynamicFeedbackOutput {
 double guarded_xi(double xi, double xi_min);
 
 /// The compensator output of Eq. (32) for a given auxiliary input r [m/s^2]
-/// (shared by the tracking law and the posture law of Eq. 20).
+/// (shared by the tracking law and the posture law of Eq. 20): v = xi,
+/// omega = (r_2 cos(theta) - r_1 sin(theta)) / guarded_xi(xi, xi_min),
+/// a = r_1 cos(theta) + r_2 sin(theta).
 DynamicFeedbackOutput dynamic_compensator(double theta, double xi, Point r, double xi_min);
 
 DynamicFeedbackOutput dynamic_feedback(const Pose& actual, const DynamicFeedbackState& state,

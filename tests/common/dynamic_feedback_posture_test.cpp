@@ -76,15 +76,45 @@ TEST(DynamicFeedbackPosture, GoalCoordinatesObeyTheDesignedSecondOrderEquations)
   }
 }
 
-TEST(DynamicFeedbackPosture, AtRestTheGuardGivesFiniteInputs) {
+TEST(DynamicFeedbackPosture, AtRestTheGuardGivesFiniteInputsAndVEqualsXi) {
   const DynamicFeedbackPostureGains gains{};
   const tracking::DynamicFeedbackOutput out =
       dynamic_feedback_posture(Pose{-10, -10, 0}, Pose{0, 0, 0}, {0.0}, gains);
-  EXPECT_NEAR(out.twist.v, gains.xi_min, 0.0);
+  // v = xi = 0: the guard is only in omega's denominator.
+  EXPECT_NEAR(out.twist.v, 0.0, 0.0);
   EXPECT_TRUE(std::isfinite(out.twist.omega));
-  // r = (-k_p1 x - k_d1 xi_min, -k_p2 y): a = r_1, omega = r_2 / xi_min.
-  EXPECT_NEAR(out.a, 2.0 * 10 - 3.0 * gains.xi_min, 1e-12);
+  // p' = xi (cos, sin) = 0, so r = (-k_p1 x, -k_p2 y) = (20, 120): a = r_1,
+  // omega = r_2 / xi_min.
+  EXPECT_NEAR(out.a, 2.0 * 10, 1e-12);
   EXPECT_NEAR(out.twist.omega, 12.0 * 10 / gains.xi_min, 1e-6);
+  const tracking::DynamicFeedbackOutput in_band =
+      dynamic_feedback_posture(Pose{-10, -10, 0}, Pose{0, 0, 0}, {-4e-4}, gains);
+  EXPECT_NEAR(in_band.twist.v, -4e-4, 0.0);
+  EXPECT_NEAR(in_band.a, 2.0 * 10 - 3.0 * (-4e-4), 1e-12);
+  EXPECT_NEAR(in_band.twist.omega, 12.0 * 10 / -gains.xi_min, 1e-6);
+}
+
+// The Fig. 18 and 19 runs (60 s, dt 0.01 s): xi enters the guard band as the
+// robot nears the goal and the run still ends at the law's own error, with
+// no creep at +-xi_min (which left 6e-6 and 1.1e-5 m when the guard also
+// set v).
+TEST(DynamicFeedbackPosture, InsideTheGuardBandTheRobotStopsAtTheGoal) {
+  const DynamicFeedbackPostureGains gains{};
+  const double dt = 0.01;
+  for (const Pose& goal : {Pose{0, 0, 0}, Pose{-10, 10, 0}}) {
+    Pose p{-10, -10, 0};
+    tracking::DynamicFeedbackState state = initial_state(p, goal, gains);
+    long in_band = 0;
+    for (long k = 0; k < 6000; ++k) {
+      if (std::abs(state.xi) < gains.xi_min) ++in_band;
+      const tracking::DynamicFeedbackOutput out = dynamic_feedback_posture(p, goal, state, gains);
+      EXPECT_NEAR(out.twist.v, state.xi, 0.0);
+      p = integrate(p, out.twist, dt);
+      state = tracking::step(state, out, dt);
+    }
+    EXPECT_GT(in_band, 1000) << goal.y;
+    EXPECT_LT(std::hypot(p.x - goal.x, p.y - goal.y), 1e-8) << goal.y;
+  }
 }
 
 std::string message_of(const DynamicFeedbackPostureGains& g) {

@@ -102,25 +102,43 @@ TEST(DynamicFeedback, PositionErrorObeysTheDesignedSecondOrderEquation) {
   }
 }
 
-TEST(DynamicFeedback, GuardKeepsXiAwayFromZeroWithItsSign) {
-  const DynamicFeedbackGains gains{};
+TEST(DynamicFeedback, GuardedXiKeepsTheSignAndTheMagnitudeXiMin) {
   EXPECT_NEAR(guarded_xi(0.0, 1e-3), 1e-3, 0.0);
+  EXPECT_TRUE(std::signbit(guarded_xi(-0.0, 1e-3)));
   EXPECT_NEAR(guarded_xi(-0.0, 1e-3), -1e-3, 0.0);
   EXPECT_NEAR(guarded_xi(5e-4, 1e-3), 1e-3, 0.0);
   EXPECT_NEAR(guarded_xi(-5e-4, 1e-3), -1e-3, 0.0);
+  EXPECT_NEAR(guarded_xi(1e-3, 1e-3), 1e-3, 0.0);
   EXPECT_NEAR(guarded_xi(-0.2, 1e-3), -0.2, 0.0);
+}
+
+// Inside the band |xi| < xi_min the guard changes only omega's denominator:
+// v = xi exactly (Eq. 32), p' = xi (cos, sin) in r, a unchanged. Recomputed
+// here from Eq. (32)-(35).
+TEST(DynamicFeedback, InsideTheGuardBandOnlyOmegasDenominatorIsGuarded) {
+  const DynamicFeedbackGains gains{};
   const Reference ref = feedforward(1.0, eight_trajectory(), Direction::kForward);
-  const Pose robot{ref.x_d - 0.1, ref.y_d, ref.theta_d + 0.2};
-  const DynamicFeedbackOutput at_zero = dynamic_feedback(robot, {0.0}, ref, gains);
-  EXPECT_NEAR(at_zero.twist.v, gains.xi_min, 0.0);
-  EXPECT_TRUE(std::isfinite(at_zero.twist.omega));
-  EXPECT_TRUE(std::isfinite(at_zero.a));
-  // Inside the guard band the output is that of xi = +-xi_min exactly.
-  const DynamicFeedbackOutput at_min = dynamic_feedback(robot, {gains.xi_min}, ref, gains);
-  EXPECT_NEAR(at_zero.twist.omega, at_min.twist.omega, 1e-12);
-  const DynamicFeedbackOutput negative = dynamic_feedback(robot, {-1e-9}, ref, gains);
-  EXPECT_NEAR(negative.twist.v, -gains.xi_min, 0.0);
-  EXPECT_TRUE(std::isfinite(negative.twist.omega));
+  const Pose robot{ref.x_d - 0.1, ref.y_d + 0.05, ref.theta_d + 0.2};
+  const FlatOutput& f = ref.flat;
+  const double c = std::cos(robot.theta);
+  const double s = std::sin(robot.theta);
+  for (double xi : {0.0, 5e-4, -1e-9, -9.99e-4}) {
+    const Point r{f.ddp.x + gains.k_p1 * (f.p.x - robot.x) + gains.k_d1 * (f.dp.x - xi * c),
+                  f.ddp.y + gains.k_p2 * (f.p.y - robot.y) + gains.k_d2 * (f.dp.y - xi * s)};
+    const double denominator = std::signbit(xi) ? -gains.xi_min : gains.xi_min;
+    const DynamicFeedbackOutput out = dynamic_feedback(robot, {xi}, ref, gains);
+    EXPECT_NEAR(out.twist.v, xi, 0.0) << xi;
+    EXPECT_NEAR(out.twist.omega, (r.y * c - r.x * s) / denominator, 1e-9) << xi;
+    EXPECT_NEAR(out.a, r.x * c + r.y * s, 1e-12) << xi;
+    EXPECT_TRUE(std::isfinite(out.twist.omega)) << xi;
+  }
+  // Outside the band nothing is guarded.
+  const double xi = 2e-3;
+  const Point r{f.ddp.x + gains.k_p1 * (f.p.x - robot.x) + gains.k_d1 * (f.dp.x - xi * c),
+                f.ddp.y + gains.k_p2 * (f.p.y - robot.y) + gains.k_d2 * (f.dp.y - xi * s)};
+  const DynamicFeedbackOutput out = dynamic_feedback(robot, {xi}, ref, gains);
+  EXPECT_NEAR(out.twist.v, xi, 0.0);
+  EXPECT_NEAR(out.twist.omega, (r.y * c - r.x * s) / xi, 1e-9);
 }
 
 TEST(DynamicFeedback, StepIntegratesTheCompensator) {
