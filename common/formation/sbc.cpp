@@ -1,6 +1,7 @@
 #include "common/formation/sbc.hpp"
 
 #include <cmath>
+#include <numbers>
 
 #include "common/formation/relative.hpp"
 #include "common/formation/target_validation.hpp"
@@ -19,6 +20,11 @@ void SbcTarget::validate() const {
   detail::require_finite("phi_d", phi_d);
 }
 
+double bearing_error(double phi_d, double phi) {
+  const double e = wrap_angle(phi_d - phi);
+  return e <= kHalfTurnThreshold ? e + 2.0 * std::numbers::pi : e;
+}
+
 Twist sbc(const RobotState& leader, const Pose& follower, const SbcTarget& target,
           const SbcGains& gains) {
   const SeparationBearing z = separation_bearing(leader.pose, follower, target.d);
@@ -27,7 +33,7 @@ Twist sbc(const RobotState& leader, const Pose& follower, const SbcTarget& targe
   const double omega_l = leader.twist.omega;
   const double A = gains.k_1 * (target.l_d - z.l) + v_l * std::cos(z.phi);
   const double B =
-      z.l * gains.k_2 * wrap_angle(target.phi_d - z.phi) - v_l * std::sin(z.phi) + z.l * omega_l;
+      z.l * gains.k_2 * bearing_error(target.phi_d, z.phi) - v_l * std::sin(z.phi) + z.l * omega_l;
   const double c = std::cos(gamma);
   const double s = std::sin(gamma);
   return {A * c - B * s, (A * s + B * c) / target.d};

@@ -249,6 +249,66 @@ TEST(Sbc, BearingSwitchOfEquation48ConvergesThroughTheWrap) {
   EXPECT_GT(min_l, target.l_d - 1e-2);  // the castor point swings round at l ~ l_d
 }
 
+// The half-turn rule: a bearing error within kHalfTurnTolerance of +-pi is
+// taken positive, whichever side of pi the rounding residual falls on.
+TEST(Sbc, BearingErrorOfAHalfTurnIsAlwaysPositive) {
+  EXPECT_NEAR(kHalfTurnThreshold, -3.141592652589793, 0.0);
+  const double phi = kPi / 3;
+  for (double residual : {0.0, 1e-14, -1e-14, 4e-10, -4e-10, 9.9e-10, -9.9e-10}) {
+    const double e = bearing_error(phi + kPi + residual, phi);
+    EXPECT_GT(e, kPi - 1e-9) << residual;
+    EXPECT_LE(e, kPi + 1e-9) << residual;
+    EXPECT_NEAR(e, kPi + residual, 1e-14) << residual;
+    // The same turn from the other side of the wrap: phi_d - phi near -pi.
+    const double e_minus = bearing_error(phi - kPi + residual, phi);
+    EXPECT_NEAR(e_minus, kPi + residual, 1e-14) << residual;
+  }
+  // Exactly pi stays pi (wrap_angle's (-pi, pi]); -pi + 1e-9 exactly is
+  // within the tolerance, the next double above it is not.
+  EXPECT_NEAR(bearing_error(kPi, 0.0), kPi, 0.0);
+  EXPECT_NEAR(bearing_error(kHalfTurnThreshold, 0.0), kHalfTurnThreshold + 2 * kPi, 0.0);
+  const double outside = std::nextafter(kHalfTurnThreshold, 0.0);
+  EXPECT_NEAR(bearing_error(outside, 0.0), outside, 0.0);
+  EXPECT_NEAR(bearing_error(-kPi + 2e-9, 0.0), -kPi + 2e-9, 1e-15);
+  EXPECT_NEAR(bearing_error(kPi - 2e-9, 0.0), kPi - 2e-9, 1e-15);
+  // Away from +-pi it is the wrapped difference.
+  EXPECT_NEAR(bearing_error(0.5, -0.25), 0.75, 1e-15);
+  EXPECT_NEAR(bearing_error(3.0, -3.0), 6.0 - 2 * kPi, 1e-15);
+}
+
+// Eq. (48) from a converged formation: phi_d = phi + pi +- 1e-14 gives the
+// same command (the follower swings the positive way both times) and the
+// bearing then rises through the wrap, never falls.
+TEST(Sbc, BearingSwitchByPiTurnsThePositiveWayWhicheverTheResidual) {
+  const SbcGains gains{1.0, 1.0};
+  const RobotState leader0{{0.0, 0.0, 0.0}, {1.0, 0.1}};
+  const Pose follower0 = follower_at(leader0.pose, 2.0, kPi / 3, 0.0, 1.0);
+  const double phi0 = separation_bearing(leader0.pose, follower0, 1.0).phi;
+  const Twist plus = sbc(leader0, follower0, {2.0, phi0 + kPi + 1e-14, 1.0}, gains);
+  const Twist minus = sbc(leader0, follower0, {2.0, phi0 + kPi - 1e-14, 1.0}, gains);
+  EXPECT_NEAR(plus.v, minus.v, 1e-12);
+  EXPECT_NEAR(plus.omega, minus.omega, 1e-12);
+  for (double residual : {1e-14, -1e-14}) {
+    RobotState leader = leader0;
+    Pose follower = follower0;
+    const SbcTarget target{2.0, phi0 + kPi + residual, 1.0};
+    const double dt = 1e-3;
+    // Unwrapped bearing change: it rises by pi in the positive direction.
+    double swept = 0.0;
+    double previous = phi0;
+    for (long k = 0; k < 12000; ++k) {
+      follower = integrate(follower, sbc(leader, follower, target, gains), dt);
+      leader.pose = integrate(leader.pose, leader.twist, dt);
+      const double phi = separation_bearing(leader.pose, follower, target.d).phi;
+      const double step = wrap_angle(phi - previous);
+      EXPECT_GT(step, -1e-9) << residual << " at step " << k;
+      swept += step;
+      previous = phi;
+    }
+    EXPECT_NEAR(swept, kPi, 1e-3) << residual;
+  }
+}
+
 template <typename F>
 std::string message_of(F&& f) {
   return piconet::test::error_message(f);
