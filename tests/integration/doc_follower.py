@@ -55,9 +55,11 @@ def wrap(a):
 
 
 def bearing_error(phi_d, phi):
-    """6.5: the SBC bearing error. TODO(half-turn rule): the rule for an error
-    of exactly +-pi goes here once PROTOCOL.md states it."""
-    return wrap(phi_d - phi)
+    """6.5: the SBC bearing error, with the half-turn rule."""
+    e = wrap(phi_d - phi)
+    if e <= -3.141592652589793:
+        e = e + 6.283185307179586
+    return e
 
 
 def sinc(a):
