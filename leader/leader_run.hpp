@@ -25,9 +25,9 @@
 #include "leader/formation_plan.hpp"
 #include "leader/roster.hpp"
 #include "leader/terminal_progress.hpp"
-#include "view/live_view.hpp"
 #include "net/peer_network.hpp"
 #include "net/session.hpp"
+#include "view/live_view.hpp"
 
 namespace piconet::leader {
 

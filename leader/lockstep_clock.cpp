@@ -111,12 +111,6 @@ void LockstepClock::arm_reply_timer() {
   });
 }
 
-void LockstepClock::refuse_reply(std::size_t i, const std::string& in_reply_to,
-                                 const std::string& text) {
-  spdlog::warn("leader: {}: {}; ignored", context_.roster.name(i), text);
-  context_.roster.not_understood(i, ont::NotUnderstoodReason::kUnexpected, text, in_reply_to);
-}
-
 void LockstepClock::on_reply(std::size_t i, const ont::StepReply& reply,
                              const ont::Envelope& envelope) {
   if (stopped_) return;
@@ -137,7 +131,7 @@ void LockstepClock::on_reply(std::size_t i, const ont::StepReply& reply,
     text = "state.status: got " + std::string(ont::to_string(reply.status)) + ", expected tracking";
   }
   if (!text.empty()) {
-    refuse_reply(i, envelope.reply_with, text);
+    context_.roster.refuse_state(i, envelope.reply_with, text);
     return;
   }
   f.awaited = false;

@@ -49,7 +49,6 @@ class LockstepClock final : public ClockPolicy {
   void arm_reply_timer();
   /// The states at t_k of the robots follower i follows.
   void gather(std::size_t i);
-  void refuse_reply(std::size_t i, const std::string& in_reply_to, const std::string& text);
 
   RunContext context_;
   LeaderModel leader_;

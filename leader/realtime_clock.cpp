@@ -142,12 +142,6 @@ void RealtimeClock::on_tick() {
   });
 }
 
-void RealtimeClock::refuse_reply(std::size_t i, const std::string& in_reply_to,
-                                 const std::string& text) {
-  spdlog::warn("leader: {}: {}; ignored", context_.roster.name(i), text);
-  context_.roster.not_understood(i, ont::NotUnderstoodReason::kUnexpected, text, in_reply_to);
-}
-
 void RealtimeClock::on_reply(std::size_t i, const ont::StepReply& reply,
                              const ont::Envelope& envelope) {
   if (stopped_) return;
@@ -169,7 +163,7 @@ void RealtimeClock::on_reply(std::size_t i, const ont::StepReply& reply,
   };
   if (reply.status == ont::FollowerStatus::kBraking) {
     if (const std::string text = kt(); !text.empty()) {
-      refuse_reply(i, envelope.reply_with, text);
+      context_.roster.refuse_state(i, envelope.reply_with, text);
       return;
     }
     spdlog::warn("leader: {} reports braking to (0, 0) after step {}", context_.roster.name(i),
@@ -190,7 +184,7 @@ void RealtimeClock::on_reply(std::size_t i, const ont::StepReply& reply,
         ":in-reply-to: got " + envelope.in_reply_to + ", expected " + ont::step_reply_with(reply.k);
   }
   if (!text.empty()) {
-    refuse_reply(i, envelope.reply_with, text);
+    context_.roster.refuse_state(i, envelope.reply_with, text);
     return;
   }
   const auto now = Clock::now();

@@ -58,7 +58,6 @@ class RealtimeClock final : public ClockPolicy {
   /// Robot's newest state carried forward to t_k (a lost one stays where it
   /// was last seen, with input (0, 0)).
   formation::RobotState state_of(std::size_t robot) const;
-  void refuse_reply(std::size_t i, const std::string& in_reply_to, const std::string& text);
 
   RunContext context_;
   LeaderModel leader_;

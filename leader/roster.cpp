@@ -113,8 +113,7 @@ void Roster::on_reply(std::size_t i, const ont::StepReply& reply, const ont::Env
            m.envelope.conversation_id;
   }
   if (!text.empty()) {
-    spdlog::warn("leader: {}: {}; ignored", name(i), text);
-    not_understood(i, ont::NotUnderstoodReason::kUnexpected, text, envelope.reply_with);
+    refuse_state(i, envelope.reply_with, text);
     return;
   }
   if (running_ && events_.reply) events_.reply(i, reply, envelope);
@@ -216,6 +215,11 @@ void Roster::on_left(std::size_t i, const std::string& why) {
   }
   m.lost = true;
   if (events_.lost) events_.lost(i, why);
+}
+
+void Roster::refuse_state(std::size_t i, const std::string& in_reply_to, const std::string& text) {
+  spdlog::warn("leader: {}: {}; ignored", name(i), text);
+  not_understood(i, ont::NotUnderstoodReason::kUnexpected, text, in_reply_to);
 }
 
 void Roster::drop(std::size_t i, const std::string& why) {

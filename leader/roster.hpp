@@ -81,6 +81,9 @@ class Roster {
   /// not-understood to follower i, :in-reply-to the message it answers.
   void not_understood(std::size_t i, acl::ontology::NotUnderstoodReason reason,
                       const std::string& text, const std::string& in_reply_to);
+  /// A state that breaks a rule of PROTOCOL.md section 7: logged, answered
+  /// not-understood (unexpected) with `text` ("FIELD: got V, expected E").
+  void refuse_state(std::size_t i, const std::string& in_reply_to, const std::string& text);
   /// Follower i is lost to the run: closed, and never addressed again.
   void drop(std::size_t i, const std::string& why);
 

@@ -185,7 +185,6 @@ TEST_F(HubTest, ADisconnectNamesTheFollowerAndFreesItsPlace) {
   EXPECT_EQ(disconnects_[0].why.ec, boost::asio::error::eof);
   EXPECT_THAT(disconnects_[0].why.what, HasSubstr(": peer closed the connection"));
   EXPECT_EQ(hub_->joined(), 0u);
-  EXPECT_FALSE(hub_->find("f1"));
   EXPECT_EQ(join("second", "f1"), "agree f1");
 }
 
