@@ -86,7 +86,7 @@ void LeaderRun::on_frame(const net::Peer& peer, std::string body) {
 
 void LeaderRun::on_disconnect(const net::Peer& peer, const net::SessionEnd& why) {
   if (finished_) {
-    if (network_.connected() == 0) boost::asio::post(executor_, [this] { shut_down_(); });
+    if (network_.connected() == 0) boost::asio::post(executor_, [this] { shut_down(); });
     return;
   }
   roster_.on_disconnect(peer, why);
@@ -137,15 +137,22 @@ void LeaderRun::end(int code, ont::CancelReason reason, const std::string& why) 
   roster_.cancel_all(reason, why);
   write_outputs();
   if (network_.connected() == 0) {
-    boost::asio::post(executor_, [this] { shut_down_(); });
+    boost::asio::post(executor_, [this] { shut_down(); });
     return;
   }
   // Give the cancels time to go out; a follower that does not close its end
   // is cut off after the linger.
   linger_timer_.expires_after(std::chrono::seconds(2));
   linger_timer_.async_wait([this](const boost::system::error_code& ec) {
-    if (!ec) shut_down_();
+    if (!ec) shut_down();
   });
+}
+
+void LeaderRun::shut_down() {
+  if (shut_) return;
+  shut_ = true;
+  linger_timer_.cancel();
+  shut_down_();
 }
 
 void LeaderRun::write_outputs() {

@@ -83,6 +83,8 @@ class LeaderRun {
   void on_join_timeout();
   void end(int code, acl::ontology::CancelReason reason, const std::string& why);
   void write_outputs();
+  /// Once: the linger ends and the owner stops the network.
+  void shut_down();
   void do_progress();
   void print_progress();
   void do_view();
