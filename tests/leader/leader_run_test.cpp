@@ -280,7 +280,7 @@ TEST_F(LeaderRunTest, RealtimeCarriesOnWithoutALostFollower) {
   auto j = three_levels(0.2);
   j["clock"] = {{"mode", "realtime"}, {"rate_hz", 500}, {"stale_after", 0.1}};
   make(j);
-  follower("f3").hang_up_at = 20;
+  follower("f3").hang_up_at = 5;
   join_all();
   ASSERT_TRUE(run_to_end());
   EXPECT_EQ(run_->exit_code(), kExitOk);
@@ -289,7 +289,7 @@ TEST_F(LeaderRunTest, RealtimeCarriesOnWithoutALostFollower) {
   EXPECT_EQ(s["network"]["lost"], nlohmann::json::array({"f3"}));
   EXPECT_EQ(s["realtime"]["ticks"], 21);
   EXPECT_EQ(run_->recorder().leader_rows(), 21u);
-  EXPECT_LE(run_->recorder().run(1).rows.size(), 20u);  // f3: nothing from step 20 on
+  EXPECT_LE(run_->recorder().run(1).rows.size(), 5u);  // f3: nothing from step 5 on
   EXPECT_GT(s["realtime"]["round_trip"]["count"].get<long>(), 0);
   EXPECT_EQ(follower("f1").contents<ont::Cancellation>().size(), 1u);
 }
