@@ -42,6 +42,7 @@ Recorder::Recorder(const Scenario& scenario)
 
 void Recorder::record_leader(const LeaderModel& leader) {
   runs_[0].rows.push_back(leader.row());
+  if (sink_) sink_->row(0, runs_[0].rows.back());
   leader_ideal_.push_back(leader.desired_pose());
   ideal_[0] = leader.desired_pose();
 }
@@ -62,6 +63,7 @@ void Recorder::record_follower(std::size_t i, const FollowerModel& follower,
   for (const std::size_t j : inputs) given_ideal_.push_back(ideal_of(j, k));
   RobotRun& run = runs_[1 + i];
   run.rows.push_back(follower.row(given_ideal_));
+  if (sink_) sink_->row(1 + i, run.rows.back());
   ideal_[1 + i] = follower.ideal_pose(given_ideal_);
   const double t = static_cast<double>(k) * dt_;
   for (std::size_t n = 0; n < inputs.size(); ++n) {

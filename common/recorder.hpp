@@ -35,6 +35,15 @@ namespace piconet {
 /// so a converged follower touches it from both sides by ~1e-16 m.
 inline constexpr double kCollisionTolerance = 1e-9;
 
+/// Where a Recorder streams each row as it records it (optional): the
+/// leader's trace files (common/trace_stream.hpp), written while it runs.
+class TraceSink {
+ public:
+  virtual ~TraceSink() = default;
+  /// Robot `robot`'s row, just recorded.
+  virtual void row(std::size_t robot, const TraceRow& row) = 0;
+};
+
 /// One robot's recorded run.
 struct RobotRun {
   std::string name;
@@ -47,6 +56,10 @@ class Recorder {
   /// Keeps the scenario's structure (names, links, limits); `scenario` need
   /// not outlive the recorder.
   explicit Recorder(const Scenario& scenario);
+
+  /// Streams every row from now on to `sink` too (nullptr: none); `sink`
+  /// outlives its use here.
+  void set_sink(TraceSink* sink) { sink_ = sink; }
 
   /// The leader's row of its last compute() and its desired pose.
   void record_leader(const LeaderModel& leader);
@@ -88,6 +101,7 @@ class Recorder {
   std::vector<Pose> ideal_;         ///< newest ideal pose per robot
   CollisionLog collisions_;
   std::vector<Pose> given_ideal_;  ///< scratch
+  TraceSink* sink_ = nullptr;
 };
 
 }  // namespace piconet

@@ -15,6 +15,7 @@
 #include "common/formation/target_validation.hpp"
 #include "common/scenario.hpp"
 #include "common/validation.hpp"
+#include "common/value_bounds.hpp"
 
 namespace piconet {
 namespace {
@@ -38,6 +39,12 @@ std::string quoted(const std::string& text) {
 
 void require_finite(const std::string& path, double value) {
   if (!std::isfinite(value)) fail(path, value, "must be finite");
+}
+
+/// Finite and within the bounds of a value on the wire (common/value_bounds.hpp).
+void require_within(const std::string& path, double value, double bound) {
+  require_finite(path, value);
+  if (!within(value, bound)) fail(path, value, "must be within +-" + format_double(bound));
 }
 
 /// A struct's own rules (the law's targets and gains, the input limits), with
@@ -105,9 +112,9 @@ void validate_robot_name(const std::string& name, const std::string& path) {
 void validate(const FollowerSpec& follower, const std::string& path) {
   validate_robot_name(follower.name, join(path, "name"));
   const std::string pose = join(path, "initial_pose");
-  require_finite(join(pose, "x"), follower.initial_pose.x);
-  require_finite(join(pose, "y"), follower.initial_pose.y);
-  require_finite(join(pose, "theta"), follower.initial_pose.theta);
+  require_within(join(pose, "x"), follower.initial_pose.x, kMaxCoordinate);
+  require_within(join(pose, "y"), follower.initial_pose.y, kMaxCoordinate);
+  require_within(join(pose, "theta"), follower.initial_pose.theta, kMaxHeading);
 
   const std::string controller = join(path, "controller");
   const std::string target = join(controller, "target");

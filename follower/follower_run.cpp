@@ -26,9 +26,11 @@ FollowerRun::FollowerRun(const boost::asio::any_io_executor& executor, Options o
       link_(link),
       on_finished_(std::move(on_finished)),
       silence_timer_(executor),
-      stale_timer_(executor) {}
+      stale_timer_(executor),
+      flush_timer_(executor) {}
 
 void FollowerRun::start() {
+  if (!options_.out.empty()) check_writable_directory(options_.out);
   link_.start({
       .connected =
           [this] {
@@ -89,6 +91,15 @@ void FollowerRun::on_assignment(const ont::Received& received, const ont::Assign
            ont::Cancellation{ont::CancelReason::kError, e.what()});
     return;
   }
+  if (!options_.out.empty()) {
+    try {
+      trace_ = std::make_unique<TraceStream>(options_.out / ("trace_" + options_.name + ".csv"));
+    } catch (const std::exception& e) {
+      finish(kExitError, e.what(), ont::Cancellation{ont::CancelReason::kError, e.what()});
+      return;
+    }
+    do_flush();
+  }
   link_.set_leader(received.envelope.sender);
   spdlog::info("{}: joined: {} law following {}, dt {} s, {} steps, {} clock", options_.name,
                controller_name(a.follower), leaders_of(a.follower).front(), a.dt, a.steps,
@@ -107,8 +118,9 @@ void FollowerRun::on_step(const ont::Received& received, ont::Step step) {
   if (!step_->realtime()) {
     try {
       link_.send(step_->lockstep(step), "", received.envelope.reply_with);
+      stream_rows();
     } catch (const StepError& e) {
-      finish(kExitLeaderLost, e.what());
+      cannot_act(e);
     }
     return;
   }
@@ -127,9 +139,18 @@ void FollowerRun::act_realtime() {
   pending_.reset();
   try {
     if (auto reply = step_->realtime(newest)) link_.send(*reply, "", reply_with);
+    stream_rows();
   } catch (const StepError& e) {
-    finish(kExitLeaderLost, e.what());
+    cannot_act(e);
   }
+}
+
+void FollowerRun::cannot_act(const StepError& e) {
+  // The law gave what the robot cannot apply: it has braked; in realtime it
+  // says so as after stale-after (PROTOCOL.md section 5).
+  if (dynamic_cast<const LawError*>(&e) && step_->realtime()) link_.send(step_->brake(), "", "");
+  // The step is not acted on; the follower leaves, saying why.
+  finish(kExitLeaderLost, e.what(), ont::Cancellation{ont::CancelReason::kError, e.what()});
 }
 
 void FollowerRun::unexpected(const ont::Received& received, const std::string& what) {
@@ -180,7 +201,8 @@ void FollowerRun::finish(int code, const std::string& why, std::optional<ont::Ca
   exit_code_ = code;
   silence_timer_.cancel();
   stale_timer_.cancel();
-  write_trace_file();
+  flush_timer_.cancel();
+  close_trace();
   // The reason is the last line the follower writes.
   if (!why.empty()) spdlog::error("{}: {}", options_.name, why);
   // A cancel goes out before the link closes (only once the follower is in
@@ -193,16 +215,34 @@ void FollowerRun::finish(int code, const std::string& why, std::optional<ont::Ca
   if (on_finished_) on_finished_();
 }
 
-void FollowerRun::write_trace_file() {
-  if (options_.out.empty() || !step_) return;  // no trace before the agree
+void FollowerRun::stream_rows() {
+  if (!trace_) return;
+  const auto& rows = step_->rows();
+  for (; streamed_ < rows.size(); ++streamed_) trace_->append(rows[streamed_]);
+}
+
+void FollowerRun::do_flush() {
+  if (trace_) {
+    try {
+      trace_->flush();
+    } catch (const std::exception& e) {
+      finish(kExitError, e.what(), ont::Cancellation{ont::CancelReason::kError, e.what()});
+      return;
+    }
+  }
+  flush_timer_.expires_after(std::chrono::milliseconds(500));
+  flush_timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (!ec && !finished_) do_flush();
+  });
+}
+
+void FollowerRun::close_trace() {
+  if (!trace_) return;
   try {
-    std::filesystem::create_directories(options_.out);
-    const auto path = options_.out / ("trace_" + options_.name + ".csv");
-    std::ofstream file(path, std::ios::binary);
-    write_trace(file, step_->rows());
-    file.close();
-    if (!file) throw std::runtime_error("cannot write " + path.string());
-    spdlog::info("{}: wrote {} rows to {}", options_.name, step_->rows().size(), path.string());
+    stream_rows();
+    auto trace = std::move(trace_);
+    trace->close();
+    spdlog::info("{}: wrote {} rows to {}", options_.name, streamed_, trace->path().string());
   } catch (const std::exception& e) {
     spdlog::error("{}: {}", options_.name, e.what());
     if (exit_code_ == kExitOk) exit_code_ = kExitError;

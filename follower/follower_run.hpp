@@ -6,7 +6,8 @@
 // strictly as a scenario file, then answers every step the leader relays;
 // it ends on `cancel` (exit 0), on a refusal, on a leader that vanishes,
 // falls silent or sends what cannot be acted on, or on SIGINT/SIGTERM
-// (non-zero), its trace written in every case once it has its agree.
+// (non-zero), its trace written in every case once it has its agree: streamed
+// while it runs, flushed twice a second and at every end.
 
 #include <boost/asio/any_io_executor.hpp>
 #include <boost/asio/steady_timer.hpp>
@@ -18,6 +19,7 @@
 #include <utility>
 
 #include "acl/ontology.hpp"
+#include "common/trace_stream.hpp"
 #include "follower/follower_step.hpp"
 #include "follower/leader_link.hpp"
 
@@ -32,8 +34,10 @@ struct Options {
   /// Lockstep: give up when the leader says nothing for this long (the
   /// leader may wait for other followers to join before the first step).
   /// Realtime: give up after this long without a command (the follower has
-  /// braked after stale_after already).
-  std::chrono::milliseconds leader_timeout{60000};
+  /// braked after stale_after already). Longer than the leader's reply
+  /// timeout (60 s), so that a run stalled by another follower ends by the
+  /// leader's cancel (exit 0), not by this timeout.
+  std::chrono::milliseconds leader_timeout{90000};
   /// The session's link layer (net::SessionOptions::link); null = ideal.
   std::shared_ptr<net::LinkLayer> link;
 };
@@ -56,6 +60,8 @@ class FollowerRun {
   FollowerRun(const boost::asio::any_io_executor& executor, Options options, LeaderLink& link,
               std::function<void()> on_finished = {});
 
+  /// Checks that --out can be written (throws std::runtime_error naming the
+  /// system error), then connects.
   void start();
   /// SIGINT or SIGTERM: leaves the formation with cancel.
   void interrupt(int signo);
@@ -71,13 +77,19 @@ class FollowerRun {
                      const acl::ontology::Assignment& assignment);
   void on_step(const acl::ontology::Received& received, acl::ontology::Step step);
   void act_realtime();
+  /// A step that cannot be acted on (a value out of bounds, out of order,
+  /// the law's input unusable): exit 4 with a cancel (error) naming why.
+  void cannot_act(const StepError& e);
   void unexpected(const acl::ontology::Received& received, const std::string& what);
   void arm_stale_timer();
   void arm_silence_timer();
   /// Ends the run: a cancel to the leader when `leave` says why.
   void finish(int code, const std::string& why,
               std::optional<acl::ontology::Cancellation> leave = std::nullopt);
-  void write_trace_file();
+  /// Rows acted on since the last call go to the trace stream.
+  void stream_rows();
+  void do_flush();
+  void close_trace();
 
   boost::asio::any_io_executor executor_;
   Options options_;
@@ -86,6 +98,9 @@ class FollowerRun {
   boost::asio::steady_timer silence_timer_;
   std::chrono::steady_clock::time_point last_heard_;  ///< newest frame from the leader
   boost::asio::steady_timer stale_timer_;
+  boost::asio::steady_timer flush_timer_;
+  std::unique_ptr<TraceStream> trace_;  ///< trace_<name>.csv, written while the run goes
+  std::size_t streamed_ = 0;            ///< rows appended to trace_
   std::optional<FollowerStep> step_;
   /// Realtime: the newest step not yet acted on (frames that arrived in one
   /// read are delivered one after the other; only the last one is acted on).

@@ -1,7 +1,9 @@
 #include "follower/follower_step.hpp"
 
 #include <algorithm>
+#include <cmath>
 
+#include "acl/bounds.hpp"
 #include "common/scenario.hpp"
 #include "common/unicycle.hpp"
 #include "net/timestamp.hpp"
@@ -17,6 +19,7 @@ const ont::Assignment& checked(const std::string& name, const ont::Assignment& a
     throw std::invalid_argument("agree.robot: got " + a.follower.name + ", expected " + name);
   }
   validate(a.follower, "agree");
+  if (const std::string bad = ont::check_timing(a); !bad.empty()) throw std::invalid_argument(bad);
   return a;
 }
 
@@ -27,7 +30,15 @@ FollowerStep::FollowerStep(const std::string& name, const ont::Assignment& assig
       assignment_(checked(name, assignment)),
       model_(assignment_.follower, assignment_.dt) {}
 
+void FollowerStep::check(const ont::Step& step) const {
+  if (const std::string bad = ont::check_step(step, assignment_.steps, assignment_.dt);
+      !bad.empty()) {
+    throw StepError("the leader sent a value out of bounds: " + bad);
+  }
+}
+
 ont::StepReply FollowerStep::lockstep(const ont::Step& step) {
+  check(step);
   if (step.k != next_k_) {
     throw StepError("the leader sent step " + std::to_string(step.k) + " where step " +
                     std::to_string(next_k_) + " was due");
@@ -36,12 +47,23 @@ ont::StepReply FollowerStep::lockstep(const ont::Step& step) {
 }
 
 std::optional<ont::StepReply> FollowerStep::realtime(const ont::Step& step) {
+  check(step);
   if (step.k < next_k_) return std::nullopt;  // older than what we acted on
   if (step.k > model_.step()) {
     // The steps in between passed with the input held (or braked).
     const Twist held = braked_ ? Twist{} : held_;
+    const std::int64_t missed = step.k - model_.step();
     Pose pose = model_.pose();
-    for (long j = model_.step(); j < step.k; ++j) pose = integrate(pose, held, assignment_.dt);
+    if (held == Twist{}) {
+      // At rest: one step of integration gives the pose of any number.
+      pose = integrate(pose, held, assignment_.dt);
+    } else if (missed > kMaxCatchUp) {
+      throw StepError("the leader sent step.k = " + std::to_string(step.k) + ": a jump of " +
+                      std::to_string(missed) + " steps from step " + std::to_string(model_.step()) +
+                      " with the input held; at most " + std::to_string(kMaxCatchUp));
+    } else {
+      for (std::int64_t j = 0; j < missed; ++j) pose = integrate(pose, held, assignment_.dt);
+    }
     model_.restart(static_cast<long>(step.k), pose);
   }
   braked_ = false;
@@ -60,6 +82,20 @@ ont::StepReply FollowerStep::act(const ont::Step& step) {
   }
   const Pose pose = model_.pose();
   const Twist input = model_.compute(static_cast<long>(step.k), leaders_);
+  // The law's result must be a value the robot can apply and the leader
+  // takes (acl/bounds.hpp); if not, the robot stops (PROTOCOL.md section 5).
+  ont::RobotReport result{name_, pose, input};
+  std::string bad = ont::check_robot(result, "input");
+  if (bad.empty()) {
+    result.twist = model_.commanded();
+    bad = ont::check_robot(result, "commanded");
+  }
+  if (!bad.empty()) {
+    braked_ = true;
+    held_ = Twist{};
+    throw LawError("step " + std::to_string(step.k) + ": the " +
+                   controller_name(assignment_.follower) + " law's " + bad + "; braking to (0, 0)");
+  }
   held_ = input;
   poses_.clear();
   for (const auto& l : leaders_) poses_.push_back(l.pose);

@@ -8,8 +8,8 @@
 // - lockstep: every step in order, none skipped;
 // - realtime: the newest step only; over the steps it did not hear about the
 //   robot moved with its held input (or (0, 0) after braking), integrated
-//   one step of dt at a time; a step older than the last one acted on is
-//   dropped.
+//   one step of dt at a time (at most kMaxCatchUp steps); a step older than
+//   the last one acted on is dropped.
 
 #include <cstdint>
 #include <optional>
@@ -30,6 +30,14 @@ class StepError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// The law's input for a step is not finite or beyond the bounds of
+/// acl/bounds.hpp (e.g. a gain of 1e308): the step is not acted on and the
+/// follower has braked; what() names the step, the law and the field.
+class LawError : public StepError {
+ public:
+  using StepError::StepError;
+};
+
 class FollowerStep {
  public:
   /// Checks the assignment as strictly as a scenario file (validate() of
@@ -40,6 +48,13 @@ class FollowerStep {
   const acl::ontology::Assignment& assignment() const { return assignment_; }
   bool realtime() const { return assignment_.clock.mode == ClockSpec::Mode::kRealtime; }
 
+  /// Realtime: at most this many missed steps are integrated with a held
+  /// input that is not (0, 0); a longer jump is the leader's error.
+  static constexpr std::int64_t kMaxCatchUp = 100'000;
+
+  /// Every step is first checked for bounds (acl/bounds.hpp: k within
+  /// 0 .. steps, t = k dt, poses and inputs); a value out of them throws
+  /// StepError naming the field, and the step is not acted on.
   /// Lockstep: acts on step k, which must be the next one. Throws StepError.
   acl::ontology::StepReply lockstep(const acl::ontology::Step& step);
   /// Realtime: acts on the newest step; nullopt for a step older than the
@@ -57,6 +72,7 @@ class FollowerStep {
 
  private:
   acl::ontology::StepReply act(const acl::ontology::Step& step);
+  void check(const acl::ontology::Step& step) const;
 
   std::string name_;
   acl::ontology::Assignment assignment_;

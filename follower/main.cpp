@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
   piconet::follower::Options options;
   std::string log_level = "info";
   double connect_timeout = 10.0;
-  double leader_timeout = 60.0;
+  double leader_timeout = 90.0;
   app.add_option("--name", options.name, "the robot's name in the scenario")->required();
   app.add_option("--connect", options.connect,
                  "the leader's endpoint: tcp://HOST:PORT or rfcomm://BDADDR/CHANNEL")

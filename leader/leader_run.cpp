@@ -53,7 +53,8 @@ LeaderRun::LeaderRun(const boost::asio::any_io_executor& executor, const Scenari
       join_timer_(executor),
       progress_timer_(executor),
       linger_timer_(executor),
-      view_timer_(executor) {
+      view_timer_(executor),
+      flush_timer_(executor) {
   clock_ = make_clock_policy(RunContext{executor, scenario, plan_, roster_, recorder_,
                                         [this](int code, ont::CancelReason reason,
                                                const std::string& why) { end(code, reason, why); },
@@ -61,12 +62,18 @@ LeaderRun::LeaderRun(const boost::asio::any_io_executor& executor, const Scenari
 }
 
 void LeaderRun::start() {
+  if (!options_.out.empty()) {
+    check_writable_directory(options_.out);
+    std::vector<std::string> names;
+    for (std::size_t r = 0; r < recorder_.robot_count(); ++r)
+      names.push_back(recorder_.run(r).name);
+    trace_files_ = std::make_unique<TraceFiles>(options_.out, names);
+    recorder_.set_sink(trace_files_.get());
+    do_flush();
+  }
   std::printf("listening %s\n", bound_.c_str());
   std::fflush(stdout);
-  if (!options_.out.empty()) {
-    std::filesystem::create_directories(options_.out);
-    std::ofstream(options_.out / "endpoint.txt") << bound_ << "\n";
-  }
+  if (!options_.out.empty()) write_file_atomically(options_.out / "endpoint.txt", bound_ + "\n");
   spdlog::info("leader: '{}': {} followers, {} steps of {} s, {} clock; listening on {}",
                scenario_.name, scenario_.followers.size(), scenario_.steps(), scenario_.dt,
                clock_->clock(), bound_);
@@ -117,9 +124,21 @@ void LeaderRun::interrupt(int signo) {
           "; the run ends with every completed step written");
 }
 
-void LeaderRun::end(int code, ont::CancelReason reason, const std::string& why) {
+void LeaderRun::end(int code, ont::CancelReason reason, std::string why) {
   if (finished_) return;
   finished_ = true;
+  if (code == kExitOk) {
+    // A run that completed with a follower dropped for a value out of bounds
+    // failed: that robot was broken or hostile (PROTOCOL.md section 7).
+    for (std::size_t i = 0; i < roster_.size(); ++i) {
+      if (roster_.refused_value(i)) {
+        code = kExitRunFailed;
+        why = "run complete, but follower " + roster_.name(i) + " was dropped (" +
+              roster_.dropped(i) + ")";
+        break;
+      }
+    }
+  }
   exit_code_ = code;
   if (code == kExitOk) {
     spdlog::info("leader: {}: {} steps", why, recorder_.leader_rows());
@@ -131,6 +150,7 @@ void LeaderRun::end(int code, ont::CancelReason reason, const std::string& why) 
   join_timer_.cancel();
   progress_timer_.cancel();
   view_timer_.cancel();
+  flush_timer_.cancel();
   if (options_.view) options_.view->publish(view_snapshot(code == kExitOk ? "done" : "failed"));
   if (options_.progress || options_.terminal_progress) print_progress();
   terminal_.done();
@@ -157,22 +177,57 @@ void LeaderRun::write_outputs() {
   if (!error_.empty()) network["error"] = error_;
   nlohmann::json lost = nlohmann::json::array();
   for (std::size_t i = 0; i < roster_.size(); ++i) {
-    if (roster_.lost(i)) lost.push_back(roster_.name(i));
+    if (roster_.lost(i) && roster_.released(i).empty()) lost.push_back(roster_.name(i));
   }
   network["lost"] = lost;
+  // Those the leader dropped, with the reason (a value out of bounds: "bad
+  // value: FIELD = V: must be ..."; silence: "no reply for 60 s").
+  nlohmann::json dropped = nlohmann::json::array();
+  for (std::size_t i = 0; i < roster_.size(); ++i) {
+    if (!roster_.dropped(i).empty()) {
+      dropped.push_back({{"robot", roster_.name(i)}, {"reason", roster_.dropped(i)}});
+    }
+  }
+  network["dropped"] = dropped;
+  // Realtime: those released because a robot they follow was lost.
+  nlohmann::json released = nlohmann::json::array();
+  for (std::size_t i = 0; i < roster_.size(); ++i) {
+    if (!roster_.released(i).empty()) {
+      released.push_back({{"robot", roster_.name(i)}, {"reason", roster_.released(i)}});
+    }
+  }
+  network["released"] = released;
   summary.extra["network"] = network;
   clock_->summarize(summary.extra);
   summary_ = summary_to_json(summary);
   if (options_.out.empty()) return;
-  const auto traces = recorder_.traces();
   try {
-    write_run_directory(options_.out, traces, summary);
+    recorder_.set_sink(nullptr);
+    if (trace_files_) trace_files_->close();
+    if (!write_error_.empty()) throw std::runtime_error(write_error_);
+    write_file_atomically(options_.out / "summary.json", summary_.dump(2) + "\n");
     spdlog::info("leader: wrote {} steps of {} robots to {}", recorder_.leader_rows(),
-                 traces.size(), options_.out.string());
+                 recorder_.robot_count(), options_.out.string());
   } catch (const std::exception& e) {
     spdlog::error("leader: {}", e.what());
     if (exit_code_ == kExitOk) exit_code_ = kExitRunFailed;
   }
+}
+
+/// The traces reach their files at least twice a second (and at the end).
+void LeaderRun::do_flush() {
+  if (trace_files_ && write_error_.empty()) {
+    try {
+      trace_files_->flush();
+    } catch (const std::exception& e) {
+      write_error_ = e.what();
+      spdlog::error("leader: {}", write_error_);
+    }
+  }
+  flush_timer_.expires_after(std::chrono::milliseconds(500));
+  flush_timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (!ec && !finished_) do_flush();
+  });
 }
 
 void LeaderRun::do_progress() {

@@ -5,7 +5,9 @@
 // uses too. LeaderRun owns the run's life: the join timeout, progress lines,
 // the live view's feed, the end (cancel to every follower, then traces and
 // summary.json, also after an error or a signal, with every step completed
-// so far).
+// so far). Every robot's trace is streamed to --out as it is recorded and
+// flushed twice a second and at the end; summary.json is written at the end
+// (atomically: the whole file or none).
 //
 // It reaches the network only through net::PeerNetwork and is fed the
 // network's events by its owner (run_network() wires a net::Hub to it; a test
@@ -21,6 +23,7 @@
 
 #include "common/recorder.hpp"
 #include "common/scenario.hpp"
+#include "common/trace_stream.hpp"
 #include "leader/clock_policy.hpp"
 #include "leader/formation_plan.hpp"
 #include "leader/roster.hpp"
@@ -60,7 +63,9 @@ class LeaderRun {
             const NetworkOptions& options, net::PeerNetwork& network, std::string bound,
             std::function<void()> shut_down);
 
-  /// Prints "listening URI", writes endpoint.txt, arms the join timeout.
+  /// Checks that --out can be written (throws std::runtime_error naming the
+  /// system error), opens every robot's trace there, prints "listening URI",
+  /// writes endpoint.txt, arms the join timeout.
   void start();
 
   // The network's events.
@@ -81,8 +86,9 @@ class LeaderRun {
  private:
   void start_run();
   void on_join_timeout();
-  void end(int code, acl::ontology::CancelReason reason, const std::string& why);
+  void end(int code, acl::ontology::CancelReason reason, std::string why);
   void write_outputs();
+  void do_flush();
   void do_progress();
   void print_progress();
   void do_view();
@@ -102,6 +108,9 @@ class LeaderRun {
   boost::asio::steady_timer progress_timer_;
   boost::asio::steady_timer linger_timer_;
   boost::asio::steady_timer view_timer_;
+  boost::asio::steady_timer flush_timer_;
+  std::unique_ptr<TraceFiles> trace_files_;  ///< the traces, written while the run goes
+  std::string write_error_;                  ///< the first failed write of a trace
   TerminalProgress terminal_;
   bool running_ = false;
   bool finished_ = false;

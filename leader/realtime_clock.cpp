@@ -60,12 +60,18 @@ void RealtimeClock::stop() {
   tick_timer_.cancel();
 }
 
+std::optional<std::size_t> RealtimeClock::lost_leader(std::size_t i) const {
+  for (const std::size_t robot : context_.plan.leader_robots[i]) {
+    if (robot > 0 && context_.roster.lost(robot - 1)) return robot - 1;
+  }
+  return std::nullopt;
+}
+
 formation::RobotState RealtimeClock::state_of(std::size_t robot) const {
   if (robot == 0) return leader_state_;
   const std::size_t i = robot - 1;
   const Follower& f = followers_[i];
   if (!f.state) return {context_.scenario.followers[i].initial_pose, Twist{}};
-  if (context_.roster.lost(i)) return {f.state->pose, Twist{}};
   const auto ahead = k_ - f.state_k;
   if (ahead <= 0) return *f.state;
   return {
@@ -113,6 +119,15 @@ void RealtimeClock::on_tick() {
   const std::string reply_with = ont::step_reply_with(k_);
   for (const std::size_t i : context_.plan.order) {
     if (!context_.roster.active(i)) continue;
+    // A follower of a lost robot is not fed that robot's last state: it is
+    // released with cancel (peer-lost), stops its robot and ends; so are its
+    // own followers, later in this loop (PROTOCOL.md section 5).
+    if (const auto lost = lost_leader(i)) {
+      context_.roster.release(i, context_.roster.name(*lost) + ", which " +
+                                     context_.roster.name(i) + " follows, is lost (step " +
+                                     std::to_string(k_) + ")");
+      continue;
+    }
     ont::Step step;
     step.k = k_;
     step.t = t;

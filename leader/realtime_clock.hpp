@@ -6,7 +6,8 @@
 // arrives, against the states that were relayed to it for that step.
 // Deadline misses (a tick later than one period, a reply not in by the next
 // tick) and latencies are counted for summary.json's "realtime" section. A
-// follower silent for reply_timeout is lost; the run carries on without it.
+// follower silent for reply_timeout is lost; the run carries on without it,
+// and the followers of a lost robot are released (cancel, peer-lost).
 //
 // A reply is taken only for a step sent to its follower and not answered yet
 // (a newer one than its last reply): :t and :in-reply-to must be that step's.
@@ -55,9 +56,10 @@ class RealtimeClock final : public ClockPolicy {
   };
 
   void on_tick();
-  /// Robot's newest state carried forward to t_k (a lost one stays where it
-  /// was last seen, with input (0, 0)).
+  /// Robot's newest state carried forward to t_k.
   formation::RobotState state_of(std::size_t robot) const;
+  /// A lost follower among those follower i follows.
+  std::optional<std::size_t> lost_leader(std::size_t i) const;
 
   RunContext context_;
   LeaderModel leader_;

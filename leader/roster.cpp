@@ -4,6 +4,7 @@
 
 #include <utility>
 
+#include "acl/bounds.hpp"
 #include "acl/codec.hpp"
 #include "common/trace.hpp"
 #include "net/timestamp.hpp"
@@ -116,7 +117,35 @@ void Roster::on_reply(std::size_t i, const ont::StepReply& reply, const ont::Env
     refuse_state(i, envelope.reply_with, text);
     return;
   }
+  // Every value within its bounds, before anything else sees it: a value
+  // out of them is never relayed (PROTOCOL.md section 7).
+  if (const std::string bad = ont::check_state(reply); !bad.empty()) {
+    refuse_value(i, envelope.reply_with, bad);
+    return;
+  }
   if (running_ && events_.reply) events_.reply(i, reply, envelope);
+}
+
+void Roster::refuse_value(std::size_t i, const std::string& in_reply_to, const std::string& text) {
+  Member& m = members_[i];
+  spdlog::error("leader: {} sent a value out of bounds: {}; dropping it", name(i), text);
+  if (m.peer) {
+    ont::Envelope e = m.envelope;
+    e.in_reply_to = in_reply_to;
+    network_.send_and_close(
+        *m.peer, acl::encode_message(ont::make_message(
+                     e, ont::NotUnderstood{ont::NotUnderstoodReason::kBadContent, text})));
+    by_peer_.erase(*m.peer);
+    m.peer.reset();
+  }
+  if (!running_) {
+    --joined_;  // before the run: the place is free again
+    return;
+  }
+  m.lost = true;
+  m.refused_value = true;
+  m.dropped = "bad value: " + text;
+  if (events_.lost) events_.lost(i, m.dropped);
 }
 
 void Roster::on_bad_message(const net::Peer& peer, const acl::Message& message,
@@ -226,12 +255,29 @@ void Roster::drop(std::size_t i, const std::string& why) {
   Member& m = members_[i];
   if (m.lost) return;
   spdlog::warn("leader: {} dropped: {}", name(i), why);
+  m.dropped = why;
   if (m.peer) {
     by_peer_.erase(*m.peer);
     network_.close(*m.peer);
     m.peer.reset();
   }
   m.lost = true;
+}
+
+void Roster::release(std::size_t i, const std::string& why) {
+  Member& m = members_[i];
+  if (m.lost) return;
+  spdlog::warn("leader: {} released: {}", name(i), why);
+  if (m.peer) {
+    ont::Envelope e = m.envelope;
+    e.in_reply_to.clear();
+    network_.send_and_close(*m.peer, acl::encode_message(ont::make_message(
+                                         e, ont::Cancellation{ont::CancelReason::kPeerLost, why})));
+    by_peer_.erase(*m.peer);
+    m.peer.reset();
+  }
+  m.lost = true;
+  m.released = why;
 }
 
 std::size_t Roster::cancel_all(ont::CancelReason reason, const std::string& text) {

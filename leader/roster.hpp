@@ -5,7 +5,9 @@
 // reason), answers what cannot be understood, notices disconnects and a
 // follower's own cancel, and addresses every message to a follower. It reads
 // and decodes every frame; a joined follower's state reply goes to the clock
-// policy once it is known to come from that follower's conversation.
+// policy once it is known to come from that follower's conversation and every
+// value in it is within the bounds of acl/bounds.hpp; a value out of bounds
+// drops the follower (it is never relayed).
 //
 // It talks to the network only through net::PeerNetwork (the hub, or a test's
 // fake) and is fed the network's events by its owner: on_connect, on_frame,
@@ -84,8 +86,19 @@ class Roster {
   /// A state that breaks a rule of PROTOCOL.md section 7: logged, answered
   /// not-understood (unexpected) with `text` ("FIELD: got V, expected E").
   void refuse_state(std::size_t i, const std::string& in_reply_to, const std::string& text);
-  /// Follower i is lost to the run: closed, and never addressed again.
+  /// Follower i is lost to the run: closed, and never addressed again;
+  /// `why` is kept for summary.json's network.dropped.
   void drop(std::size_t i, const std::string& why);
+  /// Why the leader dropped follower i (a value out of bounds, silence);
+  /// empty when it did not (it may still be lost: it left or hung up).
+  const std::string& dropped(std::size_t i) const { return members_[i].dropped; }
+  /// Realtime: follower i follows a robot that is lost; it gets `cancel (end
+  /// :reason peer-lost)` with `why` and is out of the run (lost() is true,
+  /// released() says why).
+  void release(std::size_t i, const std::string& why);
+  const std::string& released(std::size_t i) const { return members_[i].released; }
+  /// Follower i was dropped for a value out of bounds (PROTOCOL.md section 7).
+  bool refused_value(std::size_t i) const { return members_[i].refused_value; }
 
  private:
   struct Member {
@@ -93,6 +106,9 @@ class Roster {
     std::string address;
     acl::ontology::Envelope envelope;  ///< addressing of its conversation (from its subscribe)
     bool lost = false;
+    std::string dropped;         ///< why the leader dropped it
+    bool refused_value = false;  ///< dropped for a value out of bounds
+    std::string released;        ///< why it was released (a robot it follows is lost)
   };
 
   void on_join(const net::Peer& peer, const acl::ontology::Received& received,
@@ -104,6 +120,9 @@ class Roster {
   void on_reply(std::size_t i, const acl::ontology::StepReply& reply,
                 const acl::ontology::Envelope& envelope);
   void on_left(std::size_t i, const std::string& why);
+  /// A state with a value out of bounds: not-understood (bad-content) naming
+  /// the field, the connection closed, the follower dropped (lost to the run).
+  void refuse_value(std::size_t i, const std::string& in_reply_to, const std::string& text);
   acl::ontology::Envelope reply_envelope(const acl::ontology::Envelope& request) const;
   void refuse(const net::Peer& peer, const acl::ontology::Envelope& request,
               acl::ontology::RefuseReason reason, const std::string& text);

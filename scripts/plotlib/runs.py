@@ -10,6 +10,7 @@ the column, the value and the rule it broke, e.g.
 """
 
 import csv
+import io
 import json
 import math
 import os
@@ -103,39 +104,45 @@ def read_trace(path):
     values = {c: [] for c in COLUMNS}
     try:
         with open(path, newline="", encoding="utf-8") as f:
-            reader = csv.reader(f)
-            header = next(reader, None)
-            if header is None:
-                raise RunError(f"{base}:1: file is empty: expected the header "
-                               f"{','.join(COLUMNS)}")
-            if tuple(header) == COLUMNS_BEFORE_LIMITS:
-                schema = COLUMNS_BEFORE_LIMITS
-            elif tuple(header) == COLUMNS:
-                schema = COLUMNS
-            else:
-                raise RunError(f"{base}:1: header '{','.join(header)}' "
-                               f"must be '{','.join(COLUMNS)}'")
-            last_k = None
-            for row in reader:
-                line = reader.line_num
-                if not row:
-                    raise RunError(f"{base}:{line}: empty line: every row must "
-                                   f"have {len(schema)} fields")
-                if len(row) != len(schema):
-                    raise RunError(f"{base}:{line}: {len(row)} fields: "
-                                   f"must be {len(schema)} ({','.join(schema)})")
-                for column, text in zip(schema, row):
-                    values[column].append(_number(base, line, column, text))
-                for column in COLUMNS[len(schema):]:
-                    values[column].append(math.nan)
-                k = values["k"][-1]
-                if k != math.floor(k) or k < 0:
-                    raise RunError(f"{base}:{line}: column 'k' = '{row[0]}': "
-                                   f"must be a step number (integer >= 0)")
-                if last_k is not None and k <= last_k:
-                    raise RunError(f"{base}:{line}: column 'k' = '{row[0]}': "
-                                   f"must be greater than the previous step {last_k:g}")
-                last_k = k
+            text = f.read()
+        # A process killed while it wrote leaves a last line without its
+        # newline: that row is incomplete and is cut (the rows before it are
+        # whole: traces are written in whole lines).
+        if text and not text.endswith("\n"):
+            text = text[:text.rfind("\n") + 1]
+        reader = csv.reader(io.StringIO(text, newline=""))
+        header = next(reader, None)
+        if header is None:
+            raise RunError(f"{base}:1: file is empty: expected the header "
+                           f"{','.join(COLUMNS)}")
+        if tuple(header) == COLUMNS_BEFORE_LIMITS:
+            schema = COLUMNS_BEFORE_LIMITS
+        elif tuple(header) == COLUMNS:
+            schema = COLUMNS
+        else:
+            raise RunError(f"{base}:1: header '{','.join(header)}' "
+                           f"must be '{','.join(COLUMNS)}'")
+        last_k = None
+        for row in reader:
+            line = reader.line_num
+            if not row:
+                raise RunError(f"{base}:{line}: empty line: every row must "
+                               f"have {len(schema)} fields")
+            if len(row) != len(schema):
+                raise RunError(f"{base}:{line}: {len(row)} fields: "
+                               f"must be {len(schema)} ({','.join(schema)})")
+            for column, text in zip(schema, row):
+                values[column].append(_number(base, line, column, text))
+            for column in COLUMNS[len(schema):]:
+                values[column].append(math.nan)
+            k = values["k"][-1]
+            if k != math.floor(k) or k < 0:
+                raise RunError(f"{base}:{line}: column 'k' = '{row[0]}': "
+                               f"must be a step number (integer >= 0)")
+            if last_k is not None and k <= last_k:
+                raise RunError(f"{base}:{line}: column 'k' = '{row[0]}': "
+                               f"must be greater than the previous step {last_k:g}")
+            last_k = k
     except OSError as e:
         raise RunError(f"{base}: cannot read: {e.strerror}") from e
     except (UnicodeDecodeError, csv.Error) as e:

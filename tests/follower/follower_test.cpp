@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <boost/asio/io_context.hpp>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 #include "common/scenario_json.hpp"
@@ -124,6 +126,116 @@ TEST(FollowerStep, AnAgreeIsCheckedAsStrictlyAsAScenarioFile) {
         }
       },
       std::invalid_argument);
+}
+
+/// The message of what `f` throws as E.
+template <class E, class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const E& e) {
+    return e.what();
+  }
+  return "(nothing thrown)";
+}
+
+TEST(FollowerStep, AnAgreesTimingIsBoundedAndConsistent) {
+  const Scenario s = two_robots("realtime");
+  struct Case {
+    std::function<void(ont::Assignment&)> change;
+    std::string text;
+  };
+  const std::vector<Case> cases = {
+      {[](ont::Assignment& a) { a.steps = std::int64_t{1} << 62; },
+       "agree.steps = 4611686018427387904: must be within 0..100000000"},
+      {[](ont::Assignment& a) {
+         a.steps = 100'000'000;
+         a.duration = 1e6;
+       },
+       ""},
+      {[](ont::Assignment& a) { a.steps = 49; },
+       "agree.steps = 49: must be round(duration / dt) = 50"},
+      {[](ont::Assignment& a) { a.duration = 1e-3; },
+       "agree.duration = 0.001: must be finite and >= dt"},
+      {[](ont::Assignment& a) { a.clock.rate_hz = 0; },
+       "agree.clock.rate-hz = 0: must be > 0 and at most 10000"},
+      {[](ont::Assignment& a) { a.clock.stale_after = 1e9; },
+       "agree.clock.stale-after = 1e+09: must be > 0 and at most 3600"},
+      {[](ont::Assignment& a) { a.follower.initial_pose.y = -2e6; },
+       "agree.initial_pose.y = -2e+06: must be within +-1e+06"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.text);
+    ont::Assignment a = assignment_of(s);
+    c.change(a);
+    if (c.text.empty()) {
+      EXPECT_NO_THROW(FollowerStep("f1", a));  // a 1e8-step run reserves nothing
+    } else {
+      EXPECT_EQ(error_of<std::exception>([&] { FollowerStep("f1", a); }), c.text);
+    }
+  }
+}
+
+TEST(FollowerStep, AStepWithAValueOutOfBoundsIsNotActedOn) {
+  const Scenario lockstep = two_robots();
+  const SimulationResult sim = simulate(lockstep);
+  FollowerStep step("f1", assignment_of(lockstep));
+  ASSERT_NO_THROW(step.lockstep(step_of(sim, 0)));
+  ont::Step bad = step_of(sim, 1);
+  bad.robots[0].pose.x = 1e300;
+  EXPECT_EQ(error_of<StepError>([&] { step.lockstep(bad); }),
+            "the leader sent a value out of bounds: step.robots[0].x = 1e+300: must be finite "
+            "and within +-1e+06 m");
+  bad = step_of(sim, 1);
+  bad.t = 0.0100000001;
+  EXPECT_THAT(error_of<StepError>([&] { step.lockstep(bad); }),
+              HasSubstr("step.t = 0.0100000001: must be k * dt = 0.01 bit for bit"));
+  EXPECT_EQ(step.rows().size(), 1u);
+  EXPECT_EQ(step.next_k(), 1);
+
+  // Realtime: k beyond the run, and a jump longer than the catch-up cap,
+  // refused at once (no loop of 10^15 integrations).
+  const Scenario realtime = two_robots("realtime");
+  ont::Assignment a = assignment_of(realtime);
+  a.duration = 5000;
+  a.steps = 500'000;
+  FollowerStep rt("f1", a);
+  ASSERT_TRUE(rt.realtime(step_of(sim, 0)));
+  bad = step_of(sim, 1);
+  bad.k = 1'000'000'000'000'000;
+  bad.t = static_cast<double>(bad.k) * a.dt;
+  const auto started = std::chrono::steady_clock::now();
+  EXPECT_EQ(error_of<StepError>([&] { rt.realtime(bad); }),
+            "the leader sent a value out of bounds: step.k = 1000000000000000: must be within "
+            "0..500000");
+  bad.k = 1 + FollowerStep::kMaxCatchUp + 1;
+  bad.t = static_cast<double>(bad.k) * a.dt;
+  EXPECT_EQ(error_of<StepError>([&] { rt.realtime(bad); }),
+            "the leader sent step.k = 100002: a jump of 100001 steps from step 1 with the input "
+            "held; at most 100000");
+  EXPECT_LT(std::chrono::steady_clock::now() - started, std::chrono::milliseconds(100));
+  // At rest (braked), any jump is one step of integration.
+  const ont::StepReply braked = rt.brake();
+  bad.k = 400'000;
+  bad.t = static_cast<double>(bad.k) * a.dt;
+  const auto reply = rt.realtime(bad);
+  ASSERT_TRUE(reply);
+  EXPECT_EQ(reply->robot.pose, braked.robot.pose);
+}
+
+TEST(FollowerStep, ANonFiniteInputOfTheLawBrakesAndNamesTheCause) {
+  const Scenario s = two_robots();
+  const SimulationResult sim = simulate(s);
+  ont::Assignment a = assignment_of(s);
+  a.follower.limits = {};
+  std::get<SbcLaw>(a.follower.law).gains.k_1 = 1e308;  // valid (> 0), but overflows
+  FollowerStep step("f1", a);
+  const std::string text = error_of<LawError>([&] { step.lockstep(step_of(sim, 0)); });
+  EXPECT_THAT(text, HasSubstr("step 0: the sbc law's input."));
+  EXPECT_THAT(text, HasSubstr("must be finite"));
+  EXPECT_THAT(text, HasSubstr("; braking to (0, 0)"));
+  EXPECT_TRUE(step.rows().empty());
+  EXPECT_EQ(step.brake().robot.twist, Twist{});
 }
 
 TEST(FollowerStep, RealtimeHoldsItsInputOverMissedStepsAndDropsOldOnes) {
@@ -293,6 +405,56 @@ TEST_F(FollowerRunTest, RealtimeBrakesWhenCommandsStopAndSaysSo) {
   const auto& cancel = std::get<ont::Cancellation>(link_.sent.back().content);
   EXPECT_EQ(cancel.reason, ont::CancelReason::kShutdown);
   EXPECT_EQ(cancel.text, "SIGTERM received");
+}
+
+TEST_F(FollowerRunTest, AStepOutOfBoundsEndsTheRunWithExit4ACancelAndACompleteTrace) {
+  const Scenario s = two_robots("realtime");
+  const SimulationResult sim = simulate(s);
+  FollowerRun run(io_.get_executor(), options_, link_);
+  run.start();
+  link_.events_.connected();
+  link_.deliver(assignment_of(s));
+  link_.deliver(step_of(sim, 0), "step-0");
+  io_.run_for(std::chrono::milliseconds(5));
+  io_.restart();
+  ont::Step bad = step_of(sim, 1);
+  bad.robots[0].twist.v = 1.7e308;
+  link_.deliver(bad, "step-1");
+  io_.run_for(std::chrono::milliseconds(5));
+  EXPECT_TRUE(run.finished());
+  EXPECT_EQ(run.exit_code(), kExitLeaderLost);
+  const auto& cancel = std::get<ont::Cancellation>(link_.sent.back().content);
+  EXPECT_EQ(cancel.reason, ont::CancelReason::kError);
+  EXPECT_THAT(cancel.text, HasSubstr("step.robots[0].v = 1.7e+308: must be finite"));
+  std::ifstream trace(options_.out / "trace_f1.csv");
+  std::stringstream got;
+  got << trace.rdbuf();
+  std::stringstream expected;
+  write_trace(expected, run.step()->rows());
+  EXPECT_EQ(got.str(), expected.str());
+  EXPECT_EQ(run.step()->rows().size(), 1u);
+}
+
+TEST_F(FollowerRunTest, RealtimeALawThatOverflowsBrakesSaysSoAndLeaves) {
+  const Scenario s = two_robots("realtime");
+  const SimulationResult sim = simulate(s);
+  ont::Assignment a = assignment_of(s);
+  a.follower.limits = {};
+  std::get<SbcLaw>(a.follower.law).gains.k_1 = 1e308;
+  FollowerRun run(io_.get_executor(), options_, link_);
+  run.start();
+  link_.events_.connected();
+  link_.deliver(a);
+  link_.deliver(step_of(sim, 0), "step-0");
+  io_.run_for(std::chrono::milliseconds(5));
+  EXPECT_TRUE(run.finished());
+  EXPECT_EQ(run.exit_code(), kExitLeaderLost);
+  ASSERT_GE(link_.sent.size(), 3u);
+  const auto& braking = std::get<ont::StepReply>(link_.sent[link_.sent.size() - 2].content);
+  EXPECT_EQ(braking.status, ont::FollowerStatus::kBraking);
+  EXPECT_EQ(braking.robot.twist, Twist{});
+  const auto& cancel = std::get<ont::Cancellation>(link_.sent.back().content);
+  EXPECT_THAT(cancel.text, HasSubstr("the sbc law's input."));
 }
 
 }  // namespace

@@ -52,6 +52,7 @@ piconet_integration_test(follower_killed_lockstep follower_killed_lockstep) # 6.
 piconet_integration_test(follower_killed_realtime follower_killed_realtime)
 piconet_integration_test(follower_silent_realtime follower_silent_realtime)
 piconet_integration_test(leader_killed leader_killed)
+piconet_integration_test(leader_killed_traces leader_killed_traces)
 piconet_integration_test(interrupt interrupt)
 piconet_integration_test(bad_peers bad_peers)                              # 7.
 piconet_integration_test(rfcomm rfcomm)                                    # 8.

@@ -735,6 +735,52 @@ def test_leader_killed():
             leader.kill()
 
 
+def test_leader_killed_traces():
+    """6d. Traces survive kill -9 of the leader: they are written while the
+    run goes and flushed at least once a second, so every trace file is a
+    valid CSV of whole rows k = 0..m, equal to leader --local's first rows
+    byte for byte."""
+    scenario = scenario_file("integration", "long_lockstep.json")
+    work = work_dir("leader_killed_traces")
+    run_local(scenario, work / "local")
+    names = follower_names(scenario)
+    leader = Leader(scenario, work / "network", "--progress")
+    procs = {}
+    try:
+        procs = {n: start_follower(n, leader.uri, work / "network" / "followers")
+                 for n in names}
+        wait_for(lambda: "run started" in leader.text(), 60, "the run to start")
+        time.sleep(1.5)  # at least one flush of the running traces
+        leader.proc.kill()  # SIGKILL: no exit path runs
+        leader.proc.wait()
+    finally:
+        for p in procs.values():
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                p.wait(60)
+            if p.poll() is None:
+                p.kill()
+        leader.kill()
+    rows = {}
+    for robot in ["leader"] + names:
+        got = (work / "network" / f"trace_{robot}.csv").read_bytes()
+        local = (work / "local" / f"trace_{robot}.csv").read_bytes()
+        check(got.endswith(b"\n"), f"trace_{robot}.csv ends in a partial row")
+        lines = got.decode().splitlines()
+        check(len(lines) >= 2, f"trace_{robot}.csv has no row after a kill -9 "
+              f"({len(got)} bytes)")
+        with open(work / "network" / f"trace_{robot}.csv", newline="") as f:
+            table = list(csv.reader(f))
+        check(all(len(r) == len(table[0]) for r in table),
+              f"trace_{robot}.csv: a row with a wrong number of fields")
+        ks = [int(r[0]) for r in table[1:]]
+        check(ks == list(range(len(ks))), f"trace_{robot}.csv: k is not 0..m: {ks[:5]}...")
+        check(local.startswith(got),
+              f"trace_{robot}.csv differs from leader --local's first {len(ks)} rows")
+        rows[robot] = len(ks)
+    log(f"kill -9 after 1.5 s of running: rows kept per trace {rows} "
+        f"(local: {len(read_csv(work / 'local' / 'trace_leader.csv'))})")
+
+
 def subscribe_text(name, ontology="piconet-formation"):
     return (f'(subscribe :sender (agent-identifier :name {name}) '
             f':receiver (set (agent-identifier :name leader)) '

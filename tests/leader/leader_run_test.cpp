@@ -7,6 +7,7 @@
 
 #include <boost/asio/io_context.hpp>
 #include <chrono>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -319,6 +320,111 @@ TEST_F(LeaderRunTest, AConnectionThatDoesNotJoinIsClosedAfterTheHandshakeTimeout
   const auto peer = network_->connect(&mute).id;
   run_for(std::chrono::milliseconds(100));
   EXPECT_TRUE(network_->was_closed(peer));
+}
+
+/// Every step f2 was sent holds f1 within the bounds: a bad value is never relayed.
+void expect_relayed_within_bounds(const FakeFollower& f) {
+  for (const auto& step : f.contents<ont::Step>()) {
+    for (const auto& r : step.robots) {
+      EXPECT_LE(std::fabs(r.pose.x), 1e6) << "step " << step.k;
+      EXPECT_LE(std::fabs(r.pose.theta), 100.0) << "step " << step.k;
+      EXPECT_LE(std::fabs(r.twist.v), 1e4) << "step " << step.k;
+    }
+  }
+}
+
+TEST_F(LeaderRunTest, AStateWithAValueOutOfBoundsDropsItsFollowerAndIsNeverRelayed) {
+  struct Case {
+    std::function<void(ont::StepReply&)> tamper;
+    std::string text;
+  };
+  const std::vector<Case> cases = {
+      {[](ont::StepReply& r) { r.robot.pose.x = 1.7e308; },
+       "state.robot.x = 1.7e+308: must be finite and within +-1e+06 m"},
+      {[](ont::StepReply& r) { r.robot.pose.theta = 1e300; },
+       "state.robot.theta = 1e+300: must be finite and within +-100 rad"},
+      {[](ont::StepReply& r) { r.robot.twist.v = -2e5; },
+       "state.robot.v = -2e+05: must be finite and within +-10000 m/s"},
+      {[](ont::StepReply& r) {
+         r.commanded = Twist{0.1, 1e6};
+       },
+       "state.commanded.omega = 1e+06: must be finite and within +-1e+05 rad/s"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.text);
+    followers_.clear();
+    shut_down_ = false;
+    make(three_levels(0.05));
+    follower("f1").tamper = [&c](ont::StepReply& r, ont::Envelope&) {
+      if (r.k == 2) c.tamper(r);
+    };
+    join_all();
+    ASSERT_TRUE(run_to_end());
+    EXPECT_EQ(run_->exit_code(), kExitRunFailed);
+    const auto nu = follower("f1").contents<ont::NotUnderstood>();
+    ASSERT_EQ(nu.size(), 1u);
+    EXPECT_EQ(nu[0].reason, ont::NotUnderstoodReason::kBadContent);
+    EXPECT_EQ(nu[0].text, c.text);
+    const auto& network = run_->summary()["network"];
+    ASSERT_EQ(network["dropped"].size(), 1u);
+    EXPECT_EQ(network["dropped"][0]["robot"], "f1");
+    EXPECT_EQ(network["dropped"][0]["reason"], "bad value: " + c.text);
+    EXPECT_EQ(network["lost"], nlohmann::json::array({"f1"}));
+    EXPECT_EQ(run_->recorder().leader_rows(), 2u);  // steps 0 and 1
+    expect_relayed_within_bounds(follower("f2"));
+    expect_relayed_within_bounds(follower("f3"));
+  }
+}
+
+TEST_F(LeaderRunTest, RealtimeDropsAFollowerForABadValueAndReleasesItsFollowers) {
+  auto j = three_levels(0.2);
+  j["clock"] = {{"mode", "realtime"}, {"rate_hz", 500}, {"stale_after", 0.1}};
+  make(j);
+  follower("f1").tamper = [](ont::StepReply& r, ont::Envelope&) {
+    if (r.k >= 5) r.robot.pose.x = 1.7e308;
+  };
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitRunFailed);  // the run completed, with a robot dropped
+  const auto& s = run_->summary();
+  EXPECT_EQ(s["realtime"]["ticks"], 21);
+  EXPECT_THAT(s["network"]["error"].get<std::string>(),
+              HasSubstr("run complete, but follower f1 was dropped (bad value: state.robot.x"));
+  EXPECT_EQ(s["network"]["dropped"][0]["robot"], "f1");
+  EXPECT_EQ(s["network"]["released"].size(), 2u);
+  expect_relayed_within_bounds(follower("f2"));
+  expect_relayed_within_bounds(follower("f3"));
+}
+
+TEST_F(LeaderRunTest, RealtimeReleasesTheFollowersOfALostRobotInsteadOfFeedingItsLastState) {
+  auto j = three_levels(0.2);
+  j["clock"] = {{"mode", "realtime"}, {"rate_hz", 500}, {"stale_after", 0.1}};
+  make(j);
+  follower("f1").hang_up_at = 10;
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitOk);
+  const auto& s = run_->summary();
+  EXPECT_EQ(s["network"]["lost"], nlohmann::json::array({"f1"}));
+  const auto& released = s["network"]["released"];
+  ASSERT_EQ(released.size(), 2u);
+  // f2 follows f1; f3 follows f1 and f2.
+  EXPECT_EQ(released[0]["robot"], "f3");  // scenario order: f3, f1, f2
+  EXPECT_EQ(released[1]["robot"], "f2");
+  EXPECT_THAT(released[1]["reason"].get<std::string>(), HasSubstr("f1, which f2 follows, is lost"));
+  for (const char* name : {"f2", "f3"}) {
+    SCOPED_TRACE(name);
+    const auto cancels = follower(name).contents<ont::Cancellation>();
+    ASSERT_EQ(cancels.size(), 1u);
+    EXPECT_EQ(cancels[0].reason, ont::CancelReason::kPeerLost);
+    EXPECT_THAT(cancels[0].text, HasSubstr("f1, which " + std::string(name) + " follows, is lost"));
+    // No step after f1's loss: the last one it was sent is at most a tick
+    // after f1 hung up at step 10, and none of them holds f1 at rest.
+    const auto steps = follower(name).contents<ont::Step>();
+    ASSERT_FALSE(steps.empty());
+    EXPECT_LE(steps.back().k, 11);
+  }
+  EXPECT_EQ(run_->recorder().leader_rows(), 21u);
 }
 
 }  // namespace
