@@ -794,7 +794,7 @@ def main():
     parser.add_argument("--connect", required=True)
     parser.add_argument("--out")
     parser.add_argument("--connect-timeout", type=float, default=10.0)
-    parser.add_argument("--leader-timeout", type=float, default=60.0)
+    parser.add_argument("--leader-timeout", type=float, default=90.0)
     return Follower(parser.parse_args()).run()
 
 
