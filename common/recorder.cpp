@@ -53,8 +53,8 @@ Pose Recorder::ideal_of(std::size_t robot, long k) const {
   return leader_ideal_[static_cast<std::size_t>(std::clamp(k, 0L, last))];
 }
 
-void Recorder::record_follower(std::size_t i, const FollowerModel& follower,
-                               std::span<const formation::RobotState> given) {
+TraceRow& Recorder::record_follower(std::size_t i, const FollowerModel& follower,
+                                    std::span<const formation::RobotState> given) {
   const std::vector<std::size_t>& inputs = inputs_[i];
   assert(given.size() == inputs.size());
   const long k = follower.step();
@@ -71,6 +71,7 @@ void Recorder::record_follower(std::size_t i, const FollowerModel& follower,
       collisions_.add(k, t, v->robot_a, v->robot_b, v->l, v->limit);
     }
   }
+  return run.rows.back();
 }
 
 RunSummary Recorder::summary(const std::string& clock) const {

@@ -53,8 +53,9 @@ class Recorder {
   /// Follower i's row of its last compute() or observe(), its ideal pose,
   /// and the collisions of its links with the robots it follows at `given`
   /// (in its leaders() order).
-  void record_follower(std::size_t i, const FollowerModel& follower,
-                       std::span<const formation::RobotState> given);
+  /// Returns the row recorded (a run under link models adds its columns).
+  TraceRow& record_follower(std::size_t i, const FollowerModel& follower,
+                            std::span<const formation::RobotState> given);
 
   std::size_t robot_count() const { return runs_.size(); }
   const RobotRun& run(std::size_t robot) const { return runs_[robot]; }

@@ -15,6 +15,7 @@
 #include "common/formation/sbc.hpp"
 #include "common/formation/ssc.hpp"
 #include "common/input_limits.hpp"
+#include "common/link/link_spec.hpp"
 #include "common/pose.hpp"
 #include "common/posture/dynamic_feedback_posture.hpp"
 #include "common/posture/polar.hpp"
@@ -106,6 +107,11 @@ struct FollowerSpec {
   std::vector<ScheduleEntry> schedule;  ///< sorted by t
   std::string via;                      ///< local adapter for rfcomm (e.g. "hci1"), optional
   InputLimits limits;                   ///< none by default
+  /// Overrides of the scenario's link model and stale-state rule for this
+  /// follower's link (scenarios/README.md, "Links").
+  std::optional<LinkSpec> link;
+  std::optional<StalePolicy> stale_policy;
+  std::optional<double> stale_after;  ///< [s]
 };
 
 struct Scenario {
@@ -117,6 +123,12 @@ struct Scenario {
   TransportSpec transport;
   LeaderSpec leader;
   std::vector<FollowerSpec> followers;
+  /// Every link's model unless a follower names its own (default: ideal).
+  LinkSpec link;
+  /// What a follower does when a followed state is older than stale_after
+  /// (default: brake, as a realtime follower does after clock.stale_after).
+  StalePolicy stale_policy = StalePolicy::kBrake;
+  std::optional<double> stale_after;  ///< [s]; default clock.stale_after
 
   /// Number of steps: round(duration / dt).
   long steps() const;

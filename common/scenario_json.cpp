@@ -521,6 +521,99 @@ void check_graph(const Scenario& s) {
   }
 }
 
+// ---------------------------------------------------------------------------
+// Links (common/link/link_spec.hpp)
+
+/// A probability in [0, 1).
+double probability(const json& value, const std::string& path) {
+  return checked(
+      value, path, [](double x) { return x >= 0.0 && x < 1.0; }, "must be in [0, 1)");
+}
+
+double non_negative(const json& value, const std::string& path) {
+  return checked(
+      value, path, [](double x) { return x >= 0.0; }, "must be >= 0");
+}
+
+std::uint64_t read_seed(const json& value, const std::string& path) {
+  if (value.is_number_unsigned()) return value.get<std::uint64_t>();
+  if (!value.is_number_integer() || value.get<long long>() < 0) {
+    fail(path, value, "must be an integer >= 0");
+  }
+  return static_cast<std::uint64_t>(value.get<long long>());
+}
+
+const std::vector<std::string> kLinkModels = {"ideal", "faults", "bluetooth-br"};
+const std::vector<std::string> kPacketNames = {"DM1", "DH1", "DM3", "DH3", "DM5", "DH5"};
+
+LinkSpec read_link(const json& j, const std::string& path) {
+  Object o(j, path);
+  const std::string model = choice(o.required("model"), o.path("model"), kLinkModels);
+  LinkSpec link;
+  if (model == "faults") {
+    FaultsLinkSpec f;
+    if (const json* v = o.find("seed")) f.seed = read_seed(*v, o.path("seed"));
+    if (const json* v = o.find("loss_down")) f.loss_down = probability(*v, o.path("loss_down"));
+    if (const json* v = o.find("loss_up")) f.loss_up = probability(*v, o.path("loss_up"));
+    if (const json* v = o.find("delay")) f.delay = non_negative(*v, o.path("delay"));
+    if (const json* v = o.find("jitter")) f.jitter = non_negative(*v, o.path("jitter"));
+    if (const json* v = o.find("bandwidth")) f.bandwidth = positive(*v, o.path("bandwidth"));
+    if (const json* v = o.find("disconnects")) {
+      const std::string dpath = o.path("disconnects");
+      if (!v->is_array()) fail(dpath, *v, "must be an array");
+      for (std::size_t i = 0; i < v->size(); ++i) {
+        Object d((*v)[i], index_path(dpath, i));
+        TimeInterval interval;
+        interval.from = non_negative(d.required("from"), d.path("from"));
+        const json& to = d.required("to");
+        interval.to = real_value(to, d.path("to"));
+        if (interval.to <= interval.from) fail(d.path("to"), to, "must be > from");
+        if (!f.disconnects.empty() && interval.from < f.disconnects.back().to) {
+          fail(d.path("from"), d.required("from"),
+               "must be >= the previous interval's to (sorted, disjoint)");
+        }
+        d.finish();
+        f.disconnects.push_back(interval);
+      }
+    }
+    link = f;
+  } else if (model == "bluetooth-br") {
+    BluetoothLinkSpec b;
+    if (const json* v = o.find("seed")) b.seed = read_seed(*v, o.path("seed"));
+    if (const json* v = o.find("packet_error_rate")) {
+      b.packet_error_rate = probability(*v, o.path("packet_error_rate"));
+    }
+    if (const json* v = o.find("packets")) {
+      const std::string ppath = o.path("packets");
+      if (!v->is_array() || v->empty()) fail(ppath, *v, "must be a non-empty array");
+      b.packets.clear();
+      for (std::size_t i = 0; i < v->size(); ++i) {
+        const std::string name = choice((*v)[i], index_path(ppath, i), kPacketNames);
+        const auto at = std::find(kPacketNames.begin(), kPacketNames.end(), name);
+        b.packets.push_back(static_cast<BtPacket>(at - kPacketNames.begin()));
+      }
+    }
+    if (const json* v = o.find("policy")) {
+      b.policy = choice(*v, o.path("policy"), {"fit", "largest"}) == "fit"
+                     ? BtPacketPolicy::kFit
+                     : BtPacketPolicy::kLargest;
+    }
+    link = b;
+  }
+  o.finish();
+  return link;
+}
+
+StalePolicy read_stale_policy(const json& value, const std::string& path) {
+  const std::string name = choice(value, path, {"hold", "brake", "extrapolate"});
+  if (name == "hold") return StalePolicy::kHold;
+  if (name == "brake") return StalePolicy::kBrake;
+  return StalePolicy::kExtrapolate;
+}
+
+/// At most 7 followers on bluetooth-br links: a piconet's active slaves.
+void check_piconet(const Scenario& s);
+
 FollowerSpec read_follower(const json& j, const std::string& path) {
   Object o(j, path);
   FollowerSpec f;
@@ -546,9 +639,26 @@ FollowerSpec read_follower(const json& j, const std::string& path) {
     f.via = via->get<std::string>();
   }
   if (const json* limits = o.find("limits")) f.limits = read_limits(*limits, o.path("limits"));
+  if (const json* link = o.find("link")) f.link = read_link(*link, o.path("link"));
+  if (const json* v = o.find("stale_policy")) {
+    f.stale_policy = read_stale_policy(*v, o.path("stale_policy"));
+  }
+  if (const json* v = o.find("stale_after")) f.stale_after = positive(*v, o.path("stale_after"));
   o.finish();
   validate(f, path);
   return f;
+}
+
+void check_piconet(const Scenario& s) {
+  std::size_t slaves = 0;
+  for (std::size_t i = 0; i < s.followers.size(); ++i) {
+    const LinkSpec& link = s.followers[i].link.value_or(s.link);
+    if (!std::holds_alternative<BluetoothLinkSpec>(link)) continue;
+    if (++slaves > 7) {
+      fail(index_path("followers", i),
+           "an eighth follower on a bluetooth-br link: a piconet has at most 7 active slaves");
+    }
+  }
 }
 
 ClockSpec read_clock(const json& j, const std::string& path) {
@@ -726,8 +836,13 @@ Scenario scenario_from_json(const json& j) {
       s.followers.push_back(read_follower((*followers)[i], index_path("followers", i)));
     }
   }
+  if (const json* link = o.find("link")) s.link = read_link(*link, "link");
+  if (const json* v = o.find("stale_policy"))
+    s.stale_policy = read_stale_policy(*v, "stale_policy");
+  if (const json* v = o.find("stale_after")) s.stale_after = positive(*v, "stale_after");
   o.finish();
   check_graph(s);
+  check_piconet(s);
   return s;
 }
 

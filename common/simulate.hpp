@@ -12,10 +12,25 @@
 //   4. (k < N) every robot advances to t_k+1.
 // Row k = N holds the final pose (with the input it would hold next): a run
 // has N + 1 rows per robot.
+//
+// Under link models (any link not ideal; common/link/link_schedule.hpp) step
+// k runs in simulated time: the leader's state is sent at t_k; each follower,
+// in formation_order(), takes the newest state of each robot it follows that
+// arrived by t_k, then:
+//   - nothing received yet of some robot: "waiting", input (0, 0);
+//   - every state at most stale_after old: "fresh", its law on those states;
+//   - else its stale_policy: "hold" (its previous input), "brake" (0, 0) or
+//     "extrapolate" (its law on each state moved to t_k along the held twist,
+//     the exact arc of common/unicycle.hpp);
+// and sends its state (pose at t_k, that input) to the leader, which relays
+// it to the robot's followers. Rows record the true states at t_k (errors,
+// collisions), data_age and stale_action; the summary adds "links".
+// With every link ideal the run is today's, bit for bit (no new columns).
 
 #include <string>
 #include <vector>
 
+#include "common/link/link_schedule.hpp"
 #include "common/recorder.hpp"
 #include "common/scenario.hpp"
 #include "common/trace.hpp"
@@ -29,6 +44,9 @@ struct SimulationResult {
   std::vector<RobotTrace> traces() const;
 };
 
-SimulationResult simulate(const Scenario& scenario);
+/// `sizer` gives the body bytes of each message (under link models that
+/// count bytes); the default is acl/PROTOCOL.md's nominal sizes.
+SimulationResult simulate(const Scenario& scenario,
+                          const link::MessageSizer& sizer = link::nominal_message_size);
 
 }  // namespace piconet

@@ -68,6 +68,11 @@ const std::string& trace_header() {
   return header;
 }
 
+const std::string& trace_header_with_link() {
+  static const std::string header = trace_header() + ",data_age,stale_action";
+  return header;
+}
+
 std::string format_trace_row(const TraceRow& row) {
   std::string line = std::to_string(row.k);
   for (const double v :
@@ -86,11 +91,16 @@ std::string format_trace_row(const TraceRow& row) {
   append(line, row.bearing_2);
   append(line, row.commanded ? std::optional<double>(row.commanded->v) : std::nullopt);
   append(line, row.commanded ? std::optional<double>(row.commanded->omega) : std::nullopt);
+  if (!row.stale_action.empty()) {
+    append(line, row.data_age);
+    line += ',' + row.stale_action;
+  }
   return line;
 }
 
 void write_trace(std::ostream& out, std::span<const TraceRow> rows) {
-  out << trace_header() << '\n';
+  const bool link = !rows.empty() && !rows.front().stale_action.empty();
+  out << (link ? trace_header_with_link() : trace_header()) << '\n';
   for (const auto& row : rows) out << format_trace_row(row) << '\n';
 }
 

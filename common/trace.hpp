@@ -41,6 +41,13 @@ struct TraceRow {
   /// Robots with input limits: the law's input before saturate() (twist is
   /// what was applied). Empty for robots without limits.
   std::optional<Twist> commanded;
+  /// Followers under a link model (common/link/link_schedule.hpp): the age
+  /// t_k - t_j of the oldest followed state the input used [s] (empty before
+  /// any arrived), and what the follower did: "fresh", "hold", "brake",
+  /// "extrapolate" or "waiting" (nothing received yet: (0, 0)). Empty
+  /// stale_action: no link model; the row then has the 18 columns only.
+  std::optional<double> data_age;
+  std::string stale_action;
   /// True when the limits changed the law's input on this step.
   bool at_limit() const { return commanded && *commanded != twist; }
   friend bool operator==(const TraceRow&, const TraceRow&) = default;
@@ -48,7 +55,11 @@ struct TraceRow {
 
 /// The CSV header line (without the newline).
 const std::string& trace_header();
-/// One CSV line (without the newline).
+/// The header of a follower's trace under a link model: trace_header()
+/// then ",data_age,stale_action" (appended, so readers by name keep working).
+const std::string& trace_header_with_link();
+/// One CSV line (without the newline); with data_age and stale_action at the
+/// end when stale_action is set.
 std::string format_trace_row(const TraceRow& row);
 /// Shortest round-trip text of a double (std::to_chars).
 std::string format_number(double value);

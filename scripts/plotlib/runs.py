@@ -27,6 +27,10 @@ COLUMNS = (
 # Traces written before v_cmd and omega_cmd existed are read too (the two
 # columns are then empty).
 COLUMNS_BEFORE_LIMITS = COLUMNS[:-2]
+# A follower's trace under a link model has two more columns at the end: the
+# age of the oldest state its input used [s] and what it did (fresh, hold,
+# brake, extrapolate, waiting). stale_action is text and is not kept.
+COLUMNS_WITH_LINK = COLUMNS + ("data_age", "stale_action")
 # Columns that must hold a number on every row.
 REQUIRED = ("k", "t", "x", "y", "theta")
 
@@ -112,6 +116,9 @@ def read_trace(path):
                 schema = COLUMNS_BEFORE_LIMITS
             elif tuple(header) == COLUMNS:
                 schema = COLUMNS
+            elif tuple(header) == COLUMNS_WITH_LINK:
+                schema = COLUMNS_WITH_LINK
+                values["data_age"] = []
             else:
                 raise RunError(f"{base}:1: header '{','.join(header)}' "
                                f"must be '{','.join(COLUMNS)}'")
@@ -125,8 +132,9 @@ def read_trace(path):
                     raise RunError(f"{base}:{line}: {len(row)} fields: "
                                    f"must be {len(schema)} ({','.join(schema)})")
                 for column, text in zip(schema, row):
-                    values[column].append(_number(base, line, column, text))
-                for column in COLUMNS[len(schema):]:
+                    if column != "stale_action":
+                        values[column].append(_number(base, line, column, text))
+                for column in COLUMNS[min(len(schema), len(COLUMNS)):]:
                     values[column].append(math.nan)
                 k = values["k"][-1]
                 if k != math.floor(k) or k < 0:
