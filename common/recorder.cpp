@@ -54,8 +54,9 @@ Pose Recorder::ideal_of(std::size_t robot, long k) const {
   return leader_ideal_[static_cast<std::size_t>(std::clamp(k, 0L, last))];
 }
 
-TraceRow& Recorder::record_follower(std::size_t i, const FollowerModel& follower,
-                                    std::span<const formation::RobotState> given) {
+void Recorder::record_follower(std::size_t i, const FollowerModel& follower,
+                               std::span<const formation::RobotState> given,
+                               const LinkColumns& link) {
   const std::vector<std::size_t>& inputs = inputs_[i];
   assert(given.size() == inputs.size());
   const long k = follower.step();
@@ -63,6 +64,8 @@ TraceRow& Recorder::record_follower(std::size_t i, const FollowerModel& follower
   for (const std::size_t j : inputs) given_ideal_.push_back(ideal_of(j, k));
   RobotRun& run = runs_[1 + i];
   run.rows.push_back(follower.row(given_ideal_));
+  run.rows.back().data_age = link.data_age;
+  run.rows.back().stale_action = link.stale_action;
   if (sink_) sink_->row(1 + i, run.rows.back());
   ideal_[1 + i] = follower.ideal_pose(given_ideal_);
   const double t = static_cast<double>(k) * dt_;
@@ -73,7 +76,6 @@ TraceRow& Recorder::record_follower(std::size_t i, const FollowerModel& follower
       collisions_.add(k, t, v->robot_a, v->robot_b, v->l, v->limit);
     }
   }
-  return run.rows.back();
 }
 
 RunSummary Recorder::summary(const std::string& clock) const {

@@ -19,6 +19,7 @@
 // followers ahead.
 
 #include <cstddef>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -44,6 +45,12 @@ class TraceSink {
   virtual void row(std::size_t robot, const TraceRow& row) = 0;
 };
 
+/// The columns a follower's row has under a link model.
+struct LinkColumns {
+  std::optional<double> data_age;  ///< age of the oldest state its input used [s]
+  std::string stale_action;        ///< empty: no link model
+};
+
 /// One robot's recorded run.
 struct RobotRun {
   std::string name;
@@ -66,9 +73,9 @@ class Recorder {
   /// Follower i's row of its last compute() or observe(), its ideal pose,
   /// and the collisions of its links with the robots it follows at `given`
   /// (in its leaders() order).
-  /// Returns the row recorded (a run under link models adds its columns).
-  TraceRow& record_follower(std::size_t i, const FollowerModel& follower,
-                            std::span<const formation::RobotState> given);
+  /// `link` (runs under link models): the row's data_age and stale_action.
+  void record_follower(std::size_t i, const FollowerModel& follower,
+                       std::span<const formation::RobotState> given, const LinkColumns& link = {});
 
   std::size_t robot_count() const { return runs_.size(); }
   const RobotRun& run(std::size_t robot) const { return runs_[robot]; }

@@ -89,9 +89,8 @@ SimulationResult simulate_links(const Scenario& scenario, link::LinkSchedule& li
         twist = action == "hold" ? f.twist() : Twist{};
         f.observe(k, f.pose(), twist, truth);
       }
-      TraceRow& row = recorder.record_follower(i, f, truth);
-      row.stale_action = action;
-      if (!waiting) row.data_age = age;
+      recorder.record_follower(
+          i, f, truth, LinkColumns{waiting ? std::nullopt : std::optional<double>(age), action});
       AgeStats& a = ages[i];
       if (waiting) {
         ++a.waiting;
