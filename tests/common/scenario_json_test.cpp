@@ -6,6 +6,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 namespace piconet {
 namespace {
@@ -396,7 +397,8 @@ TEST(ScenarioJson, FormationOrderPutsLeadersFirst) {
 }
 
 TEST(ScenarioJson, LoadScenarioErrorsNameTheFile) {
-  const auto dir = std::filesystem::temp_directory_path() / "piconet_scenario_json_test";
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("piconet_scenario_json_test_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const auto missing = dir / "missing.json";
   try {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 namespace piconet {
 namespace {
@@ -163,7 +164,8 @@ TEST(Trace, CollisionLogGroupsConsecutiveStepsAndKeepsTheDeepest) {
 }
 
 TEST(Trace, WritesARunDirectory) {
-  const auto dir = std::filesystem::temp_directory_path() / "piconet_trace_test" / "run";
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("piconet_trace_test_" + std::to_string(::getpid())) / "run";
   std::filesystem::remove_all(dir.parent_path());
   std::vector<TraceRow> rows(2);
   rows[1].k = 1;

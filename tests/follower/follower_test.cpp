@@ -3,6 +3,7 @@
 // driven through a fake link to the leader.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <boost/asio/io_context.hpp>
 #include <chrono>
@@ -10,6 +11,7 @@
 #include <fstream>
 #include <functional>
 #include <sstream>
+#include <string>
 
 #include "common/scenario_json.hpp"
 #include "common/simulate.hpp"
@@ -296,9 +298,13 @@ class FollowerRunTest : public ::testing::Test {
  protected:
   void SetUp() override {
     options_.name = "f1";
-    options_.out = std::filesystem::path(::testing::TempDir()) / "follower_run_test";
+    // CTest runs each test as its own process, several at once: each gets its own folder.
+    options_.out = std::filesystem::path(::testing::TempDir()) /
+                   ("follower_run_test_" + std::to_string(::getpid()) + "_" +
+                    ::testing::UnitTest::GetInstance()->current_test_info()->name());
     std::filesystem::remove_all(options_.out);
   }
+  void TearDown() override { std::filesystem::remove_all(options_.out); }
   FakeLink link_;
   Options options_;
   boost::asio::io_context io_;
