@@ -57,6 +57,28 @@ std::string check_step(const Step& step, std::int64_t steps, double dt) {
       return t;
     }
   }
+  if (step.link) {
+    const auto& held = step.link->held;
+    if (held.size() != step.robots.size()) {
+      return "step.link.held = " + std::to_string(held.size()) +
+             " entries: must be one per robot of step.robots (" +
+             std::to_string(step.robots.size()) + ")";
+    }
+    if (step.link->action == StaleAction::kWaiting && !step.robots.empty()) {
+      return "step.link.action = waiting: step.robots must be empty, has " +
+             std::to_string(step.robots.size());
+    }
+    if (step.link->action != StaleAction::kWaiting && step.robots.empty()) {
+      return "step.link.action = " + std::string(to_string(step.link->action)) +
+             ": step.robots must not be empty";
+    }
+    for (std::size_t n = 0; n < held.size(); ++n) {
+      if (auto t = k_range(held[n], step.k, "step.link.held[" + std::to_string(n) + "]");
+          !t.empty()) {
+        return t;
+      }
+    }
+  }
   return "";
 }
 

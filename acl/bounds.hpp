@@ -23,7 +23,8 @@ std::string check_robot(const RobotReport& robot, const std::string& path);
 /// step it answers, are the clock's checks, PROTOCOL.md section 7.)
 std::string check_state(const StepReply& state);
 /// A step from the leader: :k within 0 .. steps, :t = k * dt bit for bit,
-/// :sent finite, every robot's pose and input.
+/// :sent finite, every robot's pose and input; under a link model one
+/// :held per robot, each within 0 .. k, and no robots exactly when waiting.
 std::string check_step(const Step& step, std::int64_t steps, double dt);
 /// An agree's timing: dt and duration finite and > 0, steps within
 /// 0 .. kMaxSteps and equal to round(duration / dt), the clock's rate-hz and

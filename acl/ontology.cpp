@@ -25,6 +25,9 @@ constexpr std::array<std::string_view, 5> kNotUnderstoodWords = {
     "bad-message", "bad-ontology", "bad-protocol", "bad-content", "unexpected"};
 constexpr std::array<std::string_view, 2> kStatusWords = {"tracking", "braking"};
 constexpr std::array<std::string_view, 2> kClockWords = {"lockstep", "realtime"};
+// In the order of StaleAction.
+constexpr std::array<std::string_view, 5> kActionWords = {"hold", "brake", "extrapolate", "fresh",
+                                                          "waiting"};
 
 bool iequals(std::string_view a, std::string_view b) {
   return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
@@ -84,6 +87,13 @@ class Writer {
   }
   Writer& integer(std::string_view k, std::int64_t n) {
     key(k);
+    char buf[24];
+    const auto r = std::to_chars(buf, buf + sizeof buf, n);
+    out_.append(buf, r.ptr);
+    return *this;
+  }
+  /// An integer list item.
+  Writer& integer_value(std::int64_t n) {
     char buf[24];
     const auto r = std::to_chars(buf, buf + sizeof buf, n);
     out_.append(buf, r.ptr);
@@ -193,7 +203,17 @@ struct WriteContent {
       if (i > 0) w.space();
       w.robot(s.robots[i]);
     }
-    w.raw(')').close();
+    w.raw(')');
+    if (s.link) {
+      w.key("link").open("link").word("action", to_string(s.link->action));
+      w.key("held").raw('(');
+      for (std::size_t i = 0; i < s.link->held.size(); ++i) {
+        if (i > 0) w.space();
+        w.integer_value(s.link->held[i]);
+      }
+      w.raw(')').close();
+    }
+    w.close();
   }
   void operator()(const StepReply& r) const {
     Writer w(out);
@@ -489,6 +509,17 @@ Step read_step(const Fields& f) {
   for (std::size_t i = 0; i < robots.size(); ++i) {
     s.robots.push_back(read_robot(robots[i], robots_path.element(i)));
   }
+  if (const Expression* link = f.find("link")) {
+    const Fields l(*link, "link", f.path("link"));
+    StepLink out;
+    out.action = static_cast<StaleAction>(l.choice("action", kActionWords));
+    const auto& held = l.list("held");
+    const Path held_path = l.path("held");
+    for (std::size_t i = 0; i < held.size(); ++i) {
+      out.held.push_back(read_integer(held[i], held_path.element(i), 0));
+    }
+    s.link = std::move(out);
+  }
   return s;
 }
 
@@ -545,6 +576,7 @@ std::string_view to_string(NotUnderstoodReason r) {
   return kNotUnderstoodWords[static_cast<std::size_t>(r)];
 }
 std::string_view to_string(FollowerStatus s) { return kStatusWords[static_cast<std::size_t>(s)]; }
+std::string_view to_string(StaleAction a) { return kActionWords[static_cast<std::size_t>(a)]; }
 
 Performative performative_of(const Content& c) {
   struct {

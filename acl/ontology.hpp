@@ -17,7 +17,8 @@
 //                      [:via ADAPTER])
 //   refuse          (refusal :reason REASON :text "why")
 //   inform (step)   (step :k K :t T :sent WALL
-//                      :robots ((robot :name NAME :x X :y Y :theta TH :v V :omega W) ...))
+//                      :robots ((robot :name NAME :x X :y Y :theta TH :v V :omega W) ...)
+//                      [:link (link :action ACTION :held (K ...))])
 //   inform (reply)  (state :k K :t T :sent WALL :status tracking|braking
 //                      :robot (robot :name NAME :x X :y Y :theta TH :v V :omega W)
 //                      [:commanded (twist :v V :omega W)])
@@ -94,13 +95,26 @@ struct RobotReport {
   friend bool operator==(const RobotReport&, const RobotReport&) = default;
 };
 
+/// A lockstep step under a link model (PROTOCOL.md section 11): what the
+/// model has delivered to the receiver by t_k and what it does with it.
+struct StepLink {
+  /// waiting, fresh, hold, brake or extrapolate (the trace's stale_action).
+  StaleAction action = StaleAction::kFresh;
+  /// Per robot of the step, in its order: the step its state is of (the
+  /// state's age is t - held * dt). Empty while waiting (no robots then).
+  std::vector<std::int64_t> held;
+  friend bool operator==(const StepLink&, const StepLink&) = default;
+};
+
 /// inform from the robot running the formation: step k at t_k = k * dt, with
-/// the states and inputs of the robots the receiver follows.
+/// the states and inputs of the robots the receiver follows (under a link
+/// model: the newest states the model delivered by t_k, and `link`).
 struct Step {
   std::int64_t k = 0;
   double t = 0.0;     ///< t_k [s]
   double sent = 0.0;  ///< sender's wall clock at sending: seconds since 1970-01-01T00:00:00Z
   std::vector<RobotReport> robots;
+  std::optional<StepLink> link;  ///< lockstep under a link model only
   friend bool operator==(const Step&, const Step&) = default;
 };
 
@@ -154,11 +168,13 @@ struct NotUnderstood {
 using Content =
     std::variant<Join, Assignment, Refusal, Step, StepReply, Cancellation, NotUnderstood>;
 
-/// Wire words of the reason codes and statuses ("piconet-full", "braking").
+/// Wire words of the reason codes and statuses ("piconet-full", "braking",
+/// "extrapolate").
 std::string_view to_string(RefuseReason r);
 std::string_view to_string(CancelReason r);
 std::string_view to_string(NotUnderstoodReason r);
 std::string_view to_string(FollowerStatus s);
+std::string_view to_string(StaleAction a);
 
 /// The performative that carries each content.
 Performative performative_of(const Content& c);

@@ -194,7 +194,7 @@ void read_timing(Cursor& c, std::string_view open, Content& out) {
   out.sent = c.number();
 }
 
-/// (step :k K :t T :sent S :robots (ROBOT ...))
+/// (step :k K :t T :sent S :robots (ROBOT ...) [:link (link :action WORD :held (K ...))])
 std::optional<Step> read_step(Cursor& c) {
   Step s;
   read_timing(c, "(step :k ", s);
@@ -204,6 +204,28 @@ std::optional<Step> read_step(Cursor& c) {
       s.robots.push_back(read_robot(c));
     } while (c.ok() && c.take(" "));
     c.expect(")");
+  }
+  if (c.take(" :link (link :action ")) {
+    StepLink link;
+    const std::string_view action = c.word();
+    bool known = false;
+    for (const StaleAction a : {StaleAction::kHold, StaleAction::kBrake, StaleAction::kExtrapolate,
+                                StaleAction::kFresh, StaleAction::kWaiting}) {
+      if (action == to_string(a)) {
+        link.action = a;
+        known = true;
+      }
+    }
+    if (!known) return std::nullopt;
+    c.expect(" :held (");
+    if (!c.take(")")) {
+      do {
+        link.held.push_back(c.count());
+      } while (c.ok() && c.take(" "));
+      c.expect(")");
+    }
+    c.expect(")");
+    s.link = std::move(link);
   }
   c.expect(")");
   if (!c.at_end()) return std::nullopt;

@@ -15,15 +15,7 @@ std::vector<RobotTrace> SimulationResult::traces() const {
 
 namespace {
 
-struct AgeStats {
-  long rows = 0;
-  double sum = 0.0;
-  double max = 0.0;
-  long stale = 0;
-  long waiting = 0;
-};
-
-SimulationResult simulate_links(const Scenario& scenario, link::LinkSchedule& links) {
+SimulationResult simulate_links(const Scenario& scenario, link::LockstepLinks& links) {
   const long n = scenario.steps();
   const double dt = scenario.dt;
   LeaderModel leader(scenario.leader, dt);
@@ -31,78 +23,39 @@ SimulationResult simulate_links(const Scenario& scenario, link::LinkSchedule& li
   std::vector<FollowerModel> followers;
   for (const auto& f : scenario.followers) followers.emplace_back(f, dt);
   Recorder recorder(scenario);
-  const std::vector<std::size_t> order = formation_order(scenario);
-  std::vector<AgeStats> ages(count);
 
   std::vector<formation::RobotState> state(1 + count);
   std::vector<formation::RobotState> used;
   std::vector<formation::RobotState> truth;
   for (long k = 0; k <= n; ++k) {
     const double t = scenario.time(k);
-    links.advance_to(t);
     leader.compute(k);
     state[0] = leader.state();
     recorder.record_leader(leader);
-    links.send_leader(k, t, state[0]);
-    for (const std::size_t i : order) {
-      links.advance_to(t);
-      const FollowerSpec& spec = scenario.followers[i];
-      const double stale_after =
-          spec.stale_after.value_or(scenario.stale_after.value_or(scenario.clock.stale_after));
-      const StalePolicy policy = spec.stale_policy.value_or(scenario.stale_policy);
+    links.step(k, state[0], [&](std::size_t i, const link::LinkUse& use) {
       const auto& from = recorder.leaders_of(i);
-      used.clear();
       truth.clear();
-      bool waiting = false;
-      double age = 0.0;
-      for (std::size_t m = 0; m < from.size(); ++m) {
-        truth.push_back(state[from[m]]);
-        const auto& held = links.held(i, m);
-        if (held.k < 0) {
-          waiting = true;
-          continue;
-        }
-        age = std::max(age, t - scenario.time(held.k));
-        used.push_back(held.state);
-      }
+      for (const std::size_t j : from) truth.push_back(state[j]);
       FollowerModel& f = followers[i];
-      std::string action;
-      Twist twist;
-      if (waiting) {
-        action = "waiting";
-      } else if (age <= stale_after) {
-        action = "fresh";
-      } else {
-        action = stale_policy_name(policy);
-      }
-      if (action == "fresh" || action == "extrapolate") {
-        if (action == "extrapolate") {
-          for (std::size_t m = 0; m < used.size(); ++m) {
-            const double held_for = t - scenario.time(links.held(i, m).k);
-            used[m].pose = integrate(used[m].pose, used[m].twist, held_for);
-          }
+      if (use.action == StaleAction::kFresh || use.action == StaleAction::kExtrapolate) {
+        used.clear();
+        for (std::size_t m = 0; m < from.size(); ++m) {
+          const formation::RobotState& held = links.held_state(i, m);
+          used.push_back(use.action == StaleAction::kFresh
+                             ? held
+                             : link::extrapolated(held, t - scenario.time(use.held[m])));
         }
         f.compute(k, used);
         f.observe(k, f.pose(), f.twist(), truth, f.commanded());
       } else {
         // The model still holds the input of its previous step (0, 0 at first).
-        twist = action == "hold" ? f.twist() : Twist{};
-        f.observe(k, f.pose(), twist, truth);
+        f.observe(k, f.pose(), use.action == StaleAction::kHold ? f.twist() : Twist{}, truth);
       }
-      recorder.record_follower(
-          i, f, truth, LinkColumns{waiting ? std::nullopt : std::optional<double>(age), action});
-      AgeStats& a = ages[i];
-      if (waiting) {
-        ++a.waiting;
-      } else {
-        ++a.rows;
-        a.sum += age;
-        a.max = std::max(a.max, age);
-        if (action != "fresh") ++a.stale;
-      }
+      recorder.record_follower(i, f, truth,
+                               LinkColumns{use.age, stale_action_name(use.action)});
       state[1 + i] = f.state();
-      links.send_follower(i, k, t, state[1 + i]);
-    }
+      return state[1 + i];
+    });
     if (k < n) {
       leader.advance();
       for (auto& f : followers) f.advance();
@@ -111,24 +64,7 @@ SimulationResult simulate_links(const Scenario& scenario, link::LinkSchedule& li
 
   SimulationResult result;
   result.summary = recorder.summary("lockstep");
-  nlohmann::json per_link = nlohmann::json::object();
-  for (std::size_t i = 0; i < count; ++i) {
-    const link::LinkStats s = links.stats(i);
-    const AgeStats& a = ages[i];
-    const FollowerSpec& spec = scenario.followers[i];
-    per_link[spec.name] = {
-        {"model", link_model_name(links.spec(i))},
-        {"stale_policy", stale_policy_name(spec.stale_policy.value_or(scenario.stale_policy))},
-        {"data_age",
-         {{"mean", a.rows > 0 ? a.sum / static_cast<double>(a.rows) : 0.0}, {"max", a.max}}},
-        {"steps_waiting", a.waiting},
-        {"steps_stale", a.stale},
-        {"messages", s.messages},
-        {"lost", s.lost},
-        {"resent", s.resent},
-        {"busy_time", s.busy_time}};
-  }
-  result.summary.extra["links"] = per_link;
+  result.summary.extra["links"] = links.summary();
   result.robots = recorder.take_runs();
   return result;
 }
@@ -136,7 +72,7 @@ SimulationResult simulate_links(const Scenario& scenario, link::LinkSchedule& li
 }  // namespace
 
 SimulationResult simulate(const Scenario& scenario, const link::MessageSizer& sizer) {
-  link::LinkSchedule links(scenario, sizer);
+  link::LockstepLinks links(scenario, sizer);
   if (!links.all_ideal()) return simulate_links(scenario, links);
   const long n = scenario.steps();
   const double dt = scenario.dt;

@@ -13,8 +13,8 @@
 // Row k = N holds the final pose (with the input it would hold next): a run
 // has N + 1 rows per robot.
 //
-// Under link models (any link not ideal; common/link/link_schedule.hpp) step
-// k runs in simulated time: the leader's state is sent at t_k; each follower,
+// Under link models (any link not ideal; common/link/lockstep_links.hpp, the
+// sequence the leader process runs too) step k runs in simulated time: the leader's state is sent at t_k; each follower,
 // in formation_order(), takes the newest state of each robot it follows that
 // arrived by t_k, then:
 //   - nothing received yet of some robot: "waiting", input (0, 0);
@@ -30,7 +30,7 @@
 #include <string>
 #include <vector>
 
-#include "common/link/link_schedule.hpp"
+#include "common/link/lockstep_links.hpp"
 #include "common/recorder.hpp"
 #include "common/scenario.hpp"
 #include "common/trace.hpp"

@@ -34,10 +34,10 @@ int write_all(int fd, const std::string& text) {
 
 }  // namespace
 
-TraceStream::TraceStream(const std::filesystem::path& path) : path_(path) {
+TraceStream::TraceStream(const std::filesystem::path& path, bool link_columns) : path_(path) {
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd_ < 0) fail(path_, errno);
-  buffer_ = trace_header();
+  buffer_ = link_columns ? trace_header_with_link() : trace_header();
   buffer_ += '\n';
   flush();
 }
@@ -99,9 +99,11 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
   if (std::rename(temporary.c_str(), path.c_str()) != 0) fail(path, errno);
 }
 
-TraceFiles::TraceFiles(const std::filesystem::path& dir, std::span<const std::string> names) {
+TraceFiles::TraceFiles(const std::filesystem::path& dir, std::span<const std::string> names,
+                       bool link_columns) {
   for (const auto& name : names) {
-    streams_.push_back(std::make_unique<TraceStream>(dir / ("trace_" + name + ".csv")));
+    streams_.push_back(std::make_unique<TraceStream>(dir / ("trace_" + name + ".csv"),
+                                                     link_columns && !streams_.empty()));
   }
 }
 

@@ -23,9 +23,10 @@ namespace piconet {
 
 class TraceStream {
  public:
-  /// Creates (truncates) `path` and writes the header. Throws
+  /// Creates (truncates) `path` and writes the header (trace_header(), or
+  /// trace_header_with_link() for rows with link columns). Throws
   /// std::runtime_error "PATH: cannot be written: <strerror>".
-  explicit TraceStream(const std::filesystem::path& path);
+  explicit TraceStream(const std::filesystem::path& path, bool link_columns = false);
   ~TraceStream();
   TraceStream(const TraceStream&) = delete;
   TraceStream& operator=(const TraceStream&) = delete;
@@ -55,10 +56,12 @@ void check_writable_directory(const std::filesystem::path& dir);
 void write_file_atomically(const std::filesystem::path& path, const std::string& text);
 
 /// One TraceStream per robot of a run in `dir` (trace_<name>.csv), fed by
-/// the Recorder (its TraceSink).
+/// the Recorder (its TraceSink). Under link models (`link_columns`) the
+/// followers' traces (every robot but the first) have the link columns.
 class TraceFiles final : public TraceSink {
  public:
-  TraceFiles(const std::filesystem::path& dir, std::span<const std::string> names);
+  TraceFiles(const std::filesystem::path& dir, std::span<const std::string> names,
+             bool link_columns = false);
   void row(std::size_t robot, const TraceRow& row) override { streams_[robot]->append(row); }
   void flush();
   void close();

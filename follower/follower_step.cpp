@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "acl/bounds.hpp"
+#include "common/link/lockstep_links.hpp"
 #include "common/scenario.hpp"
 #include "common/unicycle.hpp"
 #include "net/timestamp.hpp"
@@ -48,6 +49,10 @@ ont::StepReply FollowerStep::lockstep(const ont::Step& step) {
 
 std::optional<ont::StepReply> FollowerStep::realtime(const ont::Step& step) {
   check(step);
+  if (step.link) {
+    throw StepError("the leader sent step.link in step " + std::to_string(step.k) +
+                    ": a realtime run has no link model in simulated time");
+  }
   if (step.k < next_k_) return std::nullopt;  // older than what we acted on
   if (step.k > model_.step()) {
     // The steps in between passed with the input held (or braked).
@@ -70,16 +75,58 @@ std::optional<ont::StepReply> FollowerStep::realtime(const ont::Step& step) {
   return act(step);
 }
 
-ont::StepReply FollowerStep::act(const ont::Step& step) {
+void FollowerStep::gather(const ont::Step& step) {
   leaders_.clear();
+  const bool extrapolate = step.link && step.link->action == StaleAction::kExtrapolate;
   for (const std::string& name : model_.leaders()) {
     const auto it = std::find_if(step.robots.begin(), step.robots.end(),
                                  [&](const ont::RobotReport& r) { return r.name == name; });
     if (it == step.robots.end()) {
       throw StepError("step " + std::to_string(step.k) + " lacks the state of " + name);
     }
-    leaders_.push_back({it->pose, it->twist});
+    formation::RobotState state{it->pose, it->twist};
+    if (extrapolate) {
+      // Moved to t_k along its held twist (PROTOCOL.md section 11).
+      const auto n = static_cast<std::size_t>(it - step.robots.begin());
+      const double held_for = step.t - static_cast<double>(step.link->held[n]) * assignment_.dt;
+      state = link::extrapolated(state, held_for);
+    }
+    leaders_.push_back(state);
   }
+}
+
+ont::StepReply FollowerStep::act_without_law(const ont::Step& step) {
+  // hold, brake or waiting (PROTOCOL.md section 11): no law; the robot holds
+  // its previous input or (0, 0) over the step.
+  const Pose pose = model_.pose();
+  const Twist input = step.link->action == StaleAction::kHold ? held_ : Twist{};
+  held_ = input;
+  TraceRow row;
+  row.k = step.k;
+  row.t = step.t;
+  row.pose = pose;
+  row.twist = input;
+  if (assignment_.follower.limits.any()) row.commanded = input;
+  rows_.push_back(row);
+  if (step.k < assignment_.steps) {
+    model_.restart(static_cast<long>(step.k + 1), integrate(pose, input, assignment_.dt));
+  }
+  ont::StepReply reply;
+  reply.k = step.k;
+  reply.t = step.t;
+  reply.status = ont::FollowerStatus::kTracking;
+  reply.robot = ont::RobotReport{name_, pose, input};
+  reply.sent = net::wall_clock_seconds();
+  next_k_ = step.k + 1;
+  return reply;
+}
+
+ont::StepReply FollowerStep::act(const ont::Step& step) {
+  if (step.link && step.link->action != StaleAction::kFresh &&
+      step.link->action != StaleAction::kExtrapolate) {
+    return act_without_law(step);
+  }
+  gather(step);
   const Pose pose = model_.pose();
   const Twist input = model_.compute(static_cast<long>(step.k), leaders_);
   // The law's result must be a value the robot can apply and the leader

@@ -5,7 +5,11 @@
 // state reply. No I/O and no clock: the process (follower/follower_run.hpp)
 // decides when a step is acted on.
 //
-// - lockstep: every step in order, none skipped;
+// - lockstep: every step in order, none skipped; under a link model the
+//   step's `link` says what to do (PROTOCOL.md section 11): fresh: the law
+//   on the states given; extrapolate: the law on each state moved to t_k
+//   along its held twist over t_k - held * dt; hold: the previous input;
+//   brake and waiting: (0, 0);
 // - realtime: the newest step only; over the steps it did not hear about the
 //   robot moved with its held input (or (0, 0) after braking), integrated
 //   one step of dt at a time (at most kMaxCatchUp steps); a step older than
@@ -72,6 +76,10 @@ class FollowerStep {
 
  private:
   acl::ontology::StepReply act(const acl::ontology::Step& step);
+  acl::ontology::StepReply act_without_law(const acl::ontology::Step& step);
+  /// The followed robots' states of `step` into leaders_, in the law's order
+  /// (extrapolated to t_k when its link action says so).
+  void gather(const acl::ontology::Step& step);
   void check(const acl::ontology::Step& step) const;
 
   std::string name_;

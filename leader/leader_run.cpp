@@ -9,6 +9,7 @@
 #include <fstream>
 #include <utility>
 
+#include "common/link/lockstep_links.hpp"
 #include "common/trace.hpp"
 #include "leader/lockstep_clock.hpp"
 #include "leader/realtime_clock.hpp"
@@ -67,7 +68,8 @@ void LeaderRun::start() {
     std::vector<std::string> names;
     for (std::size_t r = 0; r < recorder_.robot_count(); ++r)
       names.push_back(recorder_.run(r).name);
-    trace_files_ = std::make_unique<TraceFiles>(options_.out, names);
+    trace_files_ =
+        std::make_unique<TraceFiles>(options_.out, names, link::has_link_model(scenario_));
     recorder_.set_sink(trace_files_.get());
     do_flush();
   }

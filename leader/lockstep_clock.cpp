@@ -3,6 +3,8 @@
 #include <spdlog/spdlog.h>
 
 #include <boost/asio/post.hpp>
+#include <algorithm>
+#include <cassert>
 #include <utility>
 
 #include "common/trace.hpp"
@@ -19,6 +21,61 @@ LockstepClock::LockstepClock(const RunContext& context)
       state_(1 + context.scenario.followers.size()),
       reply_timer_(context.executor) {
   for (const auto& f : context.scenario.followers) observers_.emplace_back(f, context.scenario.dt);
+  if (link::has_link_model(context.scenario)) {
+    links_.emplace(context.scenario);
+    kept_.resize(state_.size());
+    kept_from_.assign(state_.size(), 0);
+  }
+}
+
+void LockstepClock::summarize(nlohmann::json& extra) const {
+  if (links_) extra["links"] = links_->summary();
+}
+
+void LockstepClock::keep(std::size_t robot, const formation::RobotState& state) {
+  kept_[robot].push_back(state);
+  assert(kept_from_[robot] + static_cast<std::int64_t>(kept_[robot].size()) == k_ + 1);
+}
+
+void LockstepClock::forget_old_states() {
+  std::vector<std::int64_t> needed(kept_.size(), k_ + 1);
+  for (std::size_t i = 0; i < followers_.size(); ++i) {
+    const auto& held = links_->use(i).held;
+    for (std::size_t n = 0; n < held.size(); ++n) {
+      const std::size_t robot = context_.plan.leader_robots[i][n];
+      needed[robot] = std::min<std::int64_t>(needed[robot], std::max<long>(held[n], 0));
+    }
+  }
+  for (std::size_t r = 0; r < kept_.size(); ++r) {
+    while (kept_from_[r] < needed[r] && !kept_[r].empty()) {
+      kept_[r].pop_front();
+      ++kept_from_[r];
+    }
+  }
+}
+
+void LockstepClock::encode_linked_step(std::size_t i) {
+  const link::LinkUse& use = links_->use(i);
+  ont::Step step;
+  step.k = k_;
+  step.t = context_.scenario.time(static_cast<long>(k_));
+  ont::StepLink link{use.action, {}};
+  if (use.action != StaleAction::kWaiting) {
+    const auto& robots = context_.plan.leader_robots[i];
+    for (std::size_t n = 0; n < robots.size(); ++n) {
+      const std::size_t r = robots[n];
+      const std::int64_t held = use.held[n];
+      assert(held >= kept_from_[r] &&
+             held < kept_from_[r] + static_cast<std::int64_t>(kept_[r].size()));
+      const formation::RobotState& s = kept_[r][static_cast<std::size_t>(held - kept_from_[r])];
+      step.robots.push_back({context_.plan.leader_names[i][n], s.pose, s.twist});
+      link.held.push_back(held);
+    }
+  }
+  step.link = std::move(link);
+  step.sent = net::wall_clock_seconds();
+  step_text_.clear();
+  ont::encode_content(ont::Content{std::move(step)}, step_text_);
 }
 
 void LockstepClock::start() {
@@ -38,6 +95,13 @@ void LockstepClock::start_step() {
   }
   leader_.compute(static_cast<long>(k_));
   state_[0] = leader_.state();
+  if (links_) {
+    // Which step's state each follower holds at t_k: simulate()'s sequence,
+    // with placeholders for the followers' states of this step.
+    keep(0, state_[0]);
+    links_->step(static_cast<long>(k_), state_[0],
+                 [](std::size_t, const link::LinkUse&) { return formation::RobotState{}; });
+  }
   reply_with_ = ont::step_reply_with(k_);
   level_ = 1;
   send_level();
@@ -63,7 +127,9 @@ void LockstepClock::send_level() {
   const std::vector<std::size_t>* encoded_for = nullptr;
   for (const std::size_t i : levels[static_cast<std::size_t>(level_)]) {
     const auto& robots = context_.plan.leader_robots[i];
-    if (!encoded_for || *encoded_for != robots) {
+    if (links_) {
+      encode_linked_step(i);
+    } else if (!encoded_for || *encoded_for != robots) {
       ont::Step step;
       step.k = k_;
       step.t = context_.scenario.time(static_cast<long>(k_));
@@ -138,6 +204,7 @@ void LockstepClock::on_reply(std::size_t i, const ont::StepReply& reply,
   f.state = formation::RobotState{reply.robot.pose, reply.robot.twist};
   f.commanded = reply.commanded;
   state_[1 + i] = f.state;
+  if (links_) keep(1 + i, f.state);
   if (--pending_ == 0) {
     ++level_;
     send_level();
@@ -154,8 +221,15 @@ void LockstepClock::complete_step() {
     FollowerModel& model = observers_[i];
     const Follower& f = followers_[i];
     model.observe(static_cast<long>(k_), f.state.pose, f.state.twist, given_, f.commanded);
-    context_.recorder.record_follower(i, model, given_);
+    if (links_) {
+      const link::LinkUse& use = links_->use(i);
+      context_.recorder.record_follower(i, model, given_,
+                                        LinkColumns{use.age, stale_action_name(use.action)});
+    } else {
+      context_.recorder.record_follower(i, model, given_);
+    }
   }
+  if (links_) forget_old_states();
   if (k_ < context_.scenario.steps()) leader_.advance();
   ++k_;
   // The next step starts from the executor, not from this call stack.

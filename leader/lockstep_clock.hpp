@@ -7,6 +7,15 @@
 // follower's row is recorded in formation_order() from what it reported, with
 // the calls simulate() makes, and the leader advances.
 //
+// Under a link model (common/link/lockstep_links.hpp) the clock runs step
+// k's message sequence of simulate() at the start of the step, with
+// placeholder states (which step's state each follower holds does not depend
+// on the values), and sends each follower, instead of the states at t_k, the
+// states of the steps the model has delivered by t_k, which it keeps, with
+// the step's `link` (PROTOCOL.md section 11): the action and each state's
+// step. Rows get the link columns and summary.json the "links" section, the
+// same as simulate()'s. Nothing waits for a simulated delay.
+//
 // A reply is taken only for the step and level awaited from its follower:
 // :k, :t (bit for bit) and :in-reply-to must be the step's, the status
 // `tracking`. Anything else is answered not-understood naming the field and
@@ -14,9 +23,11 @@
 
 #include <boost/asio/steady_timer.hpp>
 #include <chrono>
+#include <deque>
 #include <optional>
 #include <vector>
 
+#include "common/link/lockstep_links.hpp"
 #include "common/robot_model.hpp"
 #include "leader/clock_policy.hpp"
 
@@ -33,6 +44,8 @@ class LockstepClock final : public ClockPolicy {
   void stop() override;
   long step() const override { return static_cast<long>(k_); }
   std::string_view clock() const override { return "lockstep"; }
+  /// Under a link model: "links", as simulate() writes it.
+  void summarize(nlohmann::json& extra) const override;
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -49,6 +62,12 @@ class LockstepClock final : public ClockPolicy {
   void arm_reply_timer();
   /// The states at t_k of the robots follower i follows.
   void gather(std::size_t i);
+  /// Under a link model: step k_'s content for follower i.
+  void encode_linked_step(std::size_t i);
+  /// Keeps robot r's state of step k_; drops those no follower can be
+  /// given any more (a follower's held step never decreases).
+  void keep(std::size_t robot, const formation::RobotState& state);
+  void forget_old_states();
 
   RunContext context_;
   LeaderModel leader_;
@@ -56,6 +75,10 @@ class LockstepClock final : public ClockPolicy {
   std::vector<Follower> followers_;
   std::vector<formation::RobotState> state_;  ///< robot index -> state at t_k this step
   std::vector<formation::RobotState> given_;  ///< scratch
+  std::optional<link::LockstepLinks> links_;  ///< under a link model
+  /// Under a link model, per robot: its states from step kept_from_[r] on.
+  std::vector<std::deque<formation::RobotState>> kept_;
+  std::vector<std::int64_t> kept_from_;
   boost::asio::steady_timer reply_timer_;
   bool reply_timer_armed_ = false;
   Clock::time_point level_deadline_;

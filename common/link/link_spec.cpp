@@ -43,4 +43,32 @@ std::string stale_policy_name(StalePolicy policy) {
   return "?";
 }
 
+std::string stale_action_name(StaleAction action) {
+  switch (action) {
+    case StaleAction::kHold:
+      return "hold";
+    case StaleAction::kBrake:
+      return "brake";
+    case StaleAction::kExtrapolate:
+      return "extrapolate";
+    case StaleAction::kFresh:
+      return "fresh";
+    case StaleAction::kWaiting:
+      return "waiting";
+  }
+  return "?";
+}
+
+StaleAction stale_action_of(StalePolicy policy) {
+  switch (policy) {
+    case StalePolicy::kHold:
+      return StaleAction::kHold;
+    case StalePolicy::kBrake:
+      return StaleAction::kBrake;
+    case StalePolicy::kExtrapolate:
+      return StaleAction::kExtrapolate;
+  }
+  return StaleAction::kBrake;
+}
+
 }  // namespace piconet

@@ -72,4 +72,16 @@ enum class StalePolicy {
 };
 std::string stale_policy_name(StalePolicy policy);
 
+/// What a follower did at t_k under a link model (the trace's stale_action):
+/// the first three are its StalePolicy's.
+enum class StaleAction {
+  kHold,         ///< "hold": some followed state older than stale_after
+  kBrake,        ///< "brake": likewise
+  kExtrapolate,  ///< "extrapolate": likewise
+  kFresh,        ///< "fresh": every followed state at most stale_after old
+  kWaiting,      ///< "waiting": no state received yet of some followed robot
+};
+std::string stale_action_name(StaleAction action);
+StaleAction stale_action_of(StalePolicy policy);
+
 }  // namespace piconet

@@ -43,6 +43,9 @@ foreach(file IN LISTS paper_scenarios)
 endforeach()
 
 piconet_integration_test(deep_formation deep_formation)                    # 2.
+foreach(model ideal faults bluetooth-br)                                   # 2b.
+  piconet_integration_test(link_lockstep.${model} link_lockstep ${model})
+endforeach()
 piconet_integration_test(collisions collisions)
 piconet_integration_test(realtime realtime)                                # 3.
 piconet_integration_test(piconet_limit piconet_limit)                      # 4.
@@ -131,7 +134,7 @@ endif()
 # that the run completes and the traces parse. See doc_follower_test.py.
 set(PICONET_DOC_FOLLOWER_STEPS 1000 CACHE STRING
     "Steps of the shortened scenarios of the doc_follower tests")
-foreach(case sbc_ssc bearing_schedule input_limits deep_mixed realtime)
+foreach(case sbc_ssc bearing_schedule input_limits deep_mixed links realtime)
   add_test(NAME integration.doc_follower.${case}
            COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/doc_follower_test.py
                    --bin ${PROJECT_BINARY_DIR}

@@ -58,16 +58,17 @@ def main():
               f"--adapter hcix exits 2 naming the rule (got {run.returncode}: "
               f"{run.stderr.strip()})")
 
-        # A link model runs in simulated time only: the piconet of processes refuses it.
+        # A link model runs in simulated time: a realtime piconet of processes refuses it.
         linked = json.load(open(example))
         linked["followers"][2]["link"] = {"model": "faults", "seed": 1, "delay": 0.002}
+        linked["clock"] = {"mode": "realtime", "rate_hz": 50}
         linked_file = os.path.join(tmp, "linked.json")
         json.dump(linked, open(linked_file, "w"))
         run = subprocess.run([leader, "--scenario", linked_file, "--listen", "tcp://127.0.0.1:0"],
                              capture_output=True, text=True, timeout=60)
         check(run.returncode == 2 and "followers[2].link names a link model" in run.stderr and
-              "--local" in run.stderr,
-              f"a link model over the network exits 2 naming the field (got {run.returncode}: "
+              "lockstep" in run.stderr,
+              f"a link model in realtime exits 2 naming the field (got {run.returncode}: "
               f"{run.stderr.strip()})")
 
         out = os.path.join(tmp, "run")

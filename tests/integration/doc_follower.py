@@ -624,7 +624,23 @@ class Follower:
                 robots.setdefault(rf.name("name"), (
                     (rf.number("x"), rf.number("y"), rf.number("theta")),
                     (rf.number("v"), rf.number("omega"))))
-            steps.append((reply_with, {"k": f.integer("k"), "t": f.get("t"), "robots": robots}))
+            step = {"k": f.integer("k"), "t": f.get("t"), "robots": robots, "action": "fresh",
+                    "held": {}}
+            if "link" in f.values:  # 11: lockstep under a link model
+                lf = Fields(f.get("link"), "link", "step.link")
+                step["action"] = lf.choice(
+                    "action", ("fresh", "hold", "brake", "extrapolate", "waiting"))
+                held = lf.get("held")
+                names = [Fields(r, "robot", "step.robots").name("name") for r in f.get("robots")]
+                if not isinstance(held, list) or len(held) != len(names) \
+                        or not all(isinstance(h, Number) and INTEGER.match(h) for h in held):
+                    raise ProtocolError("bad-content", "step.link.held: one integer per robot")
+                step["held"] = dict(zip(names, (int(h) for h in held)))
+                if any(h < 0 or h > step["k"] for h in step["held"].values()):
+                    raise ProtocolError("bad-content", "step.link.held: must be within 0..k")
+                if (step["action"] == "waiting") != (not names):
+                    raise ProtocolError("bad-content", "step.robots: empty exactly when waiting")
+            steps.append((reply_with, step))
             if self.assignment["mode"] == "realtime":
                 self.last_step_at = time.monotonic()
             return None
@@ -699,17 +715,44 @@ class Follower:
         self.braked = False
         return self.act(reply_with, step)
 
+    def act_without_law(self, reply_with, step):
+        """11: hold the previous input, or brake / wait with (0, 0); no law."""
+        a = self.assignment
+        k = step["k"]
+        t = float(k) * a["dt"]
+        applied = self.held if step["action"] == "hold" else (0.0, 0.0)
+        limited = a["v_max"] is not None or a["omega_max"] is not None
+        x, y, theta = self.pose
+        self.rows.append(trace_line([str(k), t, x, y, theta, applied[0], applied[1]] + [None] * 9
+                                    + ([applied[0], applied[1]] if limited else [None, None])))
+        pose = self.pose
+        self.held = applied
+        self.model_k = k
+        if k < a["steps"]:
+            self.pose = integrate(self.pose, applied, a["dt"])
+            self.model_k = k + 1
+        self.send("inform", f"(state :k {k} :t {step['t']} :sent {to_chars(time.time())} "
+                  f":status tracking :robot {robot_text(self.o.name, pose, applied)})",
+                  in_reply_to=reply_with)
+        self.next_k = k + 1
+        return None
+
     def act(self, reply_with, step):
         a = self.assignment
         k = step["k"]
         t = float(k) * a["dt"]
+        if step["action"] in ("hold", "brake", "waiting"):
+            return self.act_without_law(reply_with, step)
         target = self.targets(t)
         followed = []
         for name in a["leaders"]:
             if name not in step["robots"]:
                 print(f"{self.o.name}: step {k} lacks the state of {name}", file=sys.stderr)
                 return EXIT_LEADER_LOST
-            followed.append(step["robots"][name])
+            pose, u = step["robots"][name]
+            if step["action"] == "extrapolate":  # 11: moved to t_k along its held twist
+                pose = integrate(pose, u, t - float(step["held"][name]) * a["dt"])
+            followed.append((pose, u))
         d = a["d"]
         if a["law"] == "sbc":
             commanded = sbc(followed[0], self.pose, target["l-d"], target["phi-d"], d,

@@ -42,6 +42,9 @@ CASES = {
     # piconet's follower plays f2 and f4 (f4 follows doc_follower's f1, doc_follower's
     # f5 follows piconet's f2).
     "deep_mixed": ("integration/deep_formation.json", ["f1", "f3", "f5", "f6", "f7"], "lockstep"),
+    # The same under a faults link model (loss, delay, jitter, a disconnect;
+    # brake, hold and extrapolate): PROTOCOL.md section 11.
+    "links": ("integration/deep_links.json", ["f1", "f3", "f4", "f6", "f7"], "lockstep"),
     # Realtime at 50 Hz with three followers: completes, traces parse.
     "realtime": ("integration/realtime_three.json", None, "realtime"),
 }
@@ -106,6 +109,18 @@ def without_position_error(text):
             line = ",".join(fields)
         out.append(line)
     return "\n".join(out)
+
+
+OWN_LINK_COLUMNS = ["k", "t", "x", "y", "theta", "v", "omega", "v_cmd", "omega_cmd"]
+
+
+def own_columns(text):
+    """A trace cut to the columns a follower's own trace shares with
+    simulate()'s under a link model."""
+    lines = [line for line in text.split("\n") if line]
+    header = lines[0].split(",")
+    index = [header.index(c) for c in OWN_LINK_COLUMNS]
+    return "\n".join(",".join(line.split(",")[i] for i in index) for line in lines) + "\n"
 
 
 def first_difference(a, b):
@@ -196,11 +211,17 @@ def lockstep_case(case, source, ours_only):
     started = time.monotonic()
     run_distributed(scenario, names, ours, network)
     elapsed = time.monotonic() - started
+    linked = "link" in spec and spec["link"].get("model") != "ideal"
     for name in names:
         expected = without_position_error((local / f"trace_{name}.csv").read_text())
         own = network / "followers" / name / f"trace_{name}.csv"
         check(own.is_file(), f"{own} missing")
         got = own.read_text()
+        if linked:
+            # Under a link model a follower's own trace equals simulate()'s on
+            # its pose and inputs; the rest it computes from the states it was
+            # given, which may be old (PROTOCOL.md section 11).
+            expected, got = own_columns(expected), own_columns(got)
         who = "doc_follower.py" if name in ours else "piconet's follower"
         check(got == expected, f"{case}: {who}'s trace of {name} differs from leader --local's "
                                f"(position_error emptied) at {first_difference(expected, got)}")

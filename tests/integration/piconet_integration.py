@@ -161,10 +161,16 @@ def compare_traces(local, network, names, what="network run"):
                               f"{len(la)}")
 
 
-def compare_follower_own_traces(local, network, names):
+# The columns of a follower's own trace that equal simulate()'s under a link
+# model: the rest it computes from the states it acted on, which may be old
+# (PROTOCOL.md section 11).
+OWN_LINK_COLUMNS = ["k", "t", "x", "y", "theta", "v", "omega", "v_cmd", "omega_cmd"]
+
+
+def compare_follower_own_traces(local, network, names, only=None):
     """Each follower's own trace (written by the follower process) equals the
     local trace on every column the follower writes (a column it leaves empty
-    throughout is one it cannot know)."""
+    throughout is one it cannot know), or on the columns `only`."""
     for name in names:
         own = Path(network) / "followers" / name / f"trace_{name}.csv"
         check(own.is_file(), f"{own} missing")
@@ -173,6 +179,8 @@ def compare_follower_own_traces(local, network, names):
         check(len(ref) == len(got),
               f"follower {name}'s own trace has {len(got)} rows, simulate() {len(ref)}")
         columns = [c for c in got[0].keys() if any(row[c] != "" for row in got)]
+        if only is not None:
+            columns = [c for c in columns if c in only]
         check({"x", "y", "theta", "v", "omega"} <= set(columns),
               f"follower {name}'s own trace lacks pose or inputs: {columns}")
         for i, (r, g) in enumerate(zip(ref, got)):
@@ -201,7 +209,7 @@ def compare_summaries(local, network):
     return a
 
 
-def lockstep_equals_local(scenario, name, hosts=None):
+def lockstep_equals_local(scenario, name, hosts=None, own_columns=None):
     work = work_dir(name)
     local, network = work / "local", work / "network"
     run_local(scenario, local)
@@ -209,7 +217,7 @@ def lockstep_equals_local(scenario, name, hosts=None):
     _, _, elapsed = launcher(scenario, network, *extra)
     names = ["leader"] + follower_names(scenario)
     compare_traces(local, network, names)
-    compare_follower_own_traces(local, network, follower_names(scenario))
+    compare_follower_own_traces(local, network, follower_names(scenario), only=own_columns)
     summary = compare_summaries(local, network)
     steps = len(read_csv(Path(network) / "trace_leader.csv"))
     log(f"{scenario.name}: {len(names)} robots, {steps} rows, equal to simulate() bit for bit, "
@@ -364,6 +372,52 @@ def test_deep_formation():
     work = work_dir("deep_formation_short")
     short = shortened(scenario, ARGS.steps, work)
     lockstep_equals_local(short, "deep_formation")
+
+
+# The link of each model's test of scenarios/integration/deep_links.json
+# (None: the scenario's own, faults with loss, delay, jitter, a bandwidth cap
+# and a disconnect interval).
+LINK_MODELS = {
+    "ideal": {"model": "ideal"},
+    "faults": None,
+    "bluetooth-br": {"model": "bluetooth-br", "seed": 3, "packet_error_rate": 0.05},
+}
+
+
+def test_link_lockstep(model):
+    """2b. The seven-follower, three-level formation under a link model, a
+    piconet of processes in lockstep: every trace of the leader equals
+    leader --local's byte for byte (link columns included), summary.json
+    equals it but for "network" (its "links" too), and each follower's own
+    trace equals it on the pose and inputs."""
+    scenario = load_json(scenario_file("integration", "deep_links.json"))
+    if LINK_MODELS[model] is not None:
+        scenario["link"] = LINK_MODELS[model]
+    scenario["name"] = f"deep_links_{model}"
+    work = work_dir(f"link_{model}_scenario")
+    source = work / "deep_links.json"
+    source.write_text(json.dumps(scenario, indent=1))
+    short = shortened(source, ARGS.steps, work)
+    _, summary = lockstep_equals_local(short, f"link_{model}", own_columns=OWN_LINK_COLUMNS)
+    links = summary.get("links")
+    if model == "ideal":
+        check(links is None, f"an ideal run has no links section: {links}")
+        return 0
+    check(links is not None and set(links) == set(follower_names(short)),
+          f"summary.json links: {links}")
+    stale = sum(v["steps_stale"] for v in links.values())
+    age = max(v["data_age"]["max"] for v in links.values())
+    if model == "faults":
+        lost = sum(v["lost"] for v in links.values())
+        check(lost > 0 and stale > 0, f"faults: lost {lost}, stale steps {stale}: {links}")
+        log(f"faults: {lost} messages lost, {stale} stale steps, data age max {age:.3f} s")
+    else:
+        resent = sum(v["resent"] for v in links.values())
+        busy = sum(v["busy_time"] for v in links.values())
+        check(resent > 0 and busy > 0, f"bluetooth-br: resent {resent}, busy {busy}: {links}")
+        log(f"bluetooth-br: {resent} packets resent, busy {busy:.3f} s, {stale} stale steps, "
+            f"data age max {age:.3f} s")
+    return 0
 
 
 def test_collisions():

@@ -15,7 +15,9 @@
 
 #include "acl/codec.hpp"
 #include "acl/ontology.hpp"
+#include "common/link/lockstep_links.hpp"
 #include "common/robot_model.hpp"
+#include "common/unicycle.hpp"
 #include "leader/leader_run.hpp"
 #include "net/peer_network.hpp"
 
@@ -163,14 +165,27 @@ class FakeFollower {
       return;
     }
     if (step.k != model->step()) model->restart(static_cast<long>(step.k), model->pose());
+    if (step.link && step.link->action != StaleAction::kFresh &&
+        step.link->action != StaleAction::kExtrapolate) {
+      on_step_without_law(r, step);
+      return;
+    }
     std::vector<formation::RobotState> leaders;
     for (const auto& name : model->leaders()) {
-      for (const auto& robot : step.robots) {
-        if (robot.name == name) leaders.push_back({robot.pose, robot.twist});
+      for (std::size_t n = 0; n < step.robots.size(); ++n) {
+        const auto& robot = step.robots[n];
+        if (robot.name != name) continue;
+        formation::RobotState state{robot.pose, robot.twist};
+        if (step.link && step.link->action == StaleAction::kExtrapolate) {
+          state = link::extrapolated(
+              state, step.t - static_cast<double>(step.link->held[n]) * assignment->dt);
+        }
+        leaders.push_back(state);
       }
     }
     const Pose pose = model->pose();
     const Twist input = model->compute(static_cast<long>(step.k), leaders);
+    held_ = input;
     std::vector<Pose> poses;
     for (const auto& l : leaders) poses.push_back(l.pose);
     rows.push_back(model->row(poses));
@@ -185,6 +200,28 @@ class FakeFollower {
     ont::Envelope e = envelope("", r.envelope.reply_with);
     if (tamper) tamper(reply, e);
     network_.deliver(peer_, ont::encode(e, ont::Content{reply}));
+  }
+  /// PROTOCOL.md section 11: hold, brake, waiting.
+  void on_step_without_law(const ont::Received& r, const ont::Step& step) {
+    const Pose pose = model->pose();
+    const Twist input = step.link->action == StaleAction::kHold ? held_ : Twist{};
+    held_ = input;
+    TraceRow row;
+    row.k = step.k;
+    row.t = step.t;
+    row.pose = pose;
+    row.twist = input;
+    if (assignment->follower.limits.any()) row.commanded = input;
+    rows.push_back(row);
+    if (step.k < assignment->steps) {
+      model->restart(static_cast<long>(step.k + 1), integrate(pose, input, assignment->dt));
+    }
+    ont::StepReply reply;
+    reply.k = step.k;
+    reply.t = step.t;
+    reply.robot = {name_, pose, input};
+    network_.deliver(peer_,
+                     ont::encode(envelope("", r.envelope.reply_with), ont::Content{reply}));
   }
   ont::Envelope envelope(const std::string& reply_with, const std::string& in_reply_to) const {
     ont::Envelope e;
@@ -203,6 +240,7 @@ class FakeFollower {
   FakeNetwork& network_;
   std::string name_;
   net::PeerId peer_ = 0;
+  Twist held_;  ///< the input of the last step
 };
 
 inline bool FakeNetwork::send(net::PeerId peer, std::string_view body) {

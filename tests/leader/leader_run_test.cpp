@@ -5,6 +5,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include <boost/asio/io_context.hpp>
 #include <chrono>
 #include <cmath>
@@ -129,6 +131,55 @@ TEST_F(LeaderRunTest, LockstepThroughAThreeLevelFormationEqualsSimulate) {
     EXPECT_EQ(f->contents<ont::Cancellation>()[0].reason, ont::CancelReason::kRunComplete);
   }
 }
+
+/// three_levels() under a link model: f2 extrapolates, f3 holds.
+nlohmann::json three_levels_linked(const nlohmann::json& link) {
+  nlohmann::json j = three_levels(1.5);
+  j["link"] = link;
+  j["stale_after"] = 0.03;
+  j["followers"][2]["stale_policy"] = "extrapolate";  // f2
+  j["followers"][0]["stale_policy"] = "hold";         // f3
+  return j;
+}
+
+class LinkedLeaderRunTest : public LeaderRunTest,
+                            public ::testing::WithParamInterface<const char*> {};
+
+TEST_P(LinkedLeaderRunTest, LockstepUnderALinkModelEqualsSimulate) {
+  const nlohmann::json link =
+      std::string(GetParam()) == "faults"
+          ? nlohmann::json{{"model", "faults"},   {"seed", 5},          {"loss_down", 0.2},
+                           {"loss_up", 0.2},      {"delay", 0.004},     {"jitter", 0.015},
+                           {"bandwidth", 2e5},    {"disconnects", {{{"from", 0.5}, {"to", 0.8}}}}}
+          : nlohmann::json{{"model", "bluetooth-br"}, {"seed", 2}, {"packet_error_rate", 0.1}};
+  make(three_levels_linked(link));
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitOk);
+  const SimulationResult sim = simulate(scenario_);
+  const Recorder& rec = run_->recorder();
+  ASSERT_EQ(rec.robot_count(), sim.robots.size());
+  for (std::size_t r = 0; r < sim.robots.size(); ++r) {
+    SCOPED_TRACE(sim.robots[r].name);
+    EXPECT_EQ(rec.run(r).rows, sim.robots[r].rows);  // bit for bit, link columns too
+  }
+  EXPECT_EQ(without_network(run_->summary()), summary_to_json(sim.summary));
+  ASSERT_TRUE(run_->summary().contains("links"));
+  // Each follower acted on what the step told it: old states, stale actions.
+  std::set<std::string> actions;
+  for (const auto& f : followers_) {
+    for (const auto& step : f->contents<ont::Step>()) {
+      ASSERT_TRUE(step.link);
+      actions.insert(std::string(ont::to_string(step.link->action)));
+      for (const auto held : step.link->held) EXPECT_LE(held, step.k);
+    }
+  }
+  EXPECT_TRUE(actions.contains("waiting"));
+  EXPECT_TRUE(actions.contains("fresh"));
+  EXPECT_GT(actions.size(), 2u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, LinkedLeaderRunTest, ::testing::Values("faults", "bluetooth-br"));
 
 TEST_F(LeaderRunTest, TheStepToADeeperLevelRelaysTheReportOfTheSameStep) {
   make(three_levels(0.1));
