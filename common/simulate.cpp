@@ -51,8 +51,7 @@ SimulationResult simulate_links(const Scenario& scenario, link::LockstepLinks& l
         // The model still holds the input of its previous step (0, 0 at first).
         f.observe(k, f.pose(), use.action == StaleAction::kHold ? f.twist() : Twist{}, truth);
       }
-      recorder.record_follower(i, f, truth,
-                               LinkColumns{use.age, stale_action_name(use.action)});
+      recorder.record_follower(i, f, truth, LinkColumns{use.age, stale_action_name(use.action)});
       state[1 + i] = f.state();
       return state[1 + i];
     });

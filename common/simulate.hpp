@@ -14,8 +14,8 @@
 // has N + 1 rows per robot.
 //
 // Under link models (any link not ideal; common/link/lockstep_links.hpp, the
-// sequence the leader process runs too) step k runs in simulated time: the leader's state is sent at t_k; each follower,
-// in formation_order(), takes the newest state of each robot it follows that
+// sequence the leader process runs too) step k runs in simulated time: the leader's state is sent
+// at t_k; each follower, in formation_order(), takes the newest state of each robot it follows that
 // arrived by t_k, then:
 //   - nothing received yet of some robot: "waiting", input (0, 0);
 //   - every state at most stale_after old: "fresh", its law on those states;

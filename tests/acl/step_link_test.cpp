@@ -33,8 +33,8 @@ Envelope step_envelope() {
 }
 
 TEST(StepLink, RoundTripsThroughBothPaths) {
-  for (const StaleAction a : {StaleAction::kFresh, StaleAction::kHold, StaleAction::kBrake,
-                              StaleAction::kExtrapolate}) {
+  for (const StaleAction a :
+       {StaleAction::kFresh, StaleAction::kHold, StaleAction::kBrake, StaleAction::kExtrapolate}) {
     Step s = linked_step();
     s.link->action = a;
     const std::string text = encode_content(Content{s});
@@ -86,7 +86,8 @@ TEST(StepLink, CheckStepHoldsItsRules) {
   EXPECT_EQ(check_step(s, 100, 0.01),
             "step.link.held = 1 entries: must be one per robot of step.robots (2)");
   s.link = StepLink{StaleAction::kWaiting, {11, 10}};
-  EXPECT_EQ(check_step(s, 100, 0.01), "step.link.action = waiting: step.robots must be empty, has 2");
+  EXPECT_EQ(check_step(s, 100, 0.01),
+            "step.link.action = waiting: step.robots must be empty, has 2");
   s.robots.clear();
   s.link->held.clear();
   EXPECT_EQ(check_step(s, 100, 0.01), "");

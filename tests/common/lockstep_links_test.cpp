@@ -40,9 +40,11 @@ nlohmann::json three_levels(const nlohmann::json& link) {
   return j;
 }
 
-const nlohmann::json kFaults = {{"model", "faults"},   {"seed", 5},        {"loss_down", 0.2},
-                                {"loss_up", 0.2},      {"delay", 0.004},   {"jitter", 0.015},
-                                {"bandwidth", 2e5},    {"disconnects", {{{"from", 0.5}, {"to", 0.8}}}}};
+const nlohmann::json kFaults = {
+    {"model", "faults"}, {"seed", 5},
+    {"loss_down", 0.2},  {"loss_up", 0.2},
+    {"delay", 0.004},    {"jitter", 0.015},
+    {"bandwidth", 2e5},  {"disconnects", {{{"from", 0.5}, {"to", 0.8}}}}};
 const nlohmann::json kBluetooth = {
     {"model", "bluetooth-br"}, {"seed", 2}, {"packet_error_rate", 0.1}};
 

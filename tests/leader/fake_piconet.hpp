@@ -220,8 +220,7 @@ class FakeFollower {
     reply.k = step.k;
     reply.t = step.t;
     reply.robot = {name_, pose, input};
-    network_.deliver(peer_,
-                     ont::encode(envelope("", r.envelope.reply_with), ont::Content{reply}));
+    network_.deliver(peer_, ont::encode(envelope("", r.envelope.reply_with), ont::Content{reply}));
   }
   ont::Envelope envelope(const std::string& reply_with, const std::string& in_reply_to) const {
     ont::Envelope e;

@@ -148,9 +148,10 @@ class LinkedLeaderRunTest : public LeaderRunTest,
 TEST_P(LinkedLeaderRunTest, LockstepUnderALinkModelEqualsSimulate) {
   const nlohmann::json link =
       std::string(GetParam()) == "faults"
-          ? nlohmann::json{{"model", "faults"},   {"seed", 5},          {"loss_down", 0.2},
-                           {"loss_up", 0.2},      {"delay", 0.004},     {"jitter", 0.015},
-                           {"bandwidth", 2e5},    {"disconnects", {{{"from", 0.5}, {"to", 0.8}}}}}
+          ? nlohmann::json{{"model", "faults"}, {"seed", 5},
+                           {"loss_down", 0.2},  {"loss_up", 0.2},
+                           {"delay", 0.004},    {"jitter", 0.015},
+                           {"bandwidth", 2e5},  {"disconnects", {{{"from", 0.5}, {"to", 0.8}}}}}
           : nlohmann::json{{"model", "bluetooth-br"}, {"seed", 2}, {"packet_error_rate", 0.1}};
   make(three_levels_linked(link));
   join_all();
