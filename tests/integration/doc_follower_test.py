@@ -10,7 +10,9 @@ others by piconet's `follower`. Every follower's own trace must equal
 `leader --local`'s trace of that robot byte for byte with position_error
 emptied (PROTOCOL.md section 6.9), and the leader's traces of every robot
 must equal `leader --local`'s (so the states doc_follower.py sent were the
-bits piconet's follower would have sent). The realtime case checks only that
+bits piconet's follower would have sent). Under a link model (case `links`,
+PROTOCOL.md section 11) a follower's own trace is compared on its pose and
+inputs only; the leader's traces still byte for byte. The realtime case checks only that
 the run completes and that the traces parse. No timing assertion; generous
 timeouts. Exit status 0 passed, 1 failed.
 """
