@@ -1,14 +1,20 @@
-// piconet-acl: decode, encode and inspect FIPA-ACL messages (SC00070 string form).
+// piconet-acl: decode, encode and inspect FIPA-ACL messages (SC00070 string
+// form and SC00069 bit-efficient form).
 //
-//   piconet-acl decode FILE       one raw message -> one JSON object on stdout
+//   piconet-acl decode FILE       one raw message (either form) -> one JSON object on stdout
 //   piconet-acl encode FILE.json  that JSON object -> the canonical message
-//   piconet-acl frames            framed messages on stdin -> one JSON object a line
+//                                 (--bit-efficient: its bit-efficient bytes)
+//   piconet-acl frames            framed messages (either form) on stdin -> one JSON object a line
+//   piconet-acl sizes FILE        string-form messages, one a line -> bytes in both forms
+//   piconet-acl sizes --scenario S  the bytes of every step and state message of scenario S's
+//                                 lockstep run, in both forms (mean, min, max per follower)
 //
 // FILE may be "-" for stdin. Exit status: 0 ok, 1 invalid input (the error,
 // with its byte offset or JSON path, on stderr, nothing on stdout), 2 usage.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
@@ -18,12 +24,18 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <tuple>
 #include <vector>
 
+#include "acl/bit_efficient.hpp"
 #include "acl/codec.hpp"
 #include "acl/expression.hpp"
 #include "acl/frame.hpp"
 #include "acl/message.hpp"
+#include "acl/ontology.hpp"
+#include "common/scenario.hpp"
+#include "common/scenario_json.hpp"
+#include "common/simulate.hpp"
 
 namespace {
 
@@ -354,12 +366,12 @@ void print_line(const Json& j) {
 
 int decode(const std::string& path) {
   const std::string data = read_all(path);
-  const Message m = parse_message(data);
+  const Message m = decode_any(data);
   print_line(message_to_json(m));
   return 0;
 }
 
-int encode(const std::string& path) {
+int encode(const std::string& path, bool bit_efficient) {
   const std::string data = read_all(path);
   Json j;
   try {
@@ -367,7 +379,8 @@ int encode(const std::string& path) {
   } catch (const Json::parse_error& e) {
     throw JsonError(std::string("invalid JSON: ") + e.what());
   }
-  const std::string out = encode_message(json_to_message(j)) + "\n";
+  const Message m = json_to_message(j);
+  const std::string out = bit_efficient ? encode_bit_efficient(m) : encode_message(m) + "\n";
   std::fwrite(out.data(), 1, out.size(), stdout);
   return 0;
 }
@@ -380,7 +393,7 @@ int frames() {
   auto drain = [&] {
     while (auto body = decoder.next()) {
       try {
-        print_line(message_to_json(parse_message(*body)));
+        print_line(message_to_json(decode_any(*body)));
       } catch (const ParseError& e) {
         std::fflush(stdout);
         std::fprintf(stderr, "piconet-acl: frame %llu at stream offset %llu: %s\n",
@@ -410,18 +423,142 @@ int frames() {
   return status;
 }
 
+int sizes(const std::string& path) {
+  const std::string data = read_all(path);
+  std::printf("%-16s %8s %14s\n", "performative", "string", "bit-efficient");
+  std::size_t start = 0;
+  while (start < data.size()) {
+    std::size_t end = data.find('\n', start);
+    if (end == std::string::npos) end = data.size();
+    const std::string_view line(data.data() + start, end - start);
+    start = end + 1;
+    if (line.empty()) continue;
+    const Message m = parse_message(line);
+    std::printf("%-16s %8zu %14zu\n", std::string(to_string(m.performative)).c_str(),
+                encode_message(m).size(), encode_bit_efficient(m).size());
+  }
+  return 0;
+}
+
+/// Mean, min and max of message sizes.
+struct SizeStats {
+  double sum = 0.0;
+  std::size_t n = 0, min = SIZE_MAX, max = 0;
+  void add(std::size_t bytes) {
+    sum += static_cast<double>(bytes);
+    ++n;
+    min = std::min(min, bytes);
+    max = std::max(max, bytes);
+  }
+  Json json() const {
+    return Json{
+        {"mean", n ? sum / static_cast<double>(n) : 0.0}, {"min", n ? min : 0}, {"max", max}};
+  }
+};
+
+/// The step and state messages of a lockstep run of `scenario_path`, as the
+/// leader and each follower write them (ontology::encode, the frame body),
+/// from the poses and inputs of simulate(): a step to follower i carries the
+/// robots it follows at t_k, its reply its own. :sent, a wall clock, is
+/// taken as 1797100200.1234567 + t_k (ten digits before the point, as in
+/// 2026).
+int scenario_sizes(const std::string& scenario_path) {
+  namespace ont = ontology;
+  const piconet::Scenario scenario = piconet::load_scenario(scenario_path);
+  const piconet::SimulationResult run = piconet::simulate(scenario);
+  auto row_of = [&](const std::string& name, std::size_t k) -> const piconet::TraceRow& {
+    for (const auto& r : run.robots) {
+      if (r.name == name) return r.rows[k];
+    }
+    throw std::runtime_error("no robot " + name + " in the run");
+  };
+  Json followers = Json::array();
+  SizeStats all_step[2], all_state[2];
+  for (std::size_t i = 0; i < scenario.followers.size(); ++i) {
+    const auto& spec = scenario.followers[i];
+    const std::vector<std::string> followed = piconet::leaders_of(spec);
+    AgentIdentifier leader{scenario.leader.name, {}, {}, {}}, self{spec.name, {}, {}, {}};
+    SizeStats step_sizes[2], state_sizes[2];
+    const std::size_t rows = run.robots[i + 1].rows.size();
+    for (std::size_t k = 0; k < rows; ++k) {
+      const piconet::TraceRow& own = run.robots[i + 1].rows[k];
+      const double sent = 1797100200.1234567 + own.t;
+      ont::Step step;
+      step.k = static_cast<std::int64_t>(k);
+      step.t = own.t;
+      step.sent = sent;
+      for (const auto& name : followed) {
+        const piconet::TraceRow& r = row_of(name, k);
+        step.robots.push_back({name, r.pose, r.twist});
+      }
+      const ont::Envelope to_follower{
+          leader, {self}, "formation-" + spec.name, ont::step_reply_with(step.k), ""};
+      ont::StepReply state;
+      state.k = step.k;
+      state.t = own.t;
+      state.sent = sent + 0.0006716;
+      state.robot = {spec.name, own.pose, own.twist};
+      state.commanded = own.commanded;
+      const ont::Envelope to_leader{
+          self, {leader}, "formation-" + spec.name, "", ont::step_reply_with(step.k)};
+      for (const auto& [content, envelope, stats] :
+           {std::tuple<ont::Content, const ont::Envelope&, SizeStats*>{step, to_follower,
+                                                                       step_sizes},
+            std::tuple<ont::Content, const ont::Envelope&, SizeStats*>{state, to_leader,
+                                                                       state_sizes}}) {
+        stats[0].add(ont::encode(envelope, content).size());
+        stats[1].add(encode_bit_efficient(ont::make_message(envelope, content)).size());
+      }
+    }
+    for (int f = 0; f < 2; ++f) {
+      all_step[f].sum += step_sizes[f].sum;
+      all_step[f].n += step_sizes[f].n;
+      all_step[f].min = std::min(all_step[f].min, step_sizes[f].min);
+      all_step[f].max = std::max(all_step[f].max, step_sizes[f].max);
+      all_state[f].sum += state_sizes[f].sum;
+      all_state[f].n += state_sizes[f].n;
+      all_state[f].min = std::min(all_state[f].min, state_sizes[f].min);
+      all_state[f].max = std::max(all_state[f].max, state_sizes[f].max);
+    }
+    followers.push_back(Json{
+        {"name", spec.name},
+        {"robots_per_step", followed.size()},
+        {"step", {{"string", step_sizes[0].json()}, {"bit-efficient", step_sizes[1].json()}}},
+        {"state", {{"string", state_sizes[0].json()}, {"bit-efficient", state_sizes[1].json()}}}});
+  }
+  print_line(
+      Json{{"scenario", scenario.name},
+           {"steps", scenario.steps()},
+           {"step", {{"string", all_step[0].json()}, {"bit-efficient", all_step[1].json()}}},
+           {"state", {{"string", all_state[0].json()}, {"bit-efficient", all_state[1].json()}}},
+           {"followers", followers}});
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"piconet-acl: decode, encode and inspect FIPA-ACL messages (SC00070 string form)"};
+  CLI::App app{
+      "piconet-acl: decode, encode and inspect FIPA-ACL messages (SC00070 string form, SC00069 "
+      "bit-efficient form)"};
   app.require_subcommand(1);
   std::string decode_path, encode_path;
   auto* decode_cmd = app.add_subcommand("decode", "one raw message from FILE -> one JSON object");
   decode_cmd->add_option("FILE", decode_path, "message file, - for stdin")->required();
   auto* encode_cmd = app.add_subcommand("encode", "JSON object from FILE -> canonical message");
   encode_cmd->add_option("FILE", encode_path, "JSON file, - for stdin")->required();
+  bool bit_efficient = false;
+  encode_cmd->add_flag("--bit-efficient", bit_efficient,
+                       "write the SC00069 bit-efficient bytes instead (no newline)");
   auto* frames_cmd =
       app.add_subcommand("frames", "framed messages on stdin -> one JSON object a line");
+  std::string sizes_path, scenario_path;
+  auto* sizes_cmd = app.add_subcommand(
+      "sizes",
+      "bytes of each message in both forms: FILE (one string-form message a line), or "
+      "--scenario: every step and state of its lockstep run");
+  sizes_cmd->add_option("FILE", sizes_path, "message file, - for stdin");
+  sizes_cmd->add_option("--scenario", scenario_path, "scenario JSON file");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -430,8 +567,15 @@ int main(int argc, char** argv) {
   }
   try {
     if (*decode_cmd) return decode(decode_path);
-    if (*encode_cmd) return encode(encode_path);
+    if (*encode_cmd) return encode(encode_path, bit_efficient);
     if (*frames_cmd) return frames();
+    if (*sizes_cmd) {
+      if (scenario_path.empty() == sizes_path.empty()) {
+        std::fprintf(stderr, "piconet-acl sizes: give FILE or --scenario, not both\n");
+        return 2;
+      }
+      return scenario_path.empty() ? sizes(sizes_path) : scenario_sizes(scenario_path);
+    }
   } catch (const ParseError& e) {
     std::fprintf(stderr, "piconet-acl: %s: %s\n", decode_path.c_str(), e.what());
     return 1;
