@@ -634,6 +634,14 @@ Message make_message(const Envelope& envelope, const Content& content) {
   return m;
 }
 
+Message make_message(const Envelope& envelope, Performative performative,
+                     std::string_view content_text) {
+  Message m = make_message(envelope, Cancellation{});
+  m.performative = performative;
+  m.content = std::string(content_text);
+  return m;
+}
+
 Received decode_message(const Message& m) {
   using K = OntologyError::Kind;
   expect_parameter(m.ontology, "ontology", kOntology, K::kOntology);

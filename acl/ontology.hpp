@@ -220,6 +220,10 @@ struct Envelope {
 /// piconet-formation, :protocol fipa-subscribe, :language fipa-sl, the
 /// envelope's addressing and the encoded content.
 Message make_message(const Envelope& envelope, const Content& content);
+/// The same for a content already encoded (encode_content's text for a
+/// content that `performative` carries).
+Message make_message(const Envelope& envelope, Performative performative,
+                     std::string_view content_text);
 
 /// What a received message says.
 struct Received {

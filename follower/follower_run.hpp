@@ -19,6 +19,7 @@
 #include <utility>
 
 #include "acl/ontology.hpp"
+#include "acl/representation.hpp"
 #include "common/trace_stream.hpp"
 #include "follower/follower_step.hpp"
 #include "follower/leader_link.hpp"
@@ -40,6 +41,8 @@ struct Options {
   std::chrono::milliseconds leader_timeout{90000};
   /// The session's link layer (net::SessionOptions::link); null = ideal.
   std::shared_ptr<net::LinkLayer> link;
+  /// The representation asked for at join (--encoding).
+  acl::Representation encoding = acl::Representation::kString;
 };
 
 /// Process exit codes.

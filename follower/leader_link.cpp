@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "acl/bit_efficient.hpp"
 #include "acl/codec.hpp"
 #include "net/socket.hpp"
 
@@ -96,7 +97,7 @@ void SessionLink::on_frame(std::string body) {
   }
   acl::Message message;
   try {
-    message = acl::parse_message(body);
+    message = acl::decode_any(body);  // either representation (PROTOCOL.md section 11.1)
   } catch (const acl::ParseError& e) {
     spdlog::warn("{}: a frame from the leader is not a message: {}", options_.name, e.what());
     send(ont::NotUnderstood{ont::NotUnderstoodReason::kBadMessage, e.what()}, "", "");
@@ -110,6 +111,12 @@ void SessionLink::on_frame(std::string body) {
     send(ont::NotUnderstood{not_understood_reason(e.kind()), e.what()}, "",
          message.reply_with ? message.reply_with->text : "");
     return;
+  }
+  if (std::holds_alternative<ont::Assignment>(received.content) &&
+      options_.encoding != acl::Representation::kString) {
+    representation_ = acl::chosen(message);  // from now on (string if it names none)
+    spdlog::info("{}: the leader picked the {} representation", options_.name,
+                 acl::to_option(representation_));
   }
   events_.received(std::move(received));
 }
@@ -128,15 +135,29 @@ ont::Envelope SessionLink::envelope(const std::string& reply_with,
 void SessionLink::send(const ont::Content& content, const std::string& reply_with,
                        const std::string& in_reply_to) {
   if (stopped_ || !session_ || !session_->is_open()) return;
-  body_.clear();
-  ont::encode(envelope(reply_with, in_reply_to), content, body_);
+  write(envelope(reply_with, in_reply_to), content);
   session_->send(body_);
+}
+
+void SessionLink::write(const ont::Envelope& envelope, const ont::Content& content) {
+  body_.clear();
+  if (std::holds_alternative<ont::Join>(content) &&
+      options_.encoding != acl::Representation::kString) {
+    acl::Message join = ont::make_message(envelope, content);
+    acl::add_offer(join, {options_.encoding, acl::Representation::kString});
+    acl::encode_message(join, body_);
+  } else if (representation_ == acl::Representation::kString) {
+    ont::encode(envelope, content, body_);  // the hot path
+  } else {
+    acl::encode_as(ont::make_message(envelope, content), representation_, body_);
+  }
 }
 
 void SessionLink::send_and_close(const ont::Content& content) {
   if (stopped_ || !session_ || !session_->is_open()) return;
   stopped_ = true;  // no event after this: the follower is leaving
-  session_->close_after_send(acl::encode_message(ont::make_message(envelope("", ""), content)));
+  write(envelope("", ""), content);
+  session_->close_after_send(body_);
 }
 
 void SessionLink::stop() {

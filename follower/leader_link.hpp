@@ -16,6 +16,7 @@
 #include <boost/asio/any_io_executor.hpp>
 
 #include "acl/ontology.hpp"
+#include "acl/representation.hpp"
 #include "net/endpoint.hpp"
 #include "net/session.hpp"
 #include "net/socket.hpp"
@@ -56,6 +57,9 @@ struct SessionLinkOptions {
   std::chrono::milliseconds connect_timeout{10000};
   /// The session's link layer (net::SessionOptions::link); null = ideal.
   std::shared_ptr<net::LinkLayer> link;
+  /// The representation to ask for at join (acl/PROTOCOL.md section 11.1):
+  /// bit-efficient offers it (then the string form); string offers nothing.
+  acl::Representation encoding = acl::Representation::kString;
 };
 
 class SessionLink final : public LeaderLink {
@@ -85,7 +89,13 @@ class SessionLink final : public LeaderLink {
   std::shared_ptr<net::Session> session_;
   acl::AgentIdentifier self_, leader_;
   std::string conversation_;
+  /// The frame body of a message in the conversation's representation;
+  /// a join carries the offer.
+  void write(const acl::ontology::Envelope& envelope, const acl::ontology::Content& content);
+
   std::string body_;  ///< the frame body being sent
+  /// What this side sends in: the string form until an agree names another.
+  acl::Representation representation_ = acl::Representation::kString;
   bool stopped_ = false;
 };
 

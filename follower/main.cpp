@@ -1,7 +1,8 @@
 // follower: a piconet slave. Joins the leader at --connect, learns its
 // formation parameters from the leader's agree, and runs its own kinematics.
 //
-//   follower --name NAME --connect URI [--out DIR] [--adapter hciN] [--log-level L]
+//   follower --name NAME --connect URI [--out DIR] [--adapter hciN]
+//            [--encoding string|bit-efficient] [--log-level L]
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
@@ -34,6 +35,13 @@ int main(int argc, char** argv) {
                  "seconds of silence from the leader before giving up")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  std::string encoding = "string";
+  app.add_option("--encoding", encoding,
+                 "the representation to ask the leader for at join: string (FIPA SC00070, the "
+                 "default) or bit-efficient (FIPA SC00069; the string form if the leader does not "
+                 "know it)")
+      ->check(CLI::IsMember({"string", "bit-efficient"}))
+      ->capture_default_str();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
@@ -43,6 +51,7 @@ int main(int argc, char** argv) {
   spdlog::set_default_logger(logger);
   spdlog::set_level(spdlog::level::from_str(log_level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ %v");
+  options.encoding = *piconet::acl::representation_from_option(encoding);
   options.connect_timeout = std::chrono::milliseconds(static_cast<long>(connect_timeout * 1e3));
   options.leader_timeout = std::chrono::milliseconds(static_cast<long>(leader_timeout * 1e3));
 

@@ -4,6 +4,7 @@
 
 #include <utility>
 
+#include "acl/bit_efficient.hpp"
 #include "acl/bounds.hpp"
 #include "acl/codec.hpp"
 #include "common/trace.hpp"
@@ -58,7 +59,7 @@ void Roster::on_frame(const net::Peer& peer, std::string body) {
   }
   acl::Message message;
   try {
-    message = acl::parse_message(body);
+    message = acl::decode_any(body);  // either representation (PROTOCOL.md section 11.1)
   } catch (const acl::ParseError& e) {
     spdlog::warn("leader: {} sent a frame that is not a message: {}", describe(peer), e.what());
     not_understood(peer, nullptr, ont::NotUnderstoodReason::kBadMessage, e.what());
@@ -76,7 +77,7 @@ void Roster::on_frame(const net::Peer& peer, std::string body) {
     return;
   }
   if (const auto* join = std::get_if<ont::Join>(&received.content)) {
-    on_join(peer, received, *join);
+    on_join(peer, message, received, *join);
     return;
   }
   spdlog::warn("leader: {} sent {} before joining", describe(peer),
@@ -133,8 +134,9 @@ void Roster::refuse_value(std::size_t i, const std::string& in_reply_to, const s
     ont::Envelope e = m.envelope;
     e.in_reply_to = in_reply_to;
     network_.send_and_close(
-        *m.peer, acl::encode_message(ont::make_message(
-                     e, ont::NotUnderstood{ont::NotUnderstoodReason::kBadContent, text})));
+        *m.peer,
+        body_for(m, ont::make_message(
+                        e, ont::NotUnderstood{ont::NotUnderstoodReason::kBadContent, text})));
     by_peer_.erase(*m.peer);
     m.peer.reset();
   }
@@ -168,7 +170,8 @@ void Roster::on_bad_message(const net::Peer& peer, const acl::Message& message,
   not_understood(peer, &message, reason, e.what());
 }
 
-void Roster::on_join(const net::Peer& peer, const ont::Received& received, const ont::Join& join) {
+void Roster::on_join(const net::Peer& peer, const acl::Message& message,
+                     const ont::Received& received, const ont::Join& join) {
   if (network_.full()) {
     refuse(peer, received.envelope, ont::RefuseReason::kPiconetFull,
            "the piconet holds its maximum of " + std::to_string(network_.limit()) + " followers");
@@ -208,11 +211,21 @@ void Roster::on_join(const net::Peer& peer, const ont::Received& received, const
   assignment.duration = scenario_.duration;
   assignment.clock = scenario_.clock;
   body_.clear();
-  ont::encode(m.envelope, ont::Content{assignment}, body_);  // :in-reply-to the subscribe
+  // The representation of the rest of the conversation: the follower's
+  // offer decides; no offer, the agree is the one of PROTOCOL.md section 4.
+  const std::optional<acl::Representation> choice = acl::choose(message);
+  m.representation = choice.value_or(acl::Representation::kString);
+  if (choice) {
+    acl::Message agree = ont::make_message(m.envelope, ont::Content{assignment});
+    acl::add_choice(agree, *choice);
+    acl::encode_message(agree, body_);  // the agree itself: string form
+  } else {
+    ont::encode(m.envelope, ont::Content{assignment}, body_);  // :in-reply-to the subscribe
+  }
   network_.send(peer.id, body_);
   ++joined_;
-  spdlog::info("leader: {} joined from {} ({}/{})", join.robot, peer.address, joined_,
-               members_.size());
+  spdlog::info("leader: {} joined from {} ({}/{}, {})", join.robot, peer.address, joined_,
+               members_.size(), acl::to_option(m.representation));
   if (joined_ == members_.size() && events_.all_joined) events_.all_joined();
 }
 
@@ -271,8 +284,9 @@ void Roster::release(std::size_t i, const std::string& why) {
   if (m.peer) {
     ont::Envelope e = m.envelope;
     e.in_reply_to.clear();
-    network_.send_and_close(*m.peer, acl::encode_message(ont::make_message(
-                                         e, ont::Cancellation{ont::CancelReason::kPeerLost, why})));
+    network_.send_and_close(
+        *m.peer,
+        body_for(m, ont::make_message(e, ont::Cancellation{ont::CancelReason::kPeerLost, why})));
     by_peer_.erase(*m.peer);
     m.peer.reset();
   }
@@ -289,8 +303,8 @@ std::size_t Roster::cancel_all(ont::CancelReason reason, const std::string& text
     if (!m.peer) continue;
     ont::Envelope e = m.envelope;
     e.in_reply_to.clear();
-    network_.send_and_close(
-        *m.peer, acl::encode_message(ont::make_message(e, ont::Cancellation{reason, text})));
+    network_.send_and_close(*m.peer,
+                            body_for(m, ont::make_message(e, ont::Cancellation{reason, text})));
     by_peer_.erase(*m.peer);
     m.peer.reset();
     ++sent;
@@ -317,9 +331,13 @@ void Roster::send(std::size_t i, acl::Performative performative, std::string_vie
   ont::Envelope e = m.envelope;
   e.reply_with = reply_with;
   e.in_reply_to.clear();
-  body_.clear();
-  ont::encode(e, performative, content_text, body_);
-  network_.send(*m.peer, body_);
+  if (m.representation == acl::Representation::kString) {
+    body_.clear();
+    ont::encode(e, performative, content_text, body_);  // the hot path
+    network_.send(*m.peer, body_);
+    return;
+  }
+  network_.send(*m.peer, body_for(m, ont::make_message(e, performative, content_text)));
 }
 
 void Roster::not_understood(std::size_t i, ont::NotUnderstoodReason reason, const std::string& text,
@@ -328,8 +346,13 @@ void Roster::not_understood(std::size_t i, ont::NotUnderstoodReason reason, cons
   if (!active(i)) return;
   ont::Envelope e = m.envelope;
   e.in_reply_to = in_reply_to;
-  network_.send(*m.peer,
-                acl::encode_message(ont::make_message(e, ont::NotUnderstood{reason, text})));
+  network_.send(*m.peer, body_for(m, ont::make_message(e, ont::NotUnderstood{reason, text})));
+}
+
+const std::string& Roster::body_for(const Member& m, const acl::Message& message) {
+  body_.clear();
+  acl::encode_as(message, m.representation, body_);
+  return body_;
 }
 
 ont::Envelope Roster::reply_envelope(const ont::Envelope& request) const {

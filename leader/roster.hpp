@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "acl/ontology.hpp"
+#include "acl/representation.hpp"
 #include "common/scenario.hpp"
 #include "leader/formation_plan.hpp"
 #include "net/peer_network.hpp"
@@ -109,10 +110,14 @@ class Roster {
     std::string dropped;         ///< why the leader dropped it
     bool refused_value = false;  ///< dropped for a value out of bounds
     std::string released;        ///< why it was released (a robot it follows is lost)
+    /// What it is sent in after its agree (acl/PROTOCOL.md section 11.1).
+    acl::Representation representation = acl::Representation::kString;
   };
 
-  void on_join(const net::Peer& peer, const acl::ontology::Received& received,
-               const acl::ontology::Join& join);
+  void on_join(const net::Peer& peer, const acl::Message& message,
+               const acl::ontology::Received& received, const acl::ontology::Join& join);
+  /// A message to a joined member, in its representation.
+  const std::string& body_for(const Member& m, const acl::Message& message);
   void on_bad_message(const net::Peer& peer, const acl::Message& message,
                       const acl::ontology::OntologyError& e);
   void on_joined_content(std::size_t i, const net::Peer& peer, const acl::Message* message,

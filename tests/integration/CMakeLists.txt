@@ -43,6 +43,7 @@ foreach(file IN LISTS paper_scenarios)
 endforeach()
 
 piconet_integration_test(deep_formation deep_formation)                    # 2.
+piconet_integration_test(bit_efficient bit_efficient)
 piconet_integration_test(collisions collisions)
 piconet_integration_test(realtime realtime)                                # 3.
 piconet_integration_test(piconet_limit piconet_limit)                      # 4.

@@ -201,11 +201,11 @@ def compare_summaries(local, network):
     return a
 
 
-def lockstep_equals_local(scenario, name, hosts=None):
+def lockstep_equals_local(scenario, name, hosts=None, extra=()):
     work = work_dir(name)
     local, network = work / "local", work / "network"
     run_local(scenario, local)
-    extra = ["--hosts", str(hosts)] if hosts else []
+    extra = (["--hosts", str(hosts)] if hosts else []) + list(extra)
     _, _, elapsed = launcher(scenario, network, *extra)
     names = ["leader"] + follower_names(scenario)
     compare_traces(local, network, names)
@@ -364,6 +364,27 @@ def test_deep_formation():
     work = work_dir("deep_formation_short")
     short = shortened(scenario, ARGS.steps, work)
     lockstep_equals_local(short, "deep_formation")
+
+
+def test_bit_efficient():
+    """The deep formation (7 followers, SBC and SSC, three levels) with every
+    follower asking for the bit-efficient representation at join
+    (acl/PROTOCOL.md section 11): each joins with it, and the lockstep traces
+    and summary equal leader --local's byte for byte."""
+    scenario = scenario_file("integration", "deep_formation.json")
+    work = work_dir("bit_efficient_short")
+    short = shortened(scenario, ARGS.steps, work)
+    run, _ = lockstep_equals_local(short, "bit_efficient", extra=["--encoding", "bit-efficient"])
+    logs = Path(run) / "network" / "logs"
+    leader_log = (logs / "leader.log").read_text(errors="replace")
+    names = follower_names(short)
+    for name in names:
+        check(re.search(rf"leader: {re.escape(name)} joined from .*, bit-efficient\)", leader_log),
+              f"the leader did not take {name} in the bit-efficient form:\n{leader_log[-3000:]}")
+        own = (logs / f"{name}.log").read_text(errors="replace")
+        check("the leader picked the bit-efficient representation" in own,
+              f"{name} did not switch to the bit-efficient form:\n{own[-3000:]}")
+    log(f"{len(names)} followers joined in the bit-efficient representation")
 
 
 def test_collisions():

@@ -13,8 +13,10 @@
 #include <string>
 #include <vector>
 
+#include "acl/bit_efficient.hpp"
 #include "acl/codec.hpp"
 #include "acl/ontology.hpp"
+#include "acl/representation.hpp"
 #include "common/robot_model.hpp"
 #include "leader/leader_run.hpp"
 #include "net/peer_network.hpp"
@@ -109,12 +111,19 @@ class FakeFollower {
 
   void join(const std::string& as = "") {
     peer_ = network_.connect(this).id;
-    send(ont::Join{as.empty() ? name_ : as, ont::kProtocolVersion}, ont::join_reply_with(name_),
-         "");
+    const ont::Join join{as.empty() ? name_ : as, ont::kProtocolVersion};
+    if (offer) {  // acl/PROTOCOL.md section 11.1
+      acl::Message m = ont::make_message(envelope(ont::join_reply_with(name_), ""), join);
+      acl::add_offer(m, {*offer, acl::Representation::kString});
+      network_.deliver(peer_, acl::encode_message(m));
+      return;
+    }
+    send(join, ont::join_reply_with(name_), "");
   }
   /// Called by the network with each frame the leader sends it.
   void on_frame(const std::string& body) {
-    const acl::Message m = acl::parse_message(body);
+    const acl::Message m = acl::decode_any(body);
+    bit_efficient.push_back(acl::is_bit_efficient(body));
     ont::Received r;
     try {
       r = ont::decode_message(m);
@@ -124,6 +133,7 @@ class FakeFollower {
     }
     received.push_back(r);
     if (const auto* a = std::get_if<ont::Assignment>(&r.content)) {
+      if (offer) representation = acl::chosen(m);
       assignment = *a;
       model.emplace(a->follower, a->dt);
     } else if (const auto* step = std::get_if<ont::Step>(&r.content)) {
@@ -138,6 +148,12 @@ class FakeFollower {
   std::optional<std::int64_t> silent_from;
   /// Hangs up instead of answering this step.
   std::optional<std::int64_t> hang_up_at;
+  /// The representation it offers at join (none: it offers nothing).
+  std::optional<acl::Representation> offer;
+  /// What it sends in after its agree.
+  acl::Representation representation = acl::Representation::kString;
+  /// Of each frame received, whether it was bit-efficient.
+  std::vector<bool> bit_efficient;
   /// Changes the reply (and its envelope) before it is sent.
   std::function<void(ont::StepReply&, ont::Envelope&)> tamper;
 
@@ -184,7 +200,9 @@ class FakeFollower {
     reply.sent = 0.0;
     ont::Envelope e = envelope("", r.envelope.reply_with);
     if (tamper) tamper(reply, e);
-    network_.deliver(peer_, ont::encode(e, ont::Content{reply}));
+    network_.deliver(peer_, representation == acl::Representation::kString
+                                ? ont::encode(e, ont::Content{reply})
+                                : acl::encode_as(ont::make_message(e, reply), representation));
   }
   ont::Envelope envelope(const std::string& reply_with, const std::string& in_reply_to) const {
     ont::Envelope e;

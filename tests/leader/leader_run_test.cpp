@@ -130,6 +130,37 @@ TEST_F(LeaderRunTest, LockstepThroughAThreeLevelFormationEqualsSimulate) {
   }
 }
 
+TEST_F(LeaderRunTest, FollowersThatOfferTheBitEfficientFormGetItAfterTheAgree) {
+  // acl/PROTOCOL.md section 11.1: f3 and f2 offer it, f1 does not; the run
+  // is simulate()'s bit for bit all the same.
+  make(three_levels(0.05));
+  followers_[0]->offer = acl::Representation::kBitEfficient;
+  followers_[2]->offer = acl::Representation::kBitEfficient;
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitOk);
+  const SimulationResult sim = simulate(scenario_);
+  for (std::size_t r = 0; r < sim.robots.size(); ++r) {
+    EXPECT_EQ(run_->recorder().run(r).rows, sim.robots[r].rows) << sim.robots[r].name;
+  }
+  for (std::size_t i = 0; i < followers_.size(); ++i) {
+    const auto& f = *followers_[i];
+    SCOPED_TRACE(scenario_.followers[i].name);
+    ASSERT_EQ(f.bit_efficient.size(), f.received.size());
+    ASSERT_GE(f.received.size(), 3u);
+    EXPECT_FALSE(f.bit_efficient.front());  // the agree: string form
+    EXPECT_TRUE(std::holds_alternative<ont::Assignment>(f.received.front().content));
+    const bool offered = f.offer.has_value();
+    EXPECT_EQ(f.representation,
+              offered ? acl::Representation::kBitEfficient : acl::Representation::kString);
+    for (std::size_t n = 1; n < f.received.size(); ++n) {
+      EXPECT_EQ(f.bit_efficient[n], offered) << n;  // steps and the cancel
+    }
+    EXPECT_EQ(f.contents<ont::Step>().size(), 6u);
+    EXPECT_EQ(f.contents<ont::Cancellation>().size(), 1u);
+  }
+}
+
 TEST_F(LeaderRunTest, TheStepToADeeperLevelRelaysTheReportOfTheSameStep) {
   make(three_levels(0.1));
   join_all();
