@@ -35,12 +35,16 @@ piconet_register_fuzzer(acl_frames_fuzz fuzz/corpus/frames)
 
 # acl_bit_efficient_fuzz: decode_bit_efficient on arbitrary bytes (and behind
 # a header 0xFA 0x10), both round trips of whatever decodes, and the
-# bit-efficient trip of whatever the string parser reads. Seed corpus:
-# fuzz/corpus/bit_efficient/ (the bit-efficient forms of the PROTOCOL.md
-# examples) and, through the string check, any string-form message.
-add_executable(acl_bit_efficient_fuzz acl_bit_efficient_fuzz.cpp)
-target_link_libraries(acl_bit_efficient_fuzz PRIVATE piconet::acl)
-piconet_target_options(acl_bit_efficient_fuzz)
-target_compile_options(acl_bit_efficient_fuzz PRIVATE ${PICONET_FUZZ_FLAGS} -fsanitize=fuzzer)
-target_link_options(acl_bit_efficient_fuzz PRIVATE ${PICONET_FUZZ_FLAGS} -fsanitize=fuzzer)
+# bit-efficient trip of whatever the string parser reads. The two codecs
+# (acl/bit_efficient.cpp, acl/codec.cpp and what they use) are compiled in
+# with coverage. Seed corpus: fuzz/corpus/bit_efficient/ (the bit-efficient
+# forms of the PROTOCOL.md examples and vectors, and string-form messages).
+add_executable(acl_bit_efficient_fuzz acl_bit_efficient_fuzz.cpp
+               ${PROJECT_SOURCE_DIR}/acl/bit_efficient.cpp ${PROJECT_SOURCE_DIR}/acl/codec.cpp
+               ${PROJECT_SOURCE_DIR}/acl/expression.cpp ${PROJECT_SOURCE_DIR}/acl/message.cpp)
+target_include_directories(acl_bit_efficient_fuzz PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_features(acl_bit_efficient_fuzz PRIVATE cxx_std_20)
+target_compile_options(acl_bit_efficient_fuzz PRIVATE -fsanitize=fuzzer,address,undefined
+                       -fno-sanitize-recover=undefined -g)
+target_link_options(acl_bit_efficient_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
 piconet_register_fuzzer(acl_bit_efficient_fuzz fuzz/corpus/bit_efficient)

@@ -6,8 +6,10 @@
 //                                 (--bit-efficient: its bit-efficient bytes)
 //   piconet-acl frames            framed messages (either form) on stdin -> one JSON object a line
 //   piconet-acl sizes FILE        string-form messages, one a line -> bytes in both forms
-//   piconet-acl sizes --scenario S  the bytes of every step and state message of scenario S's
-//                                 lockstep run, in both forms (mean, min, max per follower)
+//   piconet-acl sizes --scenario S [--bluetooth-br]  the bytes of every step and state message
+//                                 of scenario S's lockstep run in both forms (mean, min, max per
+//                                 follower), and simulate()'s formation error under S's link
+//                                 models (or bluetooth-br) with messages sized in each form
 //
 // FILE may be "-" for stdin. Exit status: 0 ok, 1 invalid input (the error,
 // with its byte offset or JSON path, on stderr, nothing on stdout), 2 usage.
@@ -32,7 +34,9 @@
 #include "acl/expression.hpp"
 #include "acl/frame.hpp"
 #include "acl/message.hpp"
+#include "acl/message_size.hpp"
 #include "acl/ontology.hpp"
+#include "common/link/link_spec.hpp"
 #include "common/scenario.hpp"
 #include "common/scenario_json.hpp"
 #include "common/simulate.hpp"
@@ -462,9 +466,31 @@ struct SizeStats {
 /// robots it follows at t_k, its reply its own. :sent, a wall clock, is
 /// taken as 1797100200.1234567 + t_k (ten digits before the point, as in
 /// 2026).
-int scenario_sizes(const std::string& scenario_path) {
+/// The formation error of each follower of simulate() under `scenario`'s
+/// link models with messages sized in each representation.
+Json formation_error_by_encoding(const piconet::Scenario& scenario) {
+  Json out = Json::object();
+  for (const auto& [name, sizer] : {std::pair<const char*, piconet::link::MessageSizer>{
+                                        "string", piconet::link::nominal_message_size},
+                                    std::pair<const char*, piconet::link::MessageSizer>{
+                                        "bit-efficient", bit_efficient_message_size}}) {
+    const piconet::SimulationResult run = piconet::simulate(scenario, sizer);
+    Json robots = Json::object();
+    for (const auto& r : run.summary.robots) {
+      if (!r.formation_error) continue;
+      robots[r.name] = {{"mean", r.formation_error->mean},
+                        {"max", r.formation_error->max},
+                        {"final", r.formation_error->final}};
+    }
+    out[name] = robots;
+  }
+  return out;
+}
+
+int scenario_sizes(const std::string& scenario_path, bool bluetooth_br) {
   namespace ont = ontology;
-  const piconet::Scenario scenario = piconet::load_scenario(scenario_path);
+  piconet::Scenario scenario = piconet::load_scenario(scenario_path);
+  if (bluetooth_br) scenario.link = piconet::BluetoothLinkSpec{};
   const piconet::SimulationResult run = piconet::simulate(scenario);
   auto row_of = [&](const std::string& name, std::size_t k) -> const piconet::TraceRow& {
     for (const auto& r : run.robots) {
@@ -559,6 +585,10 @@ int main(int argc, char** argv) {
       "--scenario: every step and state of its lockstep run");
   sizes_cmd->add_option("FILE", sizes_path, "message file, - for stdin");
   sizes_cmd->add_option("--scenario", scenario_path, "scenario JSON file");
+  bool bluetooth_br = false;
+  sizes_cmd->add_flag("--bluetooth-br", bluetooth_br,
+                      "--scenario: run it with the bluetooth-br link model (defaults of "
+                      "scenarios/README.md) on every link, for the formation errors");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -574,7 +604,8 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "piconet-acl sizes: give FILE or --scenario, not both\n");
         return 2;
       }
-      return scenario_path.empty() ? sizes(sizes_path) : scenario_sizes(scenario_path);
+      return scenario_path.empty() ? sizes(sizes_path)
+                                   : scenario_sizes(scenario_path, bluetooth_br);
     }
   } catch (const ParseError& e) {
     std::fprintf(stderr, "piconet-acl: %s: %s\n", decode_path.c_str(), e.what());

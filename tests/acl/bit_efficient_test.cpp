@@ -22,8 +22,10 @@
 #include <vector>
 
 #include "acl/codec.hpp"
+#include "acl/message_size.hpp"
 #include "acl/number.hpp"
 #include "acl/ontology.hpp"
+#include "common/link/link_schedule.hpp"
 #include "random_count.hpp"
 
 namespace piconet::acl {
@@ -154,6 +156,38 @@ TEST(BitEfficient, EveryMessageOfTheProtocolRoundTrips) {
     EXPECT_EQ(a.envelope, b.envelope);
     EXPECT_EQ(ontology::encode_content(a.content), ontology::encode_content(b.content));
   }
+}
+
+TEST(BitEfficient, NominalSizesAreThoseOfTheExamplesEncoded) {
+  // link::nominal_message_size is the string form of section 4's step and
+  // state; bit_efficient_message_size must be the same messages encoded.
+  const auto examples = protocol_examples();
+  ASSERT_EQ(examples.size(), 10u);
+  std::size_t checked = 0;
+  for (const auto& line : examples) {
+    const Message m = parse_message(line);
+    const auto r = ontology::decode_message(m);
+    if (const auto* step = std::get_if<ontology::Step>(&r.content)) {
+      for (std::size_t n = 1; n <= step->robots.size(); ++n) {
+        ontology::Step fewer = *step;
+        fewer.robots.resize(n);
+        const Message mn = ontology::make_message(r.envelope, fewer);
+        EXPECT_EQ(encode_message(mn).size(),
+                  link::nominal_message_size(link::MessageKind::kStep, n));
+        EXPECT_EQ(encode_bit_efficient(mn).size(),
+                  bit_efficient_message_size(link::MessageKind::kStep, n));
+        ++checked;
+      }
+    }
+    const auto* state = std::get_if<ontology::StepReply>(&r.content);
+    if (state && state->status == ontology::FollowerStatus::kTracking) {
+      EXPECT_EQ(line.size(), link::nominal_message_size(link::MessageKind::kState, 1));
+      EXPECT_EQ(encode_bit_efficient(m).size(),
+                bit_efficient_message_size(link::MessageKind::kState, 1));
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 3u);
 }
 
 TEST(BitEfficient, TestVectorsOfTheProtocolDocument) {
