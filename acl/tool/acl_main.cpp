@@ -557,7 +557,9 @@ int scenario_sizes(const std::string& scenario_path, bool bluetooth_br) {
            {"steps", scenario.steps()},
            {"step", {{"string", all_step[0].json()}, {"bit-efficient", all_step[1].json()}}},
            {"state", {{"string", all_state[0].json()}, {"bit-efficient", all_state[1].json()}}},
-           {"followers", followers}});
+           {"followers", followers},
+           {"link", piconet::link_model_name(scenario.link)},
+           {"formation_error", formation_error_by_encoding(scenario)}});
   return 0;
 }
 
