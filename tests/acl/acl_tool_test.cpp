@@ -8,12 +8,14 @@
 #include <unistd.h>
 #include <algorithm>
 #include <atomic>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
 
+#include "acl/bit_efficient.hpp"
 #include "acl/codec.hpp"
 
 namespace piconet::acl {
@@ -212,6 +214,40 @@ std::string frame(const std::string& body) {
   out += static_cast<char>(n >> 8);
   out += static_cast<char>(n);
   return out + body;
+}
+
+TEST_F(AclTool, BitEfficientEncodeAndDecodeGiveTheSameJson) {
+  // encode --bit-efficient writes the SC00069 bytes; decode reads either
+  // form (acl/PROTOCOL.md section 11), and the JSON is the same.
+  const Json j = decode(kFull);
+  const ToolRun r = run("encode --bit-efficient '" + write("m.json", j.dump()).string() + "'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out, encode_bit_efficient(parse_message(kFull)));
+  EXPECT_EQ(decode(r.out), j);
+  // A malformed body: exit 1, its offset on stderr.
+  const ToolRun bad =
+      run("decode '" + write("bad.bin", std::string("\xfa\x10\x08\x0e", 4)).string() + "'");
+  EXPECT_EQ(bad.status, 1);
+  EXPECT_EQ(bad.out, "");
+  EXPECT_THAT(bad.err, HasSubstr("offset 3: unknown message parameter code 0x0E"));
+}
+
+TEST_F(AclTool, SizesPrintsTheBytesOfEachMessageInBothForms) {
+  const std::string a = "(inform :content \"x\")", b = kFull;
+  const ToolRun r = run("sizes '" + write("m.acl", a + "\n" + b + "\n").string() + "'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto line = [](const std::string& performative, std::size_t string_bytes,
+                       std::size_t bit_bytes) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%-16s %8zu %14zu\n", performative.c_str(), string_bytes,
+                  bit_bytes);
+    return std::string(buf);
+  };
+  EXPECT_EQ(r.out, "performative       string  bit-efficient\n" +
+                       line("inform", a.size(), encode_bit_efficient(parse_message(a)).size()) +
+                       line("query-ref", encode_message(parse_message(b)).size(),
+                            encode_bit_efficient(parse_message(b)).size()));
+  EXPECT_EQ(run("sizes").status, 2);  // FILE or --scenario
 }
 
 TEST_F(AclTool, FramesPrintsOneJsonObjectALine) {

@@ -136,6 +136,17 @@ TEST_F(LeaderRunTest, FollowersThatOfferTheBitEfficientFormGetItAfterTheAgree) {
   make(three_levels(0.05));
   followers_[0]->offer = acl::Representation::kBitEfficient;
   followers_[2]->offer = acl::Representation::kBitEfficient;
+  // A malformed bit-efficient body is answered as a malformed string one.
+  FakeFollower garbage(*network_, "garbage");
+  const auto garbage_peer = network_->connect(&garbage).id;
+  network_->deliver(garbage_peer, std::string("\xfa\x10\x08\x0e", 4));
+  run_for(std::chrono::milliseconds(20));
+  ASSERT_EQ(garbage.contents<ont::NotUnderstood>().size(), 1u);
+  EXPECT_EQ(garbage.contents<ont::NotUnderstood>()[0].reason,
+            ont::NotUnderstoodReason::kBadMessage);
+  EXPECT_THAT(garbage.contents<ont::NotUnderstood>()[0].text,
+              HasSubstr("offset 3: unknown message parameter code 0x0E"));
+  network_->hang_up(garbage_peer);
   join_all();
   ASSERT_TRUE(run_to_end());
   EXPECT_EQ(run_->exit_code(), kExitOk);
