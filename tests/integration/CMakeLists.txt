@@ -46,6 +46,7 @@ piconet_integration_test(deep_formation deep_formation)                    # 2.
 foreach(model ideal faults bluetooth-br)                                   # 2b.
   piconet_integration_test(link_lockstep.${model} link_lockstep ${model})
 endforeach()
+piconet_integration_test(bit_efficient bit_efficient)
 piconet_integration_test(collisions collisions)
 piconet_integration_test(realtime realtime)                                # 3.
 piconet_integration_test(piconet_limit piconet_limit)                      # 4.
