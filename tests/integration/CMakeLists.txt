@@ -110,7 +110,10 @@ set_tests_properties(integration.live_view PROPERTIES
 # it out of the sanitizer run (-LE slow), and the guest gets the release
 # binaries. Without qemu, busybox-static or the Debian packages it fails and
 # says so; it does not skip. Its scratch folder (guest image, the downloaded
-# kernel and BlueZ packages, results) is build/bluetooth of the source tree.
+# kernel and BlueZ packages, the patched btvirt built once from BlueZ's source
+# package, results) is build/bluetooth of the source tree. It runs the star
+# layout (the leader on one controller) when the patched btvirt builds, else
+# the per-follower fallback, and says which.
 if(CMAKE_BUILD_TYPE STREQUAL "Release")
   add_test(NAME integration.bluetooth
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/test-bluetooth
