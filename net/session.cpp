@@ -1,5 +1,7 @@
 #include "net/session.hpp"
 
+#include <sys/socket.h>
+
 #include <utility>
 
 #include <boost/asio/buffer.hpp>
@@ -203,11 +205,18 @@ void Session::on_write(const boost::system::error_code& ec) {
 // Everything is written: send FIN and read (discarding) until the peer closes
 // too, so that unread input does not turn our close into a reset that could
 // destroy the last frame before the peer has read it. Bounded by kDrainTime.
+// RFCOMM has no half-close: shutdown(SHUT_WR) closes the channel both ways
+// (DISC), and a peer that is still writing a reply then fails with "not
+// connected" before it has read our last frame. There we only wait for the
+// peer to close.
 void Session::drain() {
   if (draining_ || ended_) return;
   draining_ = true;
   boost::system::error_code ignored;
-  socket_.shutdown(Protocol::socket::shutdown_send, ignored);
+  const auto local = socket_.local_endpoint(ignored);
+  if (ignored || local.protocol().family() != AF_BLUETOOTH) {
+    socket_.shutdown(Protocol::socket::shutdown_send, ignored);
+  }
   read_timer_.expires_after(kDrainTime);
   read_timer_.async_wait([self = shared_from_this()](const boost::system::error_code& ec) {
     if (ec != boost::asio::error::operation_aborted) self->end({{}, kClosedAfterSend});
