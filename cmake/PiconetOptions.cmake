@@ -42,17 +42,22 @@ function(piconet_add_layer name)
   add_library(piconet::${name} ALIAS piconet_${name})
 endfunction()
 
-# piconet_add_test_folder(<folder> LIBS <targets...>): one GoogleTest binary
-# per *_test.cpp in tests/<folder>, registered with CTest (label = folder).
+# piconet_add_test_folder(<folder> LIBS <targets...> [DEFINITIONS <defs...>]
+#                         [DEPENDS <targets...>]): one GoogleTest binary,
+# <folder>_tests, from every *_test.cpp (and *_support.cpp) in tests/<folder>,
+# registered with CTest test by test (label = folder). One binary per folder,
+# not one per file: a layer's tests share one link step and one main().
 function(piconet_add_test_folder folder)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
-  file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-  foreach(src IN LISTS tests)
-    get_filename_component(stem ${src} NAME_WE)
-    set(target ${folder}_${stem})
-    add_executable(${target} ${src})
-    target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
-    piconet_target_options(${target})
-    gtest_discover_tests(${target} PROPERTIES LABELS ${folder} DISCOVERY_TIMEOUT 60)
-  endforeach()
+  cmake_parse_arguments(ARG "" "" "LIBS;DEFINITIONS;DEPENDS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/*_support.cpp)
+  set(target ${folder}_tests)
+  add_executable(${target} ${sources})
+  target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${target} PRIVATE ${ARG_DEFINITIONS})
+  if(ARG_DEPENDS)
+    add_dependencies(${target} ${ARG_DEPENDS})
+  endif()
+  piconet_target_options(${target})
+  gtest_discover_tests(${target} PROPERTIES LABELS ${folder} DISCOVERY_TIMEOUT 60)
 endfunction()

@@ -423,5 +423,3 @@ TEST(BitEfficient, DecodeAnyTellsTheTwoFormsApartByTheFirstByte) {
 
 }  // namespace
 }  // namespace piconet::acl
-
-int main(int argc, char** argv) { return piconet::test::run_tests_with_random_count(argc, argv); }

@@ -1,8 +1,7 @@
 // Round trip on randomised messages: parse_message(encode_message(m)) == m,
 // and the encoding is a fixed point (encoding the parsed message again gives
-// the same bytes). Fixed seed; the count comes from --count=N or the
-// environment variable PICONET_ROUNDTRIP_COUNT (small by default, large in a
-// soak run), the seed from --seed=N.
+// the same bytes). Fixed seed; the count and the seed come from --count=N
+// and --seed=N or PICONET_RANDOM_COUNT and PICONET_RANDOM_SEED (random_count.hpp).
 #include <gtest/gtest.h>
 
 #include <cctype>
@@ -15,12 +14,10 @@
 #include <vector>
 
 #include "acl/codec.hpp"
+#include "random_count.hpp"
 
 namespace piconet::acl {
 namespace {
-
-std::uint64_t g_count = 1000;
-std::uint64_t g_seed = 20261212;
 
 class Generator {
  public:
@@ -215,8 +212,8 @@ class Generator {
 };
 
 TEST(CodecRoundTrip, RandomMessages) {
-  Generator gen(g_seed);
-  for (std::uint64_t i = 0; i < g_count; ++i) {
+  Generator gen(test::random_seed(20261212));
+  for (std::uint64_t i = 0; i < static_cast<std::uint64_t>(test::random_count(1000)); ++i) {
     const Message m = gen.message();
     const std::string wire = encode_message(m);
     Message back;
@@ -231,8 +228,8 @@ TEST(CodecRoundTrip, RandomMessages) {
 }
 
 TEST(CodecRoundTrip, RandomExpressions) {
-  Generator gen(g_seed + 1);
-  for (std::uint64_t i = 0; i < g_count; ++i) {
+  Generator gen(test::random_seed(20261212) + 1);
+  for (std::uint64_t i = 0; i < static_cast<std::uint64_t>(test::random_count(1000)); ++i) {
     const Expression e = gen.expression(6);
     const std::string wire = encode_expression(e);
     ASSERT_EQ(parse_expression(wire), e) << "expression " << i << ":\n" << wire;
@@ -241,19 +238,3 @@ TEST(CodecRoundTrip, RandomExpressions) {
 
 }  // namespace
 }  // namespace piconet::acl
-
-int main(int argc, char** argv) {
-  ::testing::InitGoogleTest(&argc, argv);
-  if (const char* env = std::getenv("PICONET_ROUNDTRIP_COUNT")) {
-    piconet::acl::g_count = std::strtoull(env, nullptr, 10);
-  }
-  for (int i = 1; i < argc; ++i) {
-    const std::string_view arg = argv[i];
-    if (arg.rfind("--count=", 0) == 0) {
-      piconet::acl::g_count = std::strtoull(argv[i] + 8, nullptr, 10);
-    } else if (arg.rfind("--seed=", 0) == 0) {
-      piconet::acl::g_seed = std::strtoull(argv[i] + 7, nullptr, 10);
-    }
-  }
-  return RUN_ALL_TESTS();
-}

@@ -235,5 +235,3 @@ TEST(FrameDecoder, LongStreamWithFramesSplitAtTheSamePlace) {
 
 }  // namespace
 }  // namespace piconet::acl
-
-int main(int argc, char** argv) { return piconet::test::run_tests_with_random_count(argc, argv); }

@@ -204,5 +204,3 @@ TEST(Number, LongTextIsShortenedInTheMessage) {
 
 }  // namespace
 }  // namespace piconet::acl
-
-int main(int argc, char** argv) { return piconet::test::run_tests_with_random_count(argc, argv); }

@@ -943,5 +943,3 @@ TEST(HotPath, DecodeCanonicalAgreesWithTheGeneralPathOnMutatedText) {
 
 }  // namespace
 }  // namespace piconet::acl::ontology
-
-int main(int argc, char** argv) { return piconet::test::run_tests_with_random_count(argc, argv); }

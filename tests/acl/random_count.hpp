@@ -1,12 +1,10 @@
 #pragma once
-// Shared by the acl tests with random cases: how many to draw, from
-// --count=N on the command line or PICONET_RANDOM_COUNT in the environment
-// (small in CTest, large by hand), and the main() that reads it.
+// Shared by the acl tests with random cases: how many to draw and from which
+// seed, from --count=N / --seed=N on the command line or PICONET_RANDOM_COUNT /
+// PICONET_RANDOM_SEED in the environment (small in CTest, large by hand).
+// random_count_support.cpp is the main() of the acl test binary that reads them.
 
-#include <gtest/gtest.h>
-
-#include <cstdlib>
-#include <string_view>
+#include <cstdint>
 
 namespace piconet::test {
 
@@ -16,20 +14,20 @@ inline int& given_random_count() {
   return count;
 }
 
+/// The seed given (0: none).
+inline std::uint64_t& given_random_seed() {
+  static std::uint64_t seed = 0;
+  return seed;
+}
+
 /// The count given, else the test's own `fallback`.
 inline int random_count(int fallback) {
   return given_random_count() > 0 ? given_random_count() : fallback;
 }
 
-/// main() of such a test binary.
-inline int run_tests_with_random_count(int argc, char** argv) {
-  ::testing::InitGoogleTest(&argc, argv);
-  if (const char* env = std::getenv("PICONET_RANDOM_COUNT")) given_random_count() = std::atoi(env);
-  for (int i = 1; i < argc; ++i) {
-    const std::string_view arg = argv[i];
-    if (arg.starts_with("--count=")) given_random_count() = std::atoi(argv[i] + 8);
-  }
-  return RUN_ALL_TESTS();
+/// The seed given, else the test's own `fallback`.
+inline std::uint64_t random_seed(std::uint64_t fallback) {
+  return given_random_seed() > 0 ? given_random_seed() : fallback;
 }
 
 }  // namespace piconet::test

@@ -3,7 +3,7 @@
 // the error kinematics of Eq. (13) and the eigenvalues of the closed loop
 // linearized about e = 0.
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -37,6 +37,11 @@ inline std::vector<std::complex<double>> sorted(std::vector<std::complex<double>
   return v;
 }
 
+// The eigenvalues of a 3x3 matrix, sorted (as sorted() does).
+// Compiled once, in tracking_test_support.cpp: Eigen's eigenvalue solver is
+// the heaviest template of these tests to instantiate.
+std::vector<std::complex<double>> sorted_eigenvalues(const Eigen::Matrix3d& m);
+
 // The eigenvalues of e' = rate(e) linearized about e = 0 (the Jacobian by
 // central differences with step h), sorted.
 template <typename Rate>
@@ -47,10 +52,7 @@ std::vector<std::complex<double>> linearized_eigenvalues(Rate&& rate, double h =
     dp(j) = h;
     jacobian.col(j) = (rate(dp) - rate(-dp)) / (2 * h);
   }
-  Eigen::EigenSolver<Eigen::Matrix3d> solver(jacobian);
-  std::vector<std::complex<double>> eigenvalues;
-  for (int i = 0; i < 3; ++i) eigenvalues.push_back(solver.eigenvalues()(i));
-  return sorted(eigenvalues);
+  return sorted_eigenvalues(jacobian);
 }
 
 }  // namespace piconet::tracking::test

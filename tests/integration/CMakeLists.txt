@@ -67,8 +67,9 @@ piconet_integration_test(rfcomm rfcomm)                                    # 8.
 # scripts/report against a stand-in leader. Needs Debian's python3-matplotlib.
 add_test(NAME integration.plot_and_report
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.py)
+# Label `python`: no C++ runs in it, so the sanitizer pass leaves it out.
 set_tests_properties(integration.plot_and_report PROPERTIES
-  LABELS integration
+  LABELS "integration;python"
   TIMEOUT 300
   ENVIRONMENT "PICONET_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 # --- end of scripts/plot and scripts/report ------------------------------------
