@@ -40,6 +40,11 @@ struct TransportSpec {
   std::string listen = "tcp://127.0.0.1:0";  ///< endpoint URI the leader listens on
   int max_followers = 7;                     ///< hub limit (RFCOMM: at most 7)
   double join_timeout = 10.0;                ///< [s] to wait for every follower to join
+  /// The key file that authenticates every frame (acl/PROTOCOL.md,
+  /// "Authentication"); relative to the scenario file's folder. Empty: none.
+  std::string key_file;
+  /// Without a key: listen on a non-loopback endpoint anyway.
+  bool insecure_listen = false;
 };
 
 /// For the last branch of a visit over TrackingController or

@@ -696,6 +696,16 @@ TransportSpec read_transport(const json& j, const std::string& path) {
     }
   }
   if (const json* v = o.find("join_timeout")) t.join_timeout = positive(*v, o.path("join_timeout"));
+  if (const json* v = o.find("key_file")) {
+    if (!v->is_string() || v->get<std::string>().empty() || v->get<std::string>().size() > 4096) {
+      fail(o.path("key_file"), *v, "must be the path of a key file (a non-empty string)");
+    }
+    t.key_file = v->get<std::string>();
+  }
+  if (const json* v = o.find("insecure_listen")) {
+    if (!v->is_boolean()) fail(o.path("insecure_listen"), *v, "must be true or false");
+    t.insecure_listen = v->get<bool>();
+  }
   o.finish();
   return t;
 }
@@ -856,7 +866,11 @@ Scenario load_scenario(const std::filesystem::path& file) {
     throw ScenarioError(file.string(), std::string(": not valid JSON: ") + e.what());
   }
   if (j.is_object() && !j.contains("name")) j["name"] = file.stem().string();
-  return scenario_from_json(j);
+  Scenario s = scenario_from_json(j);
+  if (!s.transport.key_file.empty() && std::filesystem::path(s.transport.key_file).is_relative()) {
+    s.transport.key_file = (file.parent_path() / s.transport.key_file).lexically_normal().string();
+  }
+  return s;
 }
 
 json to_json(const InputLimits& limits) {

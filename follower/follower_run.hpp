@@ -40,6 +40,9 @@ struct Options {
   std::chrono::milliseconds leader_timeout{90000};
   /// The session's link layer (net::SessionOptions::link); null = ideal.
   std::shared_ptr<net::LinkLayer> link;
+  /// Authenticate the leader and every frame with these keys (net/auth.hpp);
+  /// empty: none.
+  net::KeyRing keys;
 };
 
 /// Process exit codes.

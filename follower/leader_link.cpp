@@ -74,10 +74,22 @@ void SessionLink::start(Events events) {
     net::tune_socket(result.socket);
     net::SessionOptions session_options;
     session_options.link = options_.link;
+    if (!options_.keys.empty()) {
+      auto auth = std::make_shared<net::SessionAuth>();
+      auth->role = net::SessionAuth::Role::kFollower;
+      auth->keys = options_.keys;
+      auth->robot = options_.name;
+      session_options.auth = std::move(auth);
+    }
     session_ = net::Session::create(std::move(result.socket), session_options);
     session_->start([this](std::string body) { on_frame(std::move(body)); },
                     [this](const net::SessionEnd& why) {
-                      if (!stopped_) events_.ended("the leader vanished: " + why.what);
+                      if (stopped_) return;
+                      // A frame that fails authentication is not acted on:
+                      // the session ended on it, and says which check failed.
+                      events_.ended(why.ec == boost::system::errc::permission_denied
+                                        ? "refused what came from the leader: " + why.what
+                                        : "the leader vanished: " + why.what);
                     });
     spdlog::info("{}: connected to {}", options_.name, session_->peer());
     events_.connected();

@@ -56,6 +56,8 @@ struct SessionLinkOptions {
   std::chrono::milliseconds connect_timeout{10000};
   /// The session's link layer (net::SessionOptions::link); null = ideal.
   std::shared_ptr<net::LinkLayer> link;
+  /// Authenticate the leader and every frame (net/auth.hpp); empty: none.
+  net::KeyRing keys;
 };
 
 class SessionLink final : public LeaderLink {

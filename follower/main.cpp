@@ -1,7 +1,7 @@
 // follower: a piconet slave. Joins the leader at --connect, learns its
 // formation parameters from the leader's agree, and runs its own kinematics.
 //
-//   follower --name NAME --connect URI [--out DIR] [--adapter hciN] [--log-level L]
+//   follower --name NAME --connect URI [--out DIR] [--adapter hciN] [--log-level L] [--key FILE]
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
@@ -10,6 +10,7 @@
 #include <string>
 
 #include "follower/follower_run.hpp"
+#include "net/auth.hpp"
 #include "net/endpoint.hpp"
 
 int main(int argc, char** argv) {
@@ -27,6 +28,10 @@ int main(int argc, char** argv) {
   app.add_option("--out", options.out, "directory for this robot's trace_NAME.csv (default: none)");
   app.add_option("--adapter", options.adapter,
                  "rfcomm only: the local Bluetooth adapter to connect from (hciN)");
+  std::string key_file;
+  app.add_option("--key", key_file,
+                 "key file (hex, see README 'Authentication'): authenticate the leader and "
+                 "every frame; its line for --name, else its piconet key");
   app.add_option("--connect-timeout", connect_timeout, "seconds to wait for the connection")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -46,6 +51,19 @@ int main(int argc, char** argv) {
   options.connect_timeout = std::chrono::milliseconds(static_cast<long>(connect_timeout * 1e3));
   options.leader_timeout = std::chrono::milliseconds(static_cast<long>(leader_timeout * 1e3));
 
+  if (!key_file.empty()) {
+    try {
+      options.keys = piconet::net::load_key_file(key_file);
+    } catch (const piconet::net::AuthError& e) {
+      spdlog::error("{}: --key {}", options.name, e.what());
+      return piconet::follower::kExitError;
+    }
+    if (!options.keys.find(options.name)) {
+      spdlog::error("{}: --key {}: no key for '{}' and no piconet key", options.name, key_file,
+                    options.name);
+      return piconet::follower::kExitError;
+    }
+  }
   try {
     return piconet::follower::run(options);
   } catch (const piconet::net::EndpointError& e) {

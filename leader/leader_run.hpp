@@ -52,6 +52,12 @@ struct NetworkOptions {
   /// The link layer of each follower's session (net::HubOptions::make_link);
   /// empty = the ideal link.
   std::function<std::shared_ptr<net::LinkLayer>(const net::Peer&)> make_link;
+  /// Authenticate every follower with these keys (net/auth.hpp); empty: no
+  /// authentication, and then the leader listens on loopback only unless
+  /// insecure_listen.
+  net::KeyRing keys;
+  /// Without keys: listen on a non-loopback endpoint anyway (warned once).
+  bool insecure_listen = false;
 };
 
 class LeaderRun {

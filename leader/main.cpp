@@ -1,7 +1,7 @@
 // leader: the piconet master.
 //
 //   leader --scenario FILE [--listen URI] [--adapter hciN] [--out DIR] [--log-level L]
-//          [--progress]
+//          [--progress] [--key FILE | --insecure-listen]
 //       listens (prints "listening URI" on stdout and writes OUT/endpoint.txt),
 //       lets the scenario's followers join and runs the formation over the
 //       network (leader/network_run.hpp);
@@ -29,6 +29,7 @@
 #include "leader/network_run.hpp"
 #include "leader/terminal_progress.hpp"
 #include "leader/view_feed.hpp"
+#include "net/auth.hpp"
 #include "net/endpoint.hpp"
 #include "view/live_view.hpp"
 
@@ -54,6 +55,13 @@ int main(int argc, char** argv) {
   app.add_option("--adapter", adapter,
                  "rfcomm only: listen on this local Bluetooth adapter (hciN) only, on the "
                  "channel of --listen or of the scenario's transport.listen");
+  std::string key_file;
+  app.add_option("--key", key_file,
+                 "key file (hex, see README 'Authentication'): authenticate every frame; "
+                 "overrides the scenario's transport.key_file");
+  app.add_flag("--insecure-listen", network.insecure_listen,
+               "without a key, listen on a non-loopback endpoint anyway (anyone who can reach "
+               "it can join); the default is to refuse");
   app.add_flag("--progress", network.progress,
                "print machine-readable progress lines on stdout four times a second (for "
                "scripts/piconet); without it, a leader whose stderr is a terminal draws a "
@@ -149,6 +157,38 @@ int main(int argc, char** argv) {
                      "leader: scenario %s: %s names a link model; a piconet of processes does "
                      "not run link models yet: run it with --local\n",
                      scenario_file.c_str(), modelled.c_str());
+        return 2;
+      }
+      try {
+        if (!key_file.empty()) {
+          network.keys = piconet::net::load_key_file(key_file);
+        } else if (!scenario.transport.key_file.empty()) {
+          network.keys = piconet::net::load_key_file(scenario.transport.key_file);
+        }
+      } catch (const piconet::net::AuthError& e) {
+        if (!key_file.empty()) {
+          std::fprintf(stderr, "leader: --key %s\n", e.what());
+        } else {
+          std::fprintf(stderr, "leader: bad scenario %s: transport.key_file = \"%s\": %s\n",
+                       scenario_file.c_str(), scenario.transport.key_file.c_str(), e.what());
+        }
+        return 2;
+      }
+      network.insecure_listen = network.insecure_listen || scenario.transport.insecure_listen;
+      const std::string uri = listen.empty() ? scenario.transport.listen : listen;
+      try {
+        if (network.keys.empty() && !network.insecure_listen &&
+            !piconet::leader::is_loopback(piconet::net::Endpoint::parse(uri))) {
+          std::fprintf(stderr,
+                       "leader: listen %s: without a key the leader listens on loopback only "
+                       "(anyone who can reach %s could join as any robot): give --key FILE "
+                       "(or the scenario's transport.key_file), or --insecure-listen (or "
+                       "transport.insecure_listen) to listen there anyway\n",
+                       uri.c_str(), uri.c_str());
+          return 2;
+        }
+      } catch (const piconet::net::EndpointError& e) {
+        std::fprintf(stderr, "leader: listen %s: %s\n", uri.c_str(), e.what());
         return 2;
       }
       if (!listen.empty()) network.listen = listen;

@@ -1,6 +1,7 @@
 #include "leader/network_run.hpp"
 
 #include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/address.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <csignal>
 #include <memory>
@@ -9,7 +10,18 @@
 #include "net/endpoint.hpp"
 #include "net/hub.hpp"
 
+#include <spdlog/spdlog.h>
+
 namespace piconet::leader {
+
+bool is_loopback(const net::Endpoint& endpoint) {
+  if (!endpoint.is_tcp()) return false;
+  const std::string& host = endpoint.tcp().host;
+  if (host == "localhost") return true;
+  boost::system::error_code ec;
+  const auto address = boost::asio::ip::make_address(host, ec);
+  return !ec && address.is_loopback();
+}
 
 int run_network(const Scenario& scenario, const NetworkOptions& options) {
   boost::asio::io_context io;
@@ -18,7 +30,22 @@ int run_network(const Scenario& scenario, const NetworkOptions& options) {
   net::HubOptions hub_options;
   hub_options.max_followers = static_cast<std::size_t>(scenario.transport.max_followers);
   hub_options.make_link = options.make_link;
+  if (!options.keys.empty()) {
+    auto auth = std::make_shared<net::SessionAuth>();
+    auth->role = net::SessionAuth::Role::kLeader;
+    auth->keys = options.keys;
+    hub_options.auth = std::move(auth);
+  }
   net::Hub hub(io.get_executor(), listen, hub_options);
+  if (!options.keys.empty()) {
+    spdlog::info("leader: every frame authenticated (HMAC-SHA256; {} robot key(s){})",
+                 options.keys.robots.size(), options.keys.piconet ? " and a piconet key" : "");
+  } else if (!is_loopback(listen)) {
+    spdlog::warn(
+        "leader: listening on {} without a key: anyone who can reach it can join as any robot "
+        "and cancel the run (--key FILE authenticates every frame)",
+        hub.local_endpoint().to_string());
+  }
   boost::asio::signal_set signals(io, SIGINT, SIGTERM);
   LeaderRun run(io.get_executor(), scenario, options, hub, hub.local_endpoint().to_string(), [&] {
     signals.cancel();

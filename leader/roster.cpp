@@ -169,6 +169,14 @@ void Roster::on_bad_message(const net::Peer& peer, const acl::Message& message,
 }
 
 void Roster::on_join(const net::Peer& peer, const ont::Received& received, const ont::Join& join) {
+  // With a key, the session key binds the robot named in the hello: a holder
+  // of f1's key joins as f1 only (PROTOCOL.md, "Authentication").
+  if (!peer.authenticated_as.empty() && join.robot != peer.authenticated_as) {
+    refuse(peer, received.envelope, ont::RefuseReason::kBadParameters,
+           "authenticated as '" + peer.authenticated_as + "' (its hello), joins as '" + join.robot +
+               "'");
+    return;
+  }
   if (network_.full()) {
     refuse(peer, received.envelope, ont::RefuseReason::kPiconetFull,
            "the piconet holds its maximum of " + std::to_string(network_.limit()) + " followers");
@@ -221,7 +229,11 @@ void Roster::on_disconnect(const net::Peer& peer, const net::SessionEnd& why) {
   if (closed_) return;
   const std::optional<std::size_t> member = member_of(peer);
   if (!member) {
-    spdlog::info("leader: {} went away before joining: {}", peer.address, why.what);
+    if (why.ec == boost::system::errc::permission_denied) {
+      spdlog::warn("leader: {} refused before joining: {}", peer.address, why.what);
+    } else {
+      spdlog::info("leader: {} went away before joining: {}", peer.address, why.what);
+    }
     return;
   }
   by_peer_.erase(peer.id);

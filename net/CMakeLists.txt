@@ -12,4 +12,11 @@ if(NOT PICONET_HAVE_BLUEZ_HEADERS)
   message(FATAL_ERROR "net/ needs BlueZ's headers (<bluetooth/rfcomm.h>): install libbluetooth-dev")
 endif()
 
-piconet_add_layer(net DEPS piconet::acl Boost::headers Threads::Threads spdlog::spdlog)
+
+# Frame authentication (net/auth.hpp) uses libcrypto's HMAC-SHA256, its
+# constant-time compare and its random generator: a well-kept library that
+# Debian packages (libssl-dev), rather than cryptography written here.
+find_package(OpenSSL REQUIRED)
+
+piconet_add_layer(net DEPS piconet::acl Boost::headers Threads::Threads spdlog::spdlog
+                  PRIVATE_DEPS OpenSSL::Crypto)

@@ -58,6 +58,7 @@ void Hub::on_accept(Protocol::socket socket) {
   SessionOptions session_options;
   session_options.max_frame_bytes = options_.max_frame_bytes;
   session_options.read_timeout = options_.read_timeout;
+  session_options.auth = options_.auth;
   Peer peer;
   peer.id = id;
   peer.address = "(unknown peer)";
@@ -78,7 +79,11 @@ void Hub::on_accept(Protocol::socket socket) {
       [this, id](std::string body) {
         const auto it = peers_.find(id);
         if (it == peers_.end() || !handlers_.on_frame) return;
-        const Peer peer = it->second.peer;  // the handler may close it
+        Entry& entry = it->second;
+        if (entry.peer.authenticated_as.empty()) {
+          entry.peer.authenticated_as = entry.session->authenticated_as();
+        }
+        const Peer peer = entry.peer;  // the handler may close it
         handlers_.on_frame(peer, std::move(body));
       },
       [this, id](const SessionEnd& why) { on_end(id, why); });

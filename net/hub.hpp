@@ -44,6 +44,8 @@ struct HubOptions {
   /// The link layer of each new session (one per session, or one shared by
   /// all, as a piconet timing model would be); empty or null = the ideal link.
   std::function<std::shared_ptr<LinkLayer>(const Peer&)> make_link;
+  /// Authenticate every follower (role kLeader, net/auth.hpp); null = none.
+  std::shared_ptr<const SessionAuth> auth;
 
   /// Throws NetError naming the field: max_followers = 0, or > 7 over RFCOMM.
   void validate(const Endpoint& listen) const;

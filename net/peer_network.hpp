@@ -20,6 +20,9 @@ struct Peer {
   PeerId id = 0;
   std::string name;     ///< empty until join()
   std::string address;  ///< the peer's URI, for logs
+  /// With authentication (net/auth.hpp): the robot whose key this peer's
+  /// frames are sealed with (the name in its hello). Empty without a key.
+  std::string authenticated_as;
 };
 
 enum class JoinResult {

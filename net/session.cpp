@@ -51,16 +51,90 @@ void Session::start(FrameHandler on_frame, EndHandler on_end) {
   on_end_ = std::move(on_end);
   last_read_ = std::chrono::steady_clock::now();
   arm_read_timer();
+  if (options_.auth && options_.auth->role == SessionAuth::Role::kFollower) {
+    nonce_ = random_nonce();
+    std::string frame;
+    acl::append_frame(follower_hello(options_.auth->robot, nonce_), frame,
+                      options_.max_frame_bytes);
+    transmit(std::move(frame));
+  }
   do_read();
 }
 
 bool Session::send(std::string_view body) {
   if (ended_ || closing_) return false;
-  std::string frame;
-  frame.reserve(acl::kFrameHeaderBytes + body.size());
-  acl::append_frame(body, frame, options_.max_frame_bytes);
-  transmit(std::move(frame));
+  if (options_.auth && !mac_) {
+    if (body.size() + kAuthTrailerBytes > options_.max_frame_bytes) {
+      acl::append_frame(std::string(body.size() + kAuthTrailerBytes, ' '), sealed_,
+                        options_.max_frame_bytes);  // throws the FrameError
+    }
+    held_.emplace_back(body);  // sealed once the handshake is done
+    return true;
+  }
+  transmit_body(body);
   return true;
+}
+
+void Session::transmit_body(std::string_view body) {
+  std::string frame;
+  if (mac_) {
+    sealed_.assign(body);
+    mac_->seal(sealed_);
+    frame.reserve(acl::kFrameHeaderBytes + sealed_.size());
+    acl::append_frame(sealed_, frame, options_.max_frame_bytes);
+  } else {
+    frame.reserve(acl::kFrameHeaderBytes + body.size());
+    acl::append_frame(body, frame, options_.max_frame_bytes);
+  }
+  transmit(std::move(frame));
+}
+
+// --- authentication ---------------------------------------------------------
+
+void Session::receive(std::string body) {
+  if (!options_.auth) return deliver(std::move(body));
+  if (!mac_) return on_hello(body);
+  if (const std::string bad = mac_->open(body); !bad.empty()) {
+    return fail(boost::system::errc::make_error_code(boost::system::errc::permission_denied),
+                "not authenticated: frame " + std::to_string(mac_->received() + 1) +
+                    " after the hello: " + bad);
+  }
+  deliver(std::move(body));
+}
+
+void Session::on_hello(std::string_view body) {
+  const auto refuse = [this](const std::string& why) {
+    fail(boost::system::errc::make_error_code(boost::system::errc::permission_denied),
+         "not authenticated: " + why);
+  };
+  const SessionAuth& auth = *options_.auth;
+  try {
+    if (auth.role == SessionAuth::Role::kLeader) {
+      const FollowerHello hello = parse_follower_hello(body);
+      const Key* key = auth.keys.find(hello.robot);
+      if (!key) return refuse("no key for robot '" + hello.robot + "' and no piconet key");
+      nonce_ = random_nonce();
+      std::string frame;
+      acl::append_frame(leader_hello(nonce_), frame, options_.max_frame_bytes);
+      transmit(std::move(frame));
+      mac_ = std::make_unique<FrameMac>(session_key(*key, nonce_, hello.nonce, hello.robot),
+                                        Direction::kToFollower);
+      authenticated_as_ = hello.robot;
+      return;
+    }
+    const Nonce leader_nonce = parse_leader_hello(body);
+    const Key* key = auth.keys.find(auth.robot);
+    if (!key) return refuse("no key for robot '" + auth.robot + "' and no piconet key");
+    mac_ = std::make_unique<FrameMac>(session_key(*key, leader_nonce, nonce_, auth.robot),
+                                      Direction::kToLeader);
+    authenticated_as_ = auth.robot;
+  } catch (const AuthError& e) {
+    return refuse(e.what());
+  }
+  auto held = std::move(held_);
+  held_.clear();
+  for (const auto& b : held) transmit_body(b);
+  if (closing_ && pending_writes() == 0) drain();
 }
 
 void Session::close_after_send(std::string_view body) {
@@ -149,7 +223,7 @@ void Session::on_read(const boost::system::error_code& ec, std::size_t n) {
     frame_error = e.what();  // the frames before the refused header still count
   }
   while (auto body = decoder_.next()) {
-    deliver(std::move(*body));
+    receive(std::move(*body));
     if (ended_) return;  // the application stopped us from its handler
   }
   if (!frame_error.empty()) {
@@ -218,6 +292,11 @@ void Session::drain() {
 // --- ending -----------------------------------------------------------------
 
 void Session::fail(const boost::system::error_code& ec, std::string what) {
+  if (options_.auth && !mac_ && ec != boost::system::errc::permission_denied) {
+    what += options_.auth->role == SessionAuth::Role::kFollower
+                ? " (before the leader's hello: does the leader have the key?)"
+                : " (before the follower's hello)";
+  }
   end({ec, peer_ + ": " + what});
 }
 
@@ -239,6 +318,7 @@ void Session::close_now() {
     socket_.close(ignored);
   }
   write_queue_.clear();
+  held_.clear();
 }
 
 }  // namespace piconet::net

@@ -12,6 +12,14 @@
 // framing and the socket. The default (none) is the ideal link. A fault
 // injector (loss, delay, jitter, bandwidth, disconnects) or a timing model of
 // a Bluetooth BR/EDR piconet (DESIGN.md section 8) is a LinkLayer.
+//
+// With SessionOptions::auth the session authenticates its peer (net/auth.hpp,
+// acl/PROTOCOL.md section "Authentication"): the follower's side sends its
+// hello at start(), the leader's side answers it, and from then on every
+// frame is sealed on send() and checked before it is handed up. A frame that
+// fails a check (no MAC, a wrong MAC, out of sequence) ends the session with
+// the reason; nothing unauthenticated reaches on_frame. Frames sent before
+// the handshake completes wait, in order, and go out sealed once it has.
 
 #include <chrono>
 #include <cstddef>
@@ -27,6 +35,7 @@
 #include <boost/system/error_code.hpp>
 
 #include "acl/frame.hpp"
+#include "net/auth.hpp"
 #include "net/endpoint.hpp"
 
 namespace piconet::net {
@@ -51,6 +60,8 @@ struct SessionOptions {
   std::chrono::milliseconds read_timeout{0};
   /// Null = the ideal link.
   std::shared_ptr<LinkLayer> link;
+  /// Null = no authentication (every frame is a bare message).
+  std::shared_ptr<const SessionAuth> auth;
 };
 
 /// Why a session ended. `ec` is empty for an end asked for by this side
@@ -92,8 +103,12 @@ class Session : public std::enable_shared_from_this<Session> {
   bool is_open() const { return !ended_; }
   /// Frames queued or being written (0 once ended).
   std::size_t pending_writes() const {
-    return ended_ ? 0 : write_queue_.size() + in_flight_.size();
+    return ended_ ? 0 : held_.size() + write_queue_.size() + in_flight_.size();
   }
+  /// With auth: the robot named in the peer's hello (leader side) or this
+  /// side's robot (follower side), once the handshake is done; frames handed
+  /// up are authenticated under that robot's key. Empty otherwise.
+  const std::string& authenticated_as() const { return authenticated_as_; }
   /// The peer's address as a URI ("tcp://127.0.0.1:40312"), fixed at creation.
   const std::string& peer() const { return peer_; }
   std::uint64_t frames_sent() const { return frames_sent_; }
@@ -106,6 +121,10 @@ class Session : public std::enable_shared_from_this<Session> {
   // The one place between framing and socket (see LinkLayer).
   void transmit(std::string frame);
   void deliver(std::string body);
+  // Authentication: every received body passes here first.
+  void receive(std::string body);
+  void on_hello(std::string_view body);
+  void transmit_body(std::string_view body);
 
   void do_read();
   void on_read(const boost::system::error_code& ec, std::size_t n);
@@ -126,6 +145,11 @@ class Session : public std::enable_shared_from_this<Session> {
   std::vector<char> read_buffer_;
   std::deque<std::string> write_queue_;
   std::vector<std::string> in_flight_;  // the frames of the one write in flight
+  std::unique_ptr<FrameMac> mac_;       // auth: set once the handshake is done
+  Nonce nonce_{};                       // auth: this side's nonce
+  std::vector<std::string> held_;       // auth: bodies sent before the handshake completed
+  std::string sealed_;                  // auth: the body being sealed
+  std::string authenticated_as_;
   std::chrono::steady_clock::time_point last_read_;
   FrameHandler on_frame_;
   EndHandler on_end_;

@@ -57,6 +57,12 @@ piconet_integration_test(interrupt interrupt)
 piconet_integration_test(bad_peers bad_peers)                              # 7.
 piconet_integration_test(rfcomm rfcomm)                                    # 8.
 
+# Hostile peers against an authenticated piconet (issue 12): label hostile.
+foreach(test hostile_fake_f1 hostile_replayed_join hostile_cancel insecure_listen)
+  piconet_integration_test(${test} ${test})
+  set_tests_properties(integration.${test} PROPERTIES LABELS "integration;hostile" TIMEOUT 300)
+endforeach()
+
 # --- scripts/plot and scripts/report (plots and tables) -----------------------
 # Synthesises run directories in the trace format, runs scripts/plot on them
 # (PNG/SVG written, valid, legends; bad CSVs named by file and line), and runs
@@ -131,7 +137,8 @@ endif()
 # that the run completes and the traces parse. See doc_follower_test.py.
 set(PICONET_DOC_FOLLOWER_STEPS 1000 CACHE STRING
     "Steps of the shortened scenarios of the doc_follower tests")
-foreach(case sbc_ssc bearing_schedule input_limits deep_mixed realtime)
+foreach(case sbc_ssc bearing_schedule input_limits deep_mixed realtime sbc_ssc_authenticated
+             vectors)
   add_test(NAME integration.doc_follower.${case}
            COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/doc_follower_test.py
                    --bin ${PROJECT_BINARY_DIR}

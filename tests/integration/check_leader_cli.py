@@ -58,6 +58,25 @@ def main():
               f"--adapter hcix exits 2 naming the rule (got {run.returncode}: "
               f"{run.stderr.strip()})")
 
+        # The scenario's key file: the field path named, its rule or its error.
+        keyed = json.load(open(example))
+        keyed["transport"]["key_file"] = 5
+        keyed_file = os.path.join(tmp, "keyed.json")
+        json.dump(keyed, open(keyed_file, "w"))
+        run = subprocess.run([leader, "--scenario", keyed_file], capture_output=True, text=True)
+        check(run.returncode == 2 and "transport.key_file" in run.stderr and
+              "must be the path of a key file" in run.stderr,
+              f"transport.key_file = 5 exits 2 naming the field (got {run.returncode}: "
+              f"{run.stderr.strip()})")
+        keyed["transport"]["key_file"] = "absent.key"
+        json.dump(keyed, open(keyed_file, "w"))
+        run = subprocess.run([leader, "--scenario", keyed_file], capture_output=True, text=True,
+                             timeout=60)
+        check(run.returncode == 2 and 'transport.key_file = "' in run.stderr and
+              "absent.key: cannot be read" in run.stderr,
+              f"a missing transport.key_file exits 2 naming it (got {run.returncode}: "
+              f"{run.stderr.strip()})")
+
         # A link model runs in simulated time only: the piconet of processes refuses it.
         linked = json.load(open(example))
         linked["followers"][2]["link"] = {"model": "faults", "seed": 1, "delay": 0.002}

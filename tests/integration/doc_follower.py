@@ -7,7 +7,12 @@ of acl/PROTOCOL.md; where this file needs something the document does not
 say, the document has a hole: fix the document, then this file.
 
     doc_follower.py --name NAME --connect tcp://HOST:PORT [--out DIR]
-                    [--connect-timeout S] [--leader-timeout S]
+                    [--connect-timeout S] [--leader-timeout S] [--key FILE]
+    doc_follower.py --check-vectors PROTOCOL.md
+
+With --key, the follower authenticates the leader and every frame as the
+section "Authentication" says (Python's hmac and hashlib). --check-vectors
+recomputes that section's test vectors and exits 0 when they match.
 
 Exit codes as piconet's follower (section 9): 0 cancel received, 1 local
 error, 3 refused, 4 leader lost / not understood / step out of order, 5 could
@@ -16,6 +21,8 @@ not connect, 6 SIGINT or SIGTERM.
 
 import argparse
 import ctypes
+import hashlib
+import hmac
 import ctypes.util
 import math
 import os
@@ -453,6 +460,62 @@ def trace_line(values):
 
 
 # --------------------------------------------------------------------------
+# Section "Authentication"
+
+AUTH_TRAILER = 8 + 32
+
+
+def read_key_file(path, robot):
+    """The robot's own key, else the piconet's (lines `NAME HEX` or `HEX`)."""
+    keys = {}
+    with open(path, encoding="ascii") as f:
+        for number, line in enumerate(f, 1):
+            fields = line.split()
+            if not fields or fields[0].startswith("#"):
+                continue
+            name, hex_ = (fields if len(fields) == 2 else ["piconet"] + fields)
+            key = bytes.fromhex(hex_)
+            if not 16 <= len(key) <= 64:
+                raise ValueError(f"{path}:{number}: the key is {len(key)} bytes: must be 16 to 64")
+            keys[name] = key
+    if robot in keys:
+        return keys[robot]
+    if "piconet" in keys:
+        return keys["piconet"]
+    raise ValueError(f"{path}: no key for {robot} and no piconet key")
+
+
+def session_key(key, leader_nonce, follower_nonce, robot):
+    return hmac.new(key, b"piconet-auth 1 session\x00" + leader_nonce + follower_nonce +
+                    robot.encode(), hashlib.sha256).digest()
+
+
+def frame_tag(ks, direction, seq, message):
+    return hmac.new(ks, direction + seq.to_bytes(8, "big") + message, hashlib.sha256).digest()
+
+
+def check_vectors(protocol_md):
+    """Recomputes the test vectors of the section "Authentication"."""
+    text = open(protocol_md, encoding="utf-8").read()
+    v = dict(re.findall(r"^(key|robot|follower nonce|leader nonce|session key|subscribe tag|"
+                        r"cancel tag) +(\S+)$", text, re.M))
+    subscribe = re.search(r"^\(subscribe .*:name f2\).*$", text, re.M).group(0).encode()
+    cancel = re.search(r"^\(cancel :sender \(agent-identifier :name leader\).*$", text,
+                       re.M).group(0).encode()
+    ks = session_key(bytes.fromhex(v["key"]), bytes.fromhex(v["leader nonce"]),
+                     bytes.fromhex(v["follower nonce"]), v["robot"])
+    got = {"session key": ks.hex(), "subscribe tag": frame_tag(ks, b"F", 0, subscribe).hex(),
+           "cancel tag": frame_tag(ks, b"L", 3, cancel).hex()}
+    bad = [f"{name}: the document says {v.get(name)}, computed {value}"
+           for name, value in got.items() if v.get(name) != value]
+    for line in bad:
+        print(line, file=sys.stderr)
+    if not bad:
+        print(f"the {len(got)} authentication test vectors match")
+    return 1 if bad else 0
+
+
+# --------------------------------------------------------------------------
 # The follower
 
 
@@ -474,13 +537,48 @@ class Follower:
         self.last_step_at = None
         self.last_heard = None
         self.interrupted = None
+        self.key = read_key_file(options.key, options.name) if options.key else None
+        self.ks = None  # the session key, once both hellos are through
+        self.sent_seq = 0
+        self.received_seq = 0
 
     # ---- wire
     def send(self, performative, content, reply_with="", in_reply_to=""):
         body = message_text(performative, self.o.name, self.leader_name, content,
                             self.conversation, reply_with, in_reply_to).encode(
                                 "utf-8", "surrogateescape")
+        if self.ks is not None:
+            body += self.sent_seq.to_bytes(8, "big") + frame_tag(self.ks, b"F", self.sent_seq,
+                                                                 body)
+            self.sent_seq += 1
         self.sock.sendall(struct.pack(">I", len(body)) + body)
+
+    def handshake(self):
+        """Authentication: our hello, the leader's; then the session key."""
+        nonce = os.urandom(16)
+        hello = f"piconet-auth 1 follower {self.o.name} {nonce.hex()}".encode()
+        self.sock.sendall(struct.pack(">I", len(hello)) + hello)
+        deadline = time.monotonic() + self.o.leader_timeout
+        while not self.frames:
+            if time.monotonic() > deadline or not self.read_available(deadline - time.monotonic()):
+                raise ProtocolError("unexpected", "no hello from the leader")
+        body = self.frames.pop(0)
+        m = re.fullmatch(rb"piconet-auth 1 leader ([0-9a-f]{32})", body)
+        if not m:
+            raise ProtocolError("unexpected", "the leader's first frame is not its hello")
+        self.ks = session_key(self.key, bytes.fromhex(m.group(1).decode()), nonce, self.o.name)
+
+    def open_frame(self, body):
+        """The message of an authenticated frame; ProtocolError when a check fails."""
+        if len(body) < AUTH_TRAILER:
+            raise ProtocolError("unexpected", f"no MAC: a {len(body)}-byte frame")
+        message, seq, tag = body[:-40], int.from_bytes(body[-40:-32], "big"), body[-32:]
+        if not hmac.compare_digest(frame_tag(self.ks, b"L", seq, message), tag):
+            raise ProtocolError("unexpected", "wrong MAC")
+        if seq != self.received_seq:
+            raise ProtocolError("unexpected", f"frame numbered {seq}, expected {self.received_seq}")
+        self.received_seq += 1
+        return message
 
     def read_available(self, timeout):
         """Reads what the socket has within timeout into self.frames; False on EOF."""
@@ -522,6 +620,12 @@ class Follower:
         self.sock.settimeout(None)
         for s in (signal.SIGINT, signal.SIGTERM):
             signal.signal(s, self.on_signal)
+        if self.key is not None:
+            try:
+                self.handshake()
+            except ProtocolError as e:
+                print(f"{self.o.name}: not authenticated: {e}", file=sys.stderr)
+                return self.finish(EXIT_LEADER_LOST)
         self.send("subscribe", f"(join :robot {name_text(self.o.name)} :version 1)",
                   reply_with="join-" + self.o.name)
         self.last_heard = time.monotonic()
@@ -564,6 +668,12 @@ class Follower:
             frames, self.frames = self.frames, []
             steps = []
             for body in frames:
+                if self.ks is not None:
+                    try:
+                        body = self.open_frame(body)
+                    except ProtocolError as e:  # not acted on, whatever it says
+                        print(f"{self.o.name}: not authenticated: {e}", file=sys.stderr)
+                        return EXIT_LEADER_LOST
                 code = self.on_frame(body, steps)
                 if code is not None:
                     return code
@@ -790,11 +900,14 @@ class Follower:
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    if sys.argv[1:2] == ["--check-vectors"]:
+        return check_vectors(sys.argv[2])
     parser.add_argument("--name", required=True)
     parser.add_argument("--connect", required=True)
     parser.add_argument("--out")
     parser.add_argument("--connect-timeout", type=float, default=10.0)
     parser.add_argument("--leader-timeout", type=float, default=90.0)
+    parser.add_argument("--key")
     return Follower(parser.parse_args()).run()
 
 

@@ -19,6 +19,7 @@ import argparse
 import csv
 import json
 import math
+import os
 import re
 import shutil
 import subprocess
@@ -44,7 +45,13 @@ CASES = {
     "deep_mixed": ("integration/deep_formation.json", ["f1", "f3", "f5", "f6", "f7"], "lockstep"),
     # Realtime at 50 Hz with three followers: completes, traces parse.
     "realtime": ("integration/realtime_three.json", None, "realtime"),
+    # As sbc_ssc, authenticated (PROTOCOL.md "Authentication"): the scenario
+    # names a key file; doc_follower.py plays f1, piconet's follower f2.
+    "sbc_ssc_authenticated": ("paper/fig12_ssc_eq44.json", ["f1"], "lockstep"),
+    # The document's test vectors, recomputed by doc_follower.py.
+    "vectors": (None, None, "vectors"),
 }
+KEYED = {"sbc_ssc_authenticated"}
 
 
 class TestFailure(Exception):
@@ -144,7 +151,7 @@ class Leader:
             raise TestFailure(f"leader did not finish within {timeout} s\n{self.text()}")
 
 
-def start_follower(name, uri, out, ours):
+def start_follower(name, uri, out, ours, key=None):
     out.mkdir(parents=True, exist_ok=True)
     log_file = open(out / f"{name}.log", "wb")
     if ours:
@@ -152,15 +159,17 @@ def start_follower(name, uri, out, ours):
     else:
         argv = [str(Path(ARGS.bin) / "follower" / "follower"), "--log-level", "info"]
     argv += ["--name", name, "--connect", uri, "--out", str(out / name)]
+    if key:
+        argv += ["--key", str(key)]
     return subprocess.Popen(argv, stdout=log_file, stderr=subprocess.STDOUT)
 
 
-def run_distributed(scenario, names, ours, out, timeout=600):
+def run_distributed(scenario, names, ours, out, timeout=600, key=None):
     leader = Leader(scenario, out)
     procs = {}
     try:
         for name in names:
-            procs[name] = start_follower(name, leader.uri, out / "followers", name in ours)
+            procs[name] = start_follower(name, leader.uri, out / "followers", name in ours, key)
         code = leader.wait(timeout)
         check(code == 0, f"leader exited {code}\n{leader.text()}")
         for name, p in procs.items():
@@ -187,6 +196,12 @@ def lockstep_case(case, source, ours_only):
     scenario, spec = shortened(Path(ARGS.source) / "scenarios" / source, ARGS.steps, work)
     names = [f["name"] for f in spec["followers"]]
     ours = set(names if ours_only is None else ours_only)
+    key = None
+    if case in KEYED:  # the scenario names the key file, relative to its folder
+        key = work / "piconet.key"
+        key.write_text("# test key\n" + os.urandom(32).hex() + "\n")
+        spec["transport"]["key_file"] = "piconet.key"
+        scenario.write_text(json.dumps(spec, indent=1))
     local, network = work / "local", work / "network"
     result = subprocess.run([str(Path(ARGS.bin) / "leader" / "leader"), "--scenario",
                              str(scenario), "--out", str(local), "--local", "--log-level",
@@ -194,7 +209,10 @@ def lockstep_case(case, source, ours_only):
                             timeout=600)
     check(result.returncode == 0, f"leader --local failed:\n{result.stdout.decode()}")
     started = time.monotonic()
-    run_distributed(scenario, names, ours, network)
+    run_distributed(scenario, names, ours, network, key=key)
+    if key:
+        leader_log = (network / "leader.log").read_text(errors="replace")
+        check("authenticat" in leader_log, f"{case}: the leader did not say it authenticates")
     elapsed = time.monotonic() - started
     for name in names:
         expected = without_position_error((local / f"trace_{name}.csv").read_text())
@@ -214,7 +232,7 @@ def lockstep_case(case, source, ours_only):
         + (f", {', '.join(n for n in names if n not in ours)} by piconet's follower"
            if len(ours) < len(names) else "")
         + f"; {rows} rows each, equal to leader --local byte for byte (network run "
-          f"{elapsed:.1f} s)")
+          f"{elapsed:.1f} s{', every frame authenticated' if key else ''})")
 
 
 def realtime_case(case, source):
@@ -264,7 +282,12 @@ def main():
             return 1
     source, ours, clock = CASES[ARGS.case]
     try:
-        if clock == "realtime":
+        if clock == "vectors":
+            protocol = Path(ARGS.source) / "acl" / "PROTOCOL.md"
+            code = subprocess.run([sys.executable, str(HERE / "doc_follower.py"),
+                                   "--check-vectors", str(protocol)]).returncode
+            check(code == 0, "doc_follower.py does not reproduce the document's test vectors")
+        elif clock == "realtime":
             realtime_case(ARGS.case, source)
         else:
             lockstep_case(ARGS.case, source, ours)

@@ -201,11 +201,13 @@ def compare_summaries(local, network):
     return a
 
 
-def lockstep_equals_local(scenario, name, hosts=None):
+def lockstep_equals_local(scenario, name, hosts=None, key=None):
     work = work_dir(name)
     local, network = work / "local", work / "network"
     run_local(scenario, local)
     extra = ["--hosts", str(hosts)] if hosts else []
+    if key:
+        extra += ["--key", str(key)]
     _, _, elapsed = launcher(scenario, network, *extra)
     names = ["leader"] + follower_names(scenario)
     compare_traces(local, network, names)
@@ -548,7 +550,10 @@ def test_netns():
         }
         hosts_file = work / "hosts.json"
         hosts_file.write_text(json.dumps(hosts, indent=1))
-        run_dir, _ = lockstep_equals_local(short, "netns/run", hosts=hosts_file)
+        # Beyond loopback the leader wants a key (or --insecure-listen).
+        key = work / "piconet.key"
+        key.write_text(os.urandom(32).hex() + "\n")
+        run_dir, _ = lockstep_equals_local(short, "netns/run", hosts=hosts_file, key=key)
         records = load_json(run_dir / "network" / "processes.json")
         for n in names:
             check(records[n]["argv"][:3] == ["ip", "netns", "exec"],
@@ -942,7 +947,7 @@ def test_rfcomm():
     check("bluetooth" in said.lower(), f"the follower's error does not name Bluetooth: {said}")
     log(f"follower --connect rfcomm://...: {said.strip().splitlines()[-1]}")
     r = subprocess.run([leader_bin(), "--scenario", str(scenario), "--listen", "rfcomm://any/1",
-                        "--out", str(work / "leader")],
+                        "--insecure-listen", "--out", str(work / "leader")],
                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=60)
     said = r.stdout.decode(errors="replace")
     check(r.returncode != 0, f"leader over rfcomm exited 0: {said}")
@@ -953,6 +958,236 @@ def test_rfcomm():
     said = r.stdout.decode(errors="replace")
     check(r.returncode != 0 and "00:1A:7D" in said, f"bad address not named: {said}")
     log(f"follower --connect rfcomm://00:1A:7D/1: {said.strip().splitlines()[-1]}")
+
+
+# --------------------------------------------------------------------------
+# Hostile peers against an authenticated piconet (issue 12, label hostile).
+# Each runs the real leader and followers with a key, lets a peer without
+# it (or with a recorded session) attack, and compares the formation's
+# result with `leader --local`: the attack changes nothing.
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import doc_follower as auth  # noqa: E402 (session_key and frame_tag, from PROTOCOL.md)
+
+
+def keyed_run(name, steps):
+    """A work folder, a key file, the four-robot formation cut to `steps`
+    steps and its `leader --local` result."""
+    work = work_dir(name)
+    key = work / "piconet.key"
+    key.write_text(os.urandom(32).hex() + "\n")
+    short = shortened(scenario_file("examples", "formation_four_robots.json"), steps, work,
+                      transport={"join_timeout": 60.0})
+    run_local(short, work / "local")
+    return work, key, short
+
+
+def finish_keyed_run(work, leader, procs, names, what):
+    """Waits for the real run; its traces and summary equal leader --local's."""
+    code = leader.wait()
+    check(code == 0, f"leader exited {code}\n{leader.text()}")
+    for p, n in zip(procs, names):
+        check(p.wait(60) == 0, f"follower {n} exited {p.returncode}")
+    compare_traces(work / "local", work / "network", ["leader"] + names, what)
+    summary = load_json(work / "network" / "summary.json")
+    check(summary["network"].get("lost", []) == [], f"{what}: lost {summary['network']}")
+    compare_summaries(work / "local", work / "network")
+
+
+def hello_exchange(sock, robot):
+    """Our hello, the leader's; returns (our nonce, the leader's)."""
+    nonce = os.urandom(16)
+    sock.sendall(frame(f"piconet-auth 1 follower {robot} {nonce.hex()}"))
+    reply = read_frame(sock, 30)
+    check(reply is not None and reply.startswith(b"piconet-auth 1 leader "),
+          f"the leader did not answer the hello: {reply!r}")
+    return nonce, bytes.fromhex(reply.split()[-1].decode())
+
+
+def test_hostile_fake_f1():
+    """A peer without the key tries to join as f1 before the real f1: a bare
+    subscribe, then a hello and a subscribe with a made-up MAC. Both are
+    closed unanswered; the real formation joins and its result equals
+    `leader --local`."""
+    work, key, short = keyed_run("hostile_fake_f1", ARGS.steps)
+    names = follower_names(short)
+    leader = Leader(short, work / "network", "--key", str(key))
+    procs = []
+    try:
+        with socket.create_connection(leader.address, timeout=10) as s:
+            started = time.monotonic()
+            s.sendall(frame(subscribe_text("f1")))
+            check(read_frame(s, 30) is None, "bare subscribe: answered, or not closed")
+            log(f"bare subscribe as f1: closed unanswered in "
+                f"{(time.monotonic() - started) * 1e3:.0f} ms")
+        with socket.create_connection(leader.address, timeout=10) as s:
+            hello_exchange(s, "f1")
+            s.sendall(frame(subscribe_text("f1").encode() + bytes(8) + os.urandom(32)))
+            check(read_frame(s, 30) is None, "made-up MAC: answered, or not closed")
+        wait_for(lambda: leader.text().count("not authenticated") >= 2, 30,
+                 "the leader to log both refusals")
+        refusals = [l for l in leader.text().splitlines() if "not authenticated" in l]
+        log("leader: " + refusals[0].split(" ", 2)[-1])
+        log("leader: " + refusals[1].split(" ", 2)[-1])
+        procs = [start_follower(n, leader.uri, work / "network" / "followers", "--key", str(key))
+                 for n in names]
+        finish_keyed_run(work, leader, procs, names, "the run after a fake f1")
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+        leader.kill()
+    log("the real f1 joined; the run equals leader --local bit for bit, lost: []")
+
+
+def test_hostile_replayed_join():
+    """A recorded join (the bytes a key holder sent: its hello and its sealed
+    subscribe) sent again on a new connection: the leader's fresh nonce makes
+    the recorded MAC wrong, so the replay is closed without an agree; the
+    real formation's result equals `leader --local`."""
+    work, key, short = keyed_run("hostile_replayed_join", ARGS.steps)
+    names = follower_names(short)
+    secret = bytes.fromhex(key.read_text().split()[0])
+    leader = Leader(short, work / "network", "--key", str(key))
+    procs = []
+    try:
+        # The recording: a holder of the key joins as f1, then leaves
+        # before the run (its place is freed).
+        with socket.create_connection(leader.address, timeout=10) as s:
+            nonce = os.urandom(16)
+            hello = frame(f"piconet-auth 1 follower f1 {nonce.hex()}")
+            s.sendall(hello)
+            reply = read_frame(s, 30)
+            ks = auth.session_key(secret, bytes.fromhex(reply.split()[-1].decode()), nonce, "f1")
+            body = subscribe_text("f1").encode()
+            sealed = frame(body + bytes(8) + auth.frame_tag(ks, b"F", 0, body))
+            s.sendall(sealed)
+            agree = read_frame(s, 30)
+            check(agree is not None and agree.startswith(b"(agree"),
+                  f"the recorded join was not agreed: {agree!r}")
+            recorded = hello + sealed
+        wait_for(lambda: "left before the run started" in leader.text(), 30,
+                 "the leader to free f1's place")
+        with socket.create_connection(leader.address, timeout=10) as s:
+            s.sendall(recorded)
+            first = read_frame(s, 30)
+            check(first is not None and first.startswith(b"piconet-auth 1 leader "),
+                  f"replay: expected the leader's hello, got {first!r}")
+            check(closed_by_peer(s, 30), "replay: the session was not closed")
+        wait_for(lambda: "wrong MAC" in leader.text(), 30, "the leader to refuse the replay")
+        log("replayed join: " + [l for l in leader.text().splitlines()
+                                 if "wrong MAC" in l][0].split(" ", 2)[-1])
+        procs = [start_follower(n, leader.uri, work / "network" / "followers", "--key", str(key))
+                 for n in names]
+        finish_keyed_run(work, leader, procs, names, "the run after a replayed join")
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+        leader.kill()
+    log("the real formation's run equals leader --local bit for bit, lost: []")
+
+
+def test_hostile_cancel():
+    """While an authenticated run goes, peers without the key send `cancel`
+    as f1 (bare, and after a hello with a made-up MAC): not acted on, the run
+    completes equal to `leader --local`. Then a fake leader without the key
+    sends a follower with --key a bare agree and a bare cancel: the follower
+    acts on neither (exit 4, naming the check, no trace)."""
+    work, key, short = keyed_run("hostile_cancel", 10 * ARGS.steps)
+    names = follower_names(short)
+    leader = Leader(short, work / "network", "--key", str(key), "--progress")
+    procs = []
+    cancel = ('(cancel :sender (agent-identifier :name f1) :receiver (set (agent-identifier '
+              ':name leader)) :content "(end :reason shutdown)" :language fipa-sl :ontology '
+              'piconet-formation :protocol fipa-subscribe :conversation-id formation-f1)')
+    try:
+        procs = [start_follower(n, leader.uri, work / "network" / "followers", "--key", str(key))
+                 for n in names]
+        wait_for(lambda: progress_k(leader) >= 0, 120, "the run to start")
+        sent_at = progress_k(leader)
+        with socket.create_connection(leader.address, timeout=10) as s:
+            s.sendall(frame(cancel))
+            check(closed_by_peer(s, 30), "bare cancel: the session was not closed")
+        with socket.create_connection(leader.address, timeout=10) as s:
+            hello_exchange(s, "f1")
+            s.sendall(frame(cancel.encode() + bytes(8) + os.urandom(32)))
+            check(closed_by_peer(s, 30), "cancel with a made-up MAC: the session was not closed")
+        log(f"two unauthenticated cancels as f1 sent from step {sent_at}")
+        finish_keyed_run(work, leader, procs, names, "the run with unauthenticated cancels")
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+        leader.kill()
+    log("the run completed equal to leader --local bit for bit, lost: []")
+
+    # A fake leader without the key, against a real follower with it.
+    with socket.create_server(("127.0.0.1", 0)) as server:
+        port = server.getsockname()[1]
+        follower = start_follower("f1", f"tcp://127.0.0.1:{port}", work / "fake_leader",
+                                  "--key", str(key))
+        try:
+            server.settimeout(30)
+            conn, _ = server.accept()
+            with conn:
+                hello = read_frame(conn, 30)
+                check(hello is not None and hello.startswith(b"piconet-auth 1 follower f1 "),
+                      f"the follower did not send its hello: {hello!r}")
+                conn.sendall(frame(f"piconet-auth 1 leader {os.urandom(16).hex()}"))
+                conn.sendall(frame(cancel.replace("name f1) :receiver (set (agent-identifier "
+                                                  ":name leader))", "name leader) :receiver "
+                                                  "(set (agent-identifier :name f1))")))
+                rc = follower.wait(60)
+        finally:
+            if follower.poll() is None:
+                follower.kill()
+    said = (work / "fake_leader" / "f1.log").read_text(errors="replace")
+    check(rc == 4, f"the follower exited {rc} on an unauthenticated cancel (4 expected):\n{said}")
+    check("not authenticated" in said and "wrong MAC" in said,
+          f"the follower did not name the check:\n{said}")
+    log("fake leader's bare cancel: follower exit 4: "
+        + [l for l in said.splitlines() if "wrong MAC" in l][0].split(" ", 2)[-1][:160])
+
+
+def test_insecure_listen():
+    """Without a key the leader listens on loopback only: tcp://0.0.0.0 is
+    refused (exit 2, naming the rule and the way out); with --insecure-listen
+    it listens and warns once that anyone can join."""
+    work = work_dir("insecure_listen")
+    scenario = scenario_file("examples", "formation_four_robots.json")
+    r = subprocess.run([leader_bin(), "--scenario", str(scenario), "--listen", "tcp://0.0.0.0:0",
+                        "--out", str(work / "refused")],
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=60)
+    said = r.stdout.decode(errors="replace")
+    check(r.returncode == 2 and "loopback only" in said and "--insecure-listen" in said,
+          f"leader on 0.0.0.0 without a key: exit {r.returncode}: {said}")
+    log(f"no key, --listen tcp://0.0.0.0:0: exit 2: {said.strip()[:150]}...")
+    proc = subprocess.Popen([leader_bin(), "--scenario", str(scenario), "--listen",
+                             "tcp://0.0.0.0:0", "--insecure-listen", "--out", str(work / "open")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        line = proc.stdout.readline().decode()
+        check(line.startswith("listening tcp://0.0.0.0:"), f"--insecure-listen: {line!r}")
+    finally:
+        proc.terminate()
+        _, err = proc.communicate(timeout=60)
+    warnings = [l for l in err.decode(errors="replace").splitlines() if "without a key" in l]
+    check(len(warnings) == 1, f"--insecure-listen: expected one warning, got {warnings}")
+    log("--insecure-listen: " + warnings[0].split(" ", 2)[-1])
+    r = subprocess.run([leader_bin(), "--scenario", str(scenario), "--key", str(work / "none"),
+                        "--out", str(work / "nokey")],
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=60)
+    said = r.stdout.decode(errors="replace")
+    check(r.returncode == 2 and "cannot be read" in said, f"--key of no file: {said}")
+    (work / "short.key").write_text("00112233\n")
+    r = subprocess.run([leader_bin(), "--scenario", str(scenario), "--key",
+                        str(work / "short.key"), "--out", str(work / "short")],
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=60)
+    said = r.stdout.decode(errors="replace")
+    check(r.returncode == 2 and "4 bytes: must be 16 to 64 bytes" in said,
+          f"--key of a 4-byte key: exit {r.returncode}: {said}")
+    log(f"a 4-byte key: exit 2: {said.strip()}")
 
 
 def main():
