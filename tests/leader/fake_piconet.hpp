@@ -59,7 +59,7 @@ class FakeNetwork final : public net::PeerNetwork {
 
   // The followers' side.
   net::Peer connect(FakeFollower* follower) {
-    const net::Peer peer{next_++, "", "fake://" + std::to_string(next_ - 1)};
+    const net::Peer peer{next_++, "", "fake://" + std::to_string(next_ - 1), ""};
     open_.insert(peer.id);
     followers_[peer.id] = follower;
     boost::asio::post(io_, [this, peer] { run_->on_connect(peer); });
@@ -81,7 +81,7 @@ class FakeNetwork final : public net::PeerNetwork {
  private:
   net::Peer at(net::PeerId id) const {
     const auto it = names_.find(id);
-    return {id, it == names_.end() ? "" : it->second, "fake://" + std::to_string(id)};
+    return {id, it == names_.end() ? "" : it->second, "fake://" + std::to_string(id), ""};
   }
   void end(net::PeerId peer, const std::string& why) {
     if (!open_.contains(peer)) return;
