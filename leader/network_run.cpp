@@ -1,9 +1,13 @@
 #include "leader/network_run.hpp"
 
+#include <sys/resource.h>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/address.hpp>
 #include <boost/asio/signal_set.hpp>
+
+#include <cerrno>
 #include <csignal>
+#include <cstring>
 #include <memory>
 #include <utility>
 
@@ -23,7 +27,34 @@ bool is_loopback(const net::Endpoint& endpoint) {
   return !ec && address.is_loopback();
 }
 
+namespace {
+
+/// Raises the soft limit of open descriptors to the hard one, so that the
+/// cap on unjoined connections (net::HubOptions::max_unjoined) stays far
+/// below it.
+void raise_descriptor_limit() {
+  rlimit limit{};
+  if (getrlimit(RLIMIT_NOFILE, &limit) != 0) {
+    spdlog::warn("leader: getrlimit(RLIMIT_NOFILE): {}", std::strerror(errno));
+    return;
+  }
+  if (limit.rlim_cur >= limit.rlim_max) return;
+  const rlim_t was = limit.rlim_cur;
+  limit.rlim_cur = limit.rlim_max;
+  if (setrlimit(RLIMIT_NOFILE, &limit) != 0) {
+    spdlog::warn("leader: setrlimit(RLIMIT_NOFILE, {}): {} (errno {})",
+                 static_cast<unsigned long long>(limit.rlim_max), std::strerror(errno), errno);
+    return;
+  }
+  spdlog::debug("leader: descriptor limit raised from {} to {}",
+                static_cast<unsigned long long>(was),
+                static_cast<unsigned long long>(limit.rlim_max));
+}
+
+}  // namespace
+
 int run_network(const Scenario& scenario, const NetworkOptions& options) {
+  raise_descriptor_limit();
   boost::asio::io_context io;
   const net::Endpoint listen =
       net::Endpoint::parse(options.listen.value_or(scenario.transport.listen));

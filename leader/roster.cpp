@@ -35,8 +35,8 @@ void Roster::on_connect(const net::Peer& peer) {
     if (ec || closed_) return;
     if (handshakes_.erase(peer.id) == 0) return;
     if (!by_peer_.contains(peer.id)) {
-      spdlog::warn("leader: {} has not joined within {} s; closing it", peer.address,
-                   options_.handshake_timeout);
+      stranger(fmt::format("leader: {} has not joined within {} s; closing it", peer.address,
+                           options_.handshake_timeout));
       network_.close(peer.id);
     }
   });
@@ -60,7 +60,9 @@ void Roster::on_frame(const net::Peer& peer, std::string body) {
   try {
     message = acl::parse_message(body);
   } catch (const acl::ParseError& e) {
-    spdlog::warn("leader: {} sent a frame that is not a message: {}", describe(peer), e.what());
+    const std::string line =
+        fmt::format("leader: {} sent a frame that is not a message: {}", describe(peer), e.what());
+    member ? spdlog::warn("{}", line) : stranger(line);
     not_understood(peer, nullptr, ont::NotUnderstoodReason::kBadMessage, e.what());
     return;
   }
@@ -79,8 +81,8 @@ void Roster::on_frame(const net::Peer& peer, std::string body) {
     on_join(peer, received, *join);
     return;
   }
-  spdlog::warn("leader: {} sent {} before joining", describe(peer),
-               acl::to_string(message.performative));
+  stranger(fmt::format("leader: {} sent {} before joining", describe(peer),
+                       acl::to_string(message.performative)));
   not_understood(peer, &message, ont::NotUnderstoodReason::kUnexpected,
                  "join with subscribe first");
 }
@@ -159,7 +161,9 @@ void Roster::on_bad_message(const net::Peer& peer, const acl::Message& message,
     refuse(peer, message, reason, e.what());
     return;
   }
-  spdlog::warn("leader: not understood from {}: {}", describe(peer), e.what());
+  const std::string line =
+      fmt::format("leader: not understood from {}: {}", describe(peer), e.what());
+  member_of(peer) ? spdlog::warn("{}", line) : stranger(line);
   const ont::NotUnderstoodReason reason =
       e.kind() == Kind::kOntology       ? ont::NotUnderstoodReason::kBadOntology
       : e.kind() == Kind::kProtocol     ? ont::NotUnderstoodReason::kBadProtocol
@@ -230,9 +234,10 @@ void Roster::on_disconnect(const net::Peer& peer, const net::SessionEnd& why) {
   const std::optional<std::size_t> member = member_of(peer);
   if (!member) {
     if (why.ec == boost::system::errc::permission_denied) {
-      spdlog::warn("leader: {} refused before joining: {}", peer.address, why.what);
-    } else {
-      spdlog::info("leader: {} went away before joining: {}", peer.address, why.what);
+      stranger(fmt::format("leader: refused before joining: {}", why.what));
+    } else if (const auto left_out = went_away_log_.allow()) {
+      spdlog::info("leader: {} went away before joining: {}{}", peer.address, why.what,
+                   net::LogLimit::suffix(*left_out));
     }
     return;
   }
@@ -355,8 +360,8 @@ ont::Envelope Roster::reply_envelope(const ont::Envelope& request) const {
 
 void Roster::refuse(const net::Peer& peer, const ont::Envelope& request, ont::RefuseReason reason,
                     const std::string& text) {
-  spdlog::warn("leader: refused {} (subscribe) from {}: {}: {}", request.sender.name, peer.address,
-               ont::to_string(reason), text);
+  stranger(fmt::format("leader: refused {} (subscribe) from {}: {}: {}", request.sender.name,
+                       peer.address, ont::to_string(reason), text));
   network_.send_and_close(peer.id, acl::encode_message(ont::make_message(
                                        reply_envelope(request), ont::Refusal{reason, text})));
 }
@@ -380,8 +385,22 @@ void Roster::not_understood(const net::Peer& peer, const acl::Message* message,
     if (message->conversation_id) e.conversation_id = message->conversation_id->text;
     if (message->reply_with) e.in_reply_to = message->reply_with->text;
   }
-  network_.send(peer.id,
-                acl::encode_message(ont::make_message(e, ont::NotUnderstood{reason, text})));
+  const std::string body =
+      acl::encode_message(ont::make_message(e, ont::NotUnderstood{reason, text}));
+  // A connection that has not joined is closed after its first bad frame:
+  // a stranger gets one answer, not a conversation.
+  if (member_of(peer)) {
+    network_.send(peer.id, body);
+  } else {
+    handshakes_.erase(peer.id);
+    network_.send_and_close(peer.id, body);
+  }
+}
+
+void Roster::stranger(const std::string& line) {
+  if (const auto left_out = stranger_log_.allow()) {
+    spdlog::warn("{}{}", line, net::LogLimit::suffix(*left_out));
+  }
 }
 
 std::optional<std::size_t> Roster::member_of(const net::Peer& peer) const {

@@ -27,6 +27,7 @@
 #include "acl/ontology.hpp"
 #include "common/scenario.hpp"
 #include "leader/formation_plan.hpp"
+#include "net/log_limit.hpp"
 #include "net/peer_network.hpp"
 #include "net/session.hpp"
 
@@ -131,6 +132,9 @@ class Roster {
   void not_understood(const net::Peer& peer, const acl::Message* message,
                       acl::ontology::NotUnderstoodReason reason, const std::string& text);
   std::optional<std::size_t> member_of(const net::Peer& peer) const;
+  /// A warning about a connection that has not joined, rate-limited: a
+  /// stranger's flood costs a line a second, with the count left out.
+  void stranger(const std::string& line);
   std::string describe(const net::Peer& peer) const;
 
   boost::asio::any_io_executor executor_;
@@ -147,6 +151,7 @@ class Roster {
   bool running_ = false;
   bool closed_ = false;
   std::string body_;  ///< the frame body being sent
+  net::LogLimit stranger_log_, went_away_log_;
 };
 
 }  // namespace piconet::leader

@@ -1,5 +1,7 @@
 #include "net/hub.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <utility>
 
 namespace piconet::net {
@@ -38,7 +40,12 @@ Hub::~Hub() { stop(); }
 
 void Hub::start(Handlers handlers) {
   handlers_ = std::move(handlers);
-  listener_->start([this](Protocol::socket socket) { on_accept(std::move(socket)); });
+  listener_->start([this](Protocol::socket socket) { on_accept(std::move(socket)); },
+                   [this](const std::string& what) {
+                     if (const auto left_out = accept_log_.allow()) {
+                       spdlog::warn("leader: {}{}", what, LogLimit::suffix(*left_out));
+                     }
+                   });
 }
 
 void Hub::stop() {
@@ -54,11 +61,22 @@ void Hub::stop() {
 
 void Hub::on_accept(Protocol::socket socket) {
   if (stopped_) return;
+  if (peers_.size() - by_name_.size() >= options_.max_unjoined) {
+    ++refused_unjoined_;
+    if (const auto left_out = over_cap_log_.allow()) {
+      spdlog::warn("leader: {} connections have not joined (the cap); closing a new one{}",
+                   options_.max_unjoined, LogLimit::suffix(*left_out));
+    }
+    boost::system::error_code ignored;
+    socket.close(ignored);
+    return;
+  }
   const PeerId id = next_id_++;
   SessionOptions session_options;
   session_options.max_frame_bytes = options_.max_frame_bytes;
   session_options.read_timeout = options_.read_timeout;
   session_options.auth = options_.auth;
+  session_options.max_queued_bytes = options_.max_queued_bytes;
   Peer peer;
   peer.id = id;
   peer.address = "(unknown peer)";

@@ -26,6 +26,7 @@
 #include <boost/asio/any_io_executor.hpp>
 
 #include "net/endpoint.hpp"
+#include "net/log_limit.hpp"
 #include "net/peer_network.hpp"
 #include "net/session.hpp"
 #include "net/socket.hpp"
@@ -34,6 +35,12 @@ namespace piconet::net {
 
 /// A piconet's active slaves (a 3-bit active member address, 0 = broadcast).
 inline constexpr std::size_t kMaxRfcommFollowers = 7;
+/// Connections that have not joined, at most: a connection over it is closed
+/// as soon as it is accepted. Well below the leader's descriptor limit (it
+/// raises its soft limit to the hard one, 1024 at least), so that idle
+/// connections never keep the run from opening its traces or its followers
+/// from joining.
+inline constexpr std::size_t kDefaultMaxUnjoined = 64;
 
 struct HubOptions {
   /// Joined followers at most. Over RFCOMM it may not exceed 7.
@@ -46,6 +53,10 @@ struct HubOptions {
   std::function<std::shared_ptr<LinkLayer>(const Peer&)> make_link;
   /// Authenticate every follower (role kLeader, net/auth.hpp); null = none.
   std::shared_ptr<const SessionAuth> auth;
+  /// Connections not joined (yet) at most; see kDefaultMaxUnjoined.
+  std::size_t max_unjoined = kDefaultMaxUnjoined;
+  /// Per-session send-queue bound (SessionOptions::max_queued_bytes).
+  std::size_t max_queued_bytes = kDefaultMaxQueuedBytes;
 
   /// Throws NetError naming the field: max_followers = 0, or > 7 over RFCOMM.
   void validate(const Endpoint& listen) const;
@@ -87,6 +98,8 @@ class Hub final : public PeerNetwork {
   void close(PeerId peer) override;
 
   std::optional<Peer> peer(PeerId id) const;
+  /// Connections closed at once because max_unjoined were open.
+  std::uint64_t refused_unjoined() const { return refused_unjoined_; }
 
  private:
   struct Entry {
@@ -104,6 +117,8 @@ class Hub final : public PeerNetwork {
   std::map<PeerId, Entry> peers_;
   std::map<std::string, PeerId> by_name_;
   PeerId next_id_ = 1;
+  std::uint64_t refused_unjoined_ = 0;
+  LogLimit over_cap_log_, accept_log_;
   bool stopped_ = false;
 };
 

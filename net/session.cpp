@@ -4,6 +4,7 @@
 
 #include <boost/asio/buffer.hpp>
 #include <boost/asio/error.hpp>
+#include <boost/asio/post.hpp>
 #include <boost/asio/write.hpp>
 
 namespace piconet::net {
@@ -62,7 +63,7 @@ void Session::start(FrameHandler on_frame, EndHandler on_end) {
 }
 
 bool Session::send(std::string_view body) {
-  if (ended_ || closing_) return false;
+  if (ended_ || closing_ || overflowed_) return false;
   if (options_.auth && !mac_) {
     if (body.size() + kAuthTrailerBytes > options_.max_frame_bytes) {
       acl::append_frame(std::string(body.size() + kAuthTrailerBytes, ' '), sealed_,
@@ -155,7 +156,7 @@ void Session::stop() {
 
 void Session::transmit(std::string frame) {
   const auto put = [this](std::string f) {
-    if (ended_) return;
+    if (ended_ || overflowed_) return;
     if (in_flight_.empty() && write_queue_.empty() && socket_.non_blocking()) {
       // Idle socket: write at once. A completed async_write would post its
       // handler, one more trip through the scheduler per frame. What
@@ -169,6 +170,8 @@ void Session::transmit(std::string frame) {
       }
       if (!ec && n > 0) f.erase(0, n);
     }
+    if (queued_bytes_ + f.size() > options_.max_queued_bytes) return overflow();
+    queued_bytes_ += f.size();
     write_queue_.push_back(std::move(f));
     if (in_flight_.empty()) do_write();
   };
@@ -259,7 +262,11 @@ void Session::do_write() {
   write_queue_.clear();
   std::vector<boost::asio::const_buffer> buffers;
   buffers.reserve(in_flight_.size());
-  for (const auto& f : in_flight_) buffers.emplace_back(boost::asio::buffer(f));
+  in_flight_bytes_ = 0;
+  for (const auto& f : in_flight_) {
+    buffers.emplace_back(boost::asio::buffer(f));
+    in_flight_bytes_ += f.size();
+  }
   boost::asio::async_write(socket_, buffers,
                            [self = shared_from_this()](const boost::system::error_code& ec,
                                                        std::size_t) { self->on_write(ec); });
@@ -269,6 +276,8 @@ void Session::on_write(const boost::system::error_code& ec) {
   if (ended_) return;
   if (ec) return fail(ec, "write failed: " + ec.message());
   frames_sent_ += in_flight_.size();
+  queued_bytes_ -= in_flight_bytes_;
+  in_flight_bytes_ = 0;
   in_flight_.clear();
   if (!write_queue_.empty()) return do_write();
   if (closing_) drain();
@@ -290,6 +299,18 @@ void Session::drain() {
 }
 
 // --- ending -----------------------------------------------------------------
+
+// The peer does not read: drop what is queued and end from a handler (never
+// from inside send(), whose caller may be iterating over its peers).
+void Session::overflow() {
+  overflowed_ = true;
+  write_queue_.clear();
+  boost::asio::post(socket_.get_executor(), [self = shared_from_this()] {
+    self->fail(boost::system::errc::make_error_code(boost::system::errc::no_buffer_space),
+               "send queue over " + std::to_string(self->options_.max_queued_bytes) +
+                   " bytes: the peer does not read its frames");
+  });
+}
 
 void Session::fail(const boost::system::error_code& ec, std::string what) {
   if (options_.auth && !mac_ && ec != boost::system::errc::permission_denied) {

@@ -54,6 +54,10 @@ class LinkLayer {
   virtual void on_receive(std::string body, const Forward& forward) = 0;
 };
 
+/// 4 MiB: some 7,000 step messages of PROTOCOL.md's size (559 bytes) that a
+/// peer has not read, on top of the kernel's socket buffers.
+inline constexpr std::size_t kDefaultMaxQueuedBytes = 4 * 1024 * 1024;
+
 struct SessionOptions {
   std::size_t max_frame_bytes = acl::kDefaultMaxFrameBytes;
   /// Close the session when nothing arrives for this long; zero = never.
@@ -62,6 +66,10 @@ struct SessionOptions {
   std::shared_ptr<LinkLayer> link;
   /// Null = no authentication (every frame is a bare message).
   std::shared_ptr<const SessionAuth> auth;
+  /// Bytes queued for the socket at most (frames the peer has not read yet,
+  /// beyond what the kernel buffers). A peer that does not read is dropped
+  /// when its queue would pass this: the session ends with the reason.
+  std::size_t max_queued_bytes = kDefaultMaxQueuedBytes;
 };
 
 /// Why a session ended. `ec` is empty for an end asked for by this side
@@ -136,6 +144,7 @@ class Session : public std::enable_shared_from_this<Session> {
   void fail(const boost::system::error_code& ec, std::string what);
   void end(const SessionEnd& why);
   void close_now();
+  void overflow();
 
   Protocol::socket socket_;
   boost::asio::steady_timer read_timer_;
@@ -150,6 +159,9 @@ class Session : public std::enable_shared_from_this<Session> {
   std::vector<std::string> held_;       // auth: bodies sent before the handshake completed
   std::string sealed_;                  // auth: the body being sealed
   std::string authenticated_as_;
+  std::size_t queued_bytes_ = 0;     // in write_queue_ and in_flight_
+  std::size_t in_flight_bytes_ = 0;  // in in_flight_
+  bool overflowed_ = false;          // the queue bound was passed: ending
   std::chrono::steady_clock::time_point last_read_;
   FrameHandler on_frame_;
   EndHandler on_end_;

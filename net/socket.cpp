@@ -200,7 +200,8 @@ void Listener::do_accept() {
         if (self->stopped_) return;
         if (ec) {
           if (self->on_error_)
-            self->on_error_(self->bound_.to_string() + ": accept failed: " + ec.message());
+            self->on_error_(self->bound_.to_string() + ": accept failed: " + ec.message() +
+                            " (errno " + std::to_string(ec.value()) + ")");
           self->retry_timer_.expires_after(std::chrono::milliseconds(100));
           self->retry_timer_.async_wait([self](const boost::system::error_code& wait_ec) {
             if (!wait_ec && !self->stopped_) self->do_accept();

@@ -887,19 +887,23 @@ def test_bad_peers():
             s.sendall(struct.pack(">I", 64 * 1024 + 1))
             check(closed_by_peer(s, 30), "oversized frame: session not closed")
         log("oversized frame header (65537 bytes): session closed")
-        with socket.create_connection(leader.address, timeout=10) as s:
-            # A frame whose body is not a message.
-            s.sendall(frame("(this is not : a message"))
-            expect_reply(s, "not-understood", "bad-message", "garbage frame")
-            # A valid frame with an unknown performative.
-            s.sendall(frame('(frobnicate :sender (agent-identifier :name x) :content "hi")'))
-            expect_reply(s, "not-understood", "bad-message", "unknown performative")
-            # A well-formed message with a performative the conversation does not use.
-            s.sendall(frame(subscribe_text("x").replace("(subscribe", "(propose", 1)))
-            expect_reply(s, "not-understood", "unexpected", "propose")
-            # A step before joining.
-            s.sendall(frame(subscribe_text("x").replace("(subscribe", "(inform", 1)))
-            expect_reply(s, "not-understood", "unexpected", "inform before joining")
+        # Each answered not-understood, then closed: a connection that has
+        # not joined is closed after its first bad frame.
+        for text, reason, what in [
+                # A frame whose body is not a message.
+                ("(this is not : a message", "bad-message", "garbage frame"),
+                # A valid frame with an unknown performative.
+                ('(frobnicate :sender (agent-identifier :name x) :content "hi")', "bad-message",
+                 "unknown performative"),
+                # A well-formed message with a performative the conversation does not use.
+                (subscribe_text("x").replace("(subscribe", "(propose", 1), "unexpected", "propose"),
+                # A step before joining.
+                (subscribe_text("x").replace("(subscribe", "(inform", 1), "unexpected",
+                 "inform before joining")]:
+            with socket.create_connection(leader.address, timeout=10) as s:
+                s.sendall(frame(text))
+                expect_reply(s, "not-understood", reason, what)
+                check(closed_by_peer(s, 30), f"{what}: not closed after its first bad frame")
         # Subscribes that are refused (each closes its session).
         for text, reason, what in [
                 (subscribe_text("f1", ontology="weather"), "bad-ontology", "wrong ontology"),
@@ -1020,6 +1024,7 @@ def test_hostile_fake_f1():
             check(read_frame(s, 30) is None, "bare subscribe: answered, or not closed")
             log(f"bare subscribe as f1: closed unanswered in "
                 f"{(time.monotonic() - started) * 1e3:.0f} ms")
+        time.sleep(1.1)  # the leader logs a stranger's refusal once a second at most
         with socket.create_connection(leader.address, timeout=10) as s:
             hello_exchange(s, "f1")
             s.sendall(frame(subscribe_text("f1").encode() + bytes(8) + os.urandom(32)))
@@ -1148,6 +1153,49 @@ def test_hostile_cancel():
           f"the follower did not name the check:\n{said}")
     log("fake leader's bare cancel: follower exit 4: "
         + [l for l in said.splitlines() if "wrong MAC" in l][0].split(" ", 2)[-1][:160])
+
+
+def test_hostile_idle_connections():
+    """300 idle connections, far over the cap on unjoined connections (64):
+    those over the cap are closed at once (the leader logs it rate-limited,
+    with a count) and the leader keeps its descriptors; once the flood ends
+    the real followers join and the result equals `leader --local`. (While
+    64 idle connections hold the cap, a real follower is closed too: the
+    handshake timeout frees the places.)"""
+    work = work_dir("hostile_idle_connections")
+    short = shortened(scenario_file("examples", "formation_four_robots.json"), ARGS.steps, work,
+                      transport={"join_timeout": 60.0})
+    run_local(short, work / "local")
+    names = follower_names(short)
+    leader = Leader(short, work / "network", "--handshake-timeout", "30")
+    idle, procs = [], []
+    try:
+        for _ in range(300):
+            idle.append(socket.create_connection(leader.address, timeout=10))
+        wait_for(lambda: "closing a new one" in leader.text(), 30, "the cap to be logged")
+        closed = sum(1 for s in idle if closed_by_peer(s, 0.05))
+        check(closed >= 300 - 64, f"{closed} of 300 idle connections closed, expected >= 236")
+        log(f"300 idle connections: {closed} closed at once (cap 64); leader: "
+            + [l for l in leader.text().splitlines() if "closing a new one" in l][-1]
+            .split(" ", 2)[-1])
+        for s in idle:
+            s.close()
+        procs = [start_follower(n, leader.uri, work / "network" / "followers") for n in names]
+        code = leader.wait()
+        check(code == 0, f"leader exited {code}\n{leader.text()}")
+        for p, n in zip(procs, names):
+            check(p.wait(60) == 0, f"follower {n} exited {p.returncode}")
+    finally:
+        for s in idle:
+            s.close()
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+        leader.kill()
+    compare_traces(work / "local", work / "network", ["leader"] + names, "the run after a flood")
+    lines = [l for l in leader.text().splitlines() if "closing a new one" in l]
+    check(len(lines) <= 5, f"the cap was logged {len(lines)} times, not rate-limited")
+    log(f"the run equals leader --local bit for bit; the cap logged {len(lines)} time(s)")
 
 
 def test_insecure_listen():

@@ -164,6 +164,7 @@ TEST_F(LeaderRunTest, RefusesUnknownAndDuplicateRobotsAndAnswersWhatComesBeforeA
   EXPECT_EQ(garbage.contents<ont::NotUnderstood>()[0].reason,
             ont::NotUnderstoodReason::kBadMessage);
   EXPECT_THAT(garbage.contents<ont::NotUnderstood>()[0].text, HasSubstr("offset"));
+  EXPECT_FALSE(network_->is_open(garbage_peer));  // closed after its first bad frame
 
   followers_[1]->join();  // f1
   FakeFollower impostor(*network_, "f1");
