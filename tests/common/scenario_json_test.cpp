@@ -322,6 +322,16 @@ TEST(ScenarioJson, ClockAndTransport) {
             "rfcomm://ADAPTER/CHANNEL");
   j["transport"] = {{"join_timeout", -1}};
   EXPECT_EQ(error_of(j), "transport.join_timeout = -1: must be > 0");
+  j["transport"] = {{"key_file", "keys/piconet.key"}, {"insecure_listen", true}};
+  s = scenario_from_json(j);
+  EXPECT_EQ(s.transport.key_file, "keys/piconet.key");
+  EXPECT_TRUE(s.transport.insecure_listen);
+  j["transport"] = {{"key_file", ""}};
+  EXPECT_EQ(error_of(j),
+            "transport.key_file = \"\": must be the path of a key file (a non-empty "
+            "string)");
+  j["transport"] = {{"insecure_listen", "yes"}};
+  EXPECT_EQ(error_of(j), "transport.insecure_listen = \"yes\": must be true or false");
   j.erase("transport");
   j["clock"] = {{"mode", "fast"}};
   EXPECT_EQ(error_of(j), "clock.mode = \"fast\": must be one of \"lockstep\", \"realtime\"");
