@@ -43,6 +43,9 @@ struct Options {
   std::shared_ptr<net::LinkLayer> link;
   /// The representation asked for at join (--encoding).
   acl::Representation encoding = acl::Representation::kString;
+  /// Authenticate the leader and every frame with these keys (net/auth.hpp);
+  /// empty: none.
+  net::KeyRing keys;
 };
 
 /// Process exit codes.

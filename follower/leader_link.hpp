@@ -60,6 +60,8 @@ struct SessionLinkOptions {
   /// The representation to ask for at join (acl/PROTOCOL.md section 12.1):
   /// bit-efficient offers it (then the string form); string offers nothing.
   acl::Representation encoding = acl::Representation::kString;
+  /// Authenticate the leader and every frame (net/auth.hpp); empty: none.
+  net::KeyRing keys;
 };
 
 class SessionLink final : public LeaderLink {

@@ -36,8 +36,8 @@ void Roster::on_connect(const net::Peer& peer) {
     if (ec || closed_) return;
     if (handshakes_.erase(peer.id) == 0) return;
     if (!by_peer_.contains(peer.id)) {
-      spdlog::warn("leader: {} has not joined within {} s; closing it", peer.address,
-                   options_.handshake_timeout);
+      stranger(fmt::format("leader: {} has not joined within {} s; closing it", peer.address,
+                           options_.handshake_timeout));
       network_.close(peer.id);
     }
   });
@@ -61,7 +61,9 @@ void Roster::on_frame(const net::Peer& peer, std::string body) {
   try {
     message = acl::decode_any(body);  // either representation (PROTOCOL.md section 12.1)
   } catch (const acl::ParseError& e) {
-    spdlog::warn("leader: {} sent a frame that is not a message: {}", describe(peer), e.what());
+    const std::string line =
+        fmt::format("leader: {} sent a frame that is not a message: {}", describe(peer), e.what());
+    member ? spdlog::warn("{}", line) : stranger(line);
     not_understood(peer, nullptr, ont::NotUnderstoodReason::kBadMessage, e.what());
     return;
   }
@@ -80,8 +82,8 @@ void Roster::on_frame(const net::Peer& peer, std::string body) {
     on_join(peer, message, received, *join);
     return;
   }
-  spdlog::warn("leader: {} sent {} before joining", describe(peer),
-               acl::to_string(message.performative));
+  stranger(fmt::format("leader: {} sent {} before joining", describe(peer),
+                       acl::to_string(message.performative)));
   not_understood(peer, &message, ont::NotUnderstoodReason::kUnexpected,
                  "join with subscribe first");
 }
@@ -161,7 +163,9 @@ void Roster::on_bad_message(const net::Peer& peer, const acl::Message& message,
     refuse(peer, message, reason, e.what());
     return;
   }
-  spdlog::warn("leader: not understood from {}: {}", describe(peer), e.what());
+  const std::string line =
+      fmt::format("leader: not understood from {}: {}", describe(peer), e.what());
+  member_of(peer) ? spdlog::warn("{}", line) : stranger(line);
   const ont::NotUnderstoodReason reason =
       e.kind() == Kind::kOntology       ? ont::NotUnderstoodReason::kBadOntology
       : e.kind() == Kind::kProtocol     ? ont::NotUnderstoodReason::kBadProtocol
@@ -172,6 +176,14 @@ void Roster::on_bad_message(const net::Peer& peer, const acl::Message& message,
 
 void Roster::on_join(const net::Peer& peer, const acl::Message& message,
                      const ont::Received& received, const ont::Join& join) {
+  // With a key, the session key binds the robot named in the hello: a holder
+  // of f1's key joins as f1 only (PROTOCOL.md, "Authentication").
+  if (!peer.authenticated_as.empty() && join.robot != peer.authenticated_as) {
+    refuse(peer, received.envelope, ont::RefuseReason::kBadParameters,
+           "authenticated as '" + peer.authenticated_as + "' (its hello), joins as '" + join.robot +
+               "'");
+    return;
+  }
   if (network_.full()) {
     refuse(peer, received.envelope, ont::RefuseReason::kPiconetFull,
            "the piconet holds its maximum of " + std::to_string(network_.limit()) + " followers");
@@ -234,7 +246,12 @@ void Roster::on_disconnect(const net::Peer& peer, const net::SessionEnd& why) {
   if (closed_) return;
   const std::optional<std::size_t> member = member_of(peer);
   if (!member) {
-    spdlog::info("leader: {} went away before joining: {}", peer.address, why.what);
+    if (why.ec == boost::system::errc::permission_denied) {
+      stranger(fmt::format("leader: refused before joining: {}", why.what));
+    } else if (const auto left_out = went_away_log_.allow()) {
+      spdlog::info("leader: {} went away before joining: {}{}", peer.address, why.what,
+                   net::LogLimit::suffix(*left_out));
+    }
     return;
   }
   by_peer_.erase(peer.id);
@@ -366,8 +383,8 @@ ont::Envelope Roster::reply_envelope(const ont::Envelope& request) const {
 
 void Roster::refuse(const net::Peer& peer, const ont::Envelope& request, ont::RefuseReason reason,
                     const std::string& text) {
-  spdlog::warn("leader: refused {} (subscribe) from {}: {}: {}", request.sender.name, peer.address,
-               ont::to_string(reason), text);
+  stranger(fmt::format("leader: refused {} (subscribe) from {}: {}: {}", request.sender.name,
+                       peer.address, ont::to_string(reason), text));
   network_.send_and_close(peer.id, acl::encode_message(ont::make_message(
                                        reply_envelope(request), ont::Refusal{reason, text})));
 }
@@ -391,8 +408,22 @@ void Roster::not_understood(const net::Peer& peer, const acl::Message* message,
     if (message->conversation_id) e.conversation_id = message->conversation_id->text;
     if (message->reply_with) e.in_reply_to = message->reply_with->text;
   }
-  network_.send(peer.id,
-                acl::encode_message(ont::make_message(e, ont::NotUnderstood{reason, text})));
+  const std::string body =
+      acl::encode_message(ont::make_message(e, ont::NotUnderstood{reason, text}));
+  // A connection that has not joined is closed after its first bad frame:
+  // a stranger gets one answer, not a conversation.
+  if (member_of(peer)) {
+    network_.send(peer.id, body);
+  } else {
+    handshakes_.erase(peer.id);
+    network_.send_and_close(peer.id, body);
+  }
+}
+
+void Roster::stranger(const std::string& line) {
+  if (const auto left_out = stranger_log_.allow()) {
+    spdlog::warn("{}{}", line, net::LogLimit::suffix(*left_out));
+  }
 }
 
 std::optional<std::size_t> Roster::member_of(const net::Peer& peer) const {
