@@ -497,7 +497,6 @@ def frame_tag(ks, direction, seq, message):
 def check_vectors(protocol_md):
     """Recomputes the test vectors of the section "Authentication"."""
     text = open(protocol_md, encoding="utf-8").read()
-    text = text[re.search(r"^## \d+\. Authentication$", text, re.M).start():]
     v = dict(re.findall(r"^(key|robot|follower nonce|leader nonce|session key|subscribe tag|"
                         r"cancel tag) +(\S+)$", text, re.M))
     subscribe = re.search(r"^\(subscribe .*:name f2\).*$", text, re.M).group(0).encode()
