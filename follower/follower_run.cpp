@@ -251,9 +251,9 @@ void FollowerRun::close_trace() {
 
 int run(const Options& options) {
   boost::asio::io_context io;
-  SessionLink link(io.get_executor(), {options.name, options.connect, options.adapter,
-                                       options.connect_timeout, options.link, options.encoding,
-                                       options.keys});
+  SessionLink link(io.get_executor(),
+                   {options.name, options.connect, options.adapter, options.connect_timeout,
+                    options.link, options.encoding, options.keys});
   boost::asio::signal_set signals(io, SIGINT, SIGTERM);
   FollowerRun follower(io.get_executor(), options, link, [&] { signals.cancel(); });
   signals.async_wait([&](const boost::system::error_code& ec, int signo) {

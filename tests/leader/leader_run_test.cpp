@@ -182,7 +182,6 @@ TEST_P(LinkedLeaderRunTest, LockstepUnderALinkModelEqualsSimulate) {
 
 INSTANTIATE_TEST_SUITE_P(Models, LinkedLeaderRunTest, ::testing::Values("faults", "bluetooth-br"));
 
-
 TEST_F(LeaderRunTest, FollowersThatOfferTheBitEfficientFormGetItAfterTheAgree) {
   // acl/PROTOCOL.md section 12.1: f3 and f2 offer it, f1 does not; the run
   // is simulate()'s bit for bit all the same.
