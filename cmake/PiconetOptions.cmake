@@ -59,5 +59,10 @@ function(piconet_add_test_folder folder)
     add_dependencies(${target} ${ARG_DEPENDS})
   endif()
   piconet_target_options(${target})
+  # The code under test is the libraries', compiled as the build type says;
+  # the tests' own code needs no -O3 (it costs a quarter more compile time).
+  if(CMAKE_BUILD_TYPE STREQUAL "Release")
+    target_compile_options(${target} PRIVATE -O1)
+  endif()
   gtest_discover_tests(${target} PROPERTIES LABELS ${folder} DISCOVERY_TIMEOUT 60)
 endfunction()

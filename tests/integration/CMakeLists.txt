@@ -108,6 +108,11 @@ add_test(NAME integration.live_view
                  --bin ${PROJECT_BINARY_DIR}
                  --source ${PROJECT_SOURCE_DIR}
                  --work ${CMAKE_CURRENT_BINARY_DIR}/live_view)
+# The sanitizer build watches the realtime piconet only: the replay and the
+# lockstep run feed the same view server, which the release build checks.
+if(PICONET_SANITIZE)
+  set_tests_properties(integration.live_view PROPERTIES ENVIRONMENT LIVE_VIEW_ONLY_REALTIME=1)
+endif()
 set_tests_properties(integration.live_view PROPERTIES
                      LABELS "integration;chromium"
                      TIMEOUT 600
