@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "acl/expression.hpp"
+#include "acl/text.hpp"
 
 namespace piconet::acl {
 namespace {
@@ -80,31 +81,12 @@ unsigned char digit_code(char c) {
   }
 }
 
-constexpr char to_lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c + 32) : c; }
+using text::quote;
+using text::to_lower;
 
 std::string hex_byte(unsigned char b) {
   constexpr char kHex[] = "0123456789ABCDEF";
   return std::string("0x") + kHex[b >> 4] + kHex[b & 0xF];
-}
-
-/// A token for an error message, as codec.cpp writes it.
-std::string quote(std::string_view s) {
-  constexpr std::size_t kMax = 40;
-  std::string out = "'";
-  const std::size_t n = s.size() < kMax ? s.size() : kMax;
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    if (c >= 0x20 && c < 0x7f) {
-      out += static_cast<char>(c);
-    } else {
-      constexpr char kHex[] = "0123456789abcdef";
-      out += "\\x";
-      out += kHex[c >> 4];
-      out += kHex[c & 0xf];
-    }
-  }
-  if (n < s.size()) out += "...";
-  return out + "'";
 }
 
 bool is_user_parameter_name(std::string_view name) {

@@ -1,4 +1,5 @@
 #include "acl/codec.hpp"
+#include "acl/text.hpp"
 
 #include <array>
 #include <charconv>
@@ -41,15 +42,9 @@ constexpr bool is_space(unsigned char c) {
 }
 constexpr bool is_delimiter(unsigned char c) { return c <= 0x20 || c == '(' || c == ')'; }
 constexpr bool is_digit(char c) { return c >= '0' && c <= '9'; }
-constexpr char to_lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c + 32) : c; }
-
-bool iequals(std::string_view a, std::string_view b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (to_lower(a[i]) != to_lower(b[i])) return false;
-  }
-  return true;
-}
+using text::iequals;
+using text::quote;
+using text::to_lower;
 
 /// The names of one parameter list's user parameters, compared without
 /// regard to ASCII case (SC00070's parameter names are case-insensitive). A
@@ -72,28 +67,6 @@ class CaseFoldedNames {
 bool is_user_parameter_name(std::string_view colon_name) {
   return colon_name.size() > 3 && colon_name[0] == ':' && to_lower(colon_name[1]) == 'x' &&
          colon_name[2] == '-';
-}
-
-/// A token for an error message: printable ASCII kept, the rest as \xNN, cut
-/// to a readable length.
-std::string quote(std::string_view s) {
-  constexpr std::size_t kMax = 40;
-  std::string out = "'";
-  const std::size_t n = s.size() < kMax ? s.size() : kMax;
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    if (c >= 0x20 && c < 0x7f) {
-      out += static_cast<char>(c);
-    } else {
-      constexpr char kHex[] = "0123456789abcdef";
-      out += "\\x";
-      out += kHex[c >> 4];
-      out += kHex[c & 0xf];
-    }
-  }
-  if (n < s.size()) out += "...";
-  out += "'";
-  return out;
 }
 
 enum class Param : std::uint8_t {

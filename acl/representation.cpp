@@ -2,6 +2,7 @@
 
 #include "acl/bit_efficient.hpp"
 #include "acl/codec.hpp"
+#include "acl/text.hpp"
 
 namespace piconet::acl {
 namespace {
@@ -9,15 +10,7 @@ namespace {
 constexpr std::string_view kStringName = "fipa.acl.rep.string.std";
 constexpr std::string_view kBitEfficientName = "fipa.acl.rep.bitefficient.std";
 
-constexpr char to_lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c + 32) : c; }
-
-bool iequals(std::string_view a, std::string_view b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (to_lower(a[i]) != to_lower(b[i])) return false;
-  }
-  return true;
-}
+using text::iequals;
 
 const Expression* user_parameter(const Message& m, std::string_view name) {
   for (const auto& [key, value] : m.user_params) {

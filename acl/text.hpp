@@ -1,0 +1,45 @@
+#pragma once
+// Small text helpers shared by the codecs (string and bit-efficient) and the
+// representation agreement: ASCII case folding and the quoting of a token in
+// an error message. Internal to acl/.
+
+#include <cstddef>
+#include <string>
+#include <string_view>
+
+namespace piconet::acl::text {
+
+/// ASCII lower case; every other byte unchanged.
+constexpr char to_lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c + 32) : c; }
+
+/// ASCII case-insensitive equality (FIPA's parameter names and keywords).
+inline bool iequals(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (to_lower(a[i]) != to_lower(b[i])) return false;
+  }
+  return true;
+}
+
+/// A token for an error message: printable ASCII kept, the rest as \xNN, cut
+/// to a readable length (40 bytes, then "...").
+inline std::string quote(std::string_view s) {
+  constexpr std::size_t kMax = 40;
+  std::string out = "'";
+  const std::size_t n = s.size() < kMax ? s.size() : kMax;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else {
+      constexpr char kHex[] = "0123456789abcdef";
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 0xf];
+    }
+  }
+  if (n < s.size()) out += "...";
+  return out + "'";
+}
+
+}  // namespace piconet::acl::text
