@@ -4,7 +4,6 @@
 #include <cstdint>
 #include <optional>
 #include <string>
-#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -92,19 +91,6 @@ std::string hex_byte(unsigned char b) {
 bool is_user_parameter_name(std::string_view name) {
   return name.size() > 2 && to_lower(name[0]) == 'x' && name[1] == '-' && is_word_token(name);
 }
-
-/// User parameter names of one list, without regard to ASCII case.
-class FoldedNames {
- public:
-  bool insert(std::string_view name) {
-    std::string folded(name);
-    for (char& c : folded) c = to_lower(c);
-    return names_.insert(std::move(folded)).second;
-  }
-
- private:
-  std::unordered_set<std::string> names_;
-};
 
 // ---------------------------------------------------------------- encoding
 
@@ -218,7 +204,7 @@ void put_expression(const Expression& e, std::string& out) {
 
 void put_user_parameters(const std::vector<UserParameter>& params, unsigned char code,
                          std::string& out) {
-  FoldedNames seen;
+  text::CaseFoldedNames seen;
   for (const auto& [name, value] : params) {
     if (!is_user_parameter_name(name)) {
       encode_fail("user parameter name", name, "must be X-<word characters>");
@@ -305,7 +291,7 @@ class Decoder {
     enter(0);
     m.performative = message_type();
     std::uint32_t seen = 0;
-    FoldedNames user_names;
+    text::CaseFoldedNames user_names;
     for (;;) {
       const std::size_t at = pos_;
       const unsigned char code = take("a message parameter or the end 0x01");
@@ -724,7 +710,8 @@ class Decoder {
     return r;
   }
 
-  void user_parameter(std::vector<UserParameter>& params, FoldedNames& seen, std::size_t at) {
+  void user_parameter(std::vector<UserParameter>& params, text::CaseFoldedNames& seen,
+                      std::size_t at) {
     const std::size_t name_at = pos_;
     std::string name = bin_word_text("a user-defined parameter's name");
     if (!is_user_parameter_name(name)) {
@@ -746,7 +733,7 @@ class Decoder {
     AgentIdentifier aid;
     aid.name = word(std::string(where) + " :name");
     bool has_addresses = false, has_resolvers = false;
-    FoldedNames user_names;
+    text::CaseFoldedNames user_names;
     for (;;) {
       const std::size_t at = pos_;
       const unsigned char part = take("an agent-identifier part or its end 0x01");

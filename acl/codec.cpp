@@ -7,7 +7,6 @@
 #include <cstring>
 #include <iterator>
 #include <string>
-#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -46,23 +45,7 @@ using text::iequals;
 using text::quote;
 using text::to_lower;
 
-/// The names of one parameter list's user parameters, compared without
-/// regard to ASCII case (SC00070's parameter names are case-insensitive). A
-/// hash set: a frame of thousands of user parameters is checked in linear
-/// time (scanning the list for each name took ~70 ms for the 6000 that fit
-/// in a 64 KiB frame).
-class CaseFoldedNames {
- public:
-  /// false when `name` is there already.
-  bool insert(std::string_view name) {
-    std::string folded(name);
-    for (char& c : folded) c = to_lower(c);
-    return names_.insert(std::move(folded)).second;
-  }
-
- private:
-  std::unordered_set<std::string> names_;
-};
+using text::CaseFoldedNames;
 
 bool is_user_parameter_name(std::string_view colon_name) {
   return colon_name.size() > 3 && colon_name[0] == ':' && to_lower(colon_name[1]) == 'x' &&
