@@ -5,7 +5,7 @@
 # The executable adds the command line (main.cpp), `--local` (local_run.cpp)
 # and the real network (network_run.cpp: the hub and signals).
 add_library(piconet_leader_units STATIC
-  formation_plan.cpp roster.cpp lockstep_clock.cpp realtime_clock.cpp leader_run.cpp
+  formation_plan.cpp roster.cpp reply_budget.cpp lockstep_clock.cpp realtime_clock.cpp leader_run.cpp
   terminal_progress.cpp view_feed.cpp)
 target_include_directories(piconet_leader_units PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(piconet_leader_units PUBLIC piconet::view piconet::net piconet::acl piconet::common

@@ -47,6 +47,8 @@ void Roster::on_connect(const net::Peer& peer) {
 void Roster::on_frame(const net::Peer& peer, std::string body) {
   if (closed_) return;
   const std::optional<std::size_t> member = member_of(peer);
+  // A joined follower's frame costs its reply budget before it is read.
+  if (member && !charge(*member, peer, body.size())) return;
   // The hot path: a joined follower's state in the canonical form. The
   // general path below gives the same for it, and answers everything else.
   if (member) {
@@ -130,15 +132,34 @@ void Roster::on_reply(std::size_t i, const ont::StepReply& reply, const ont::Env
 }
 
 void Roster::refuse_value(std::size_t i, const std::string& in_reply_to, const std::string& text) {
-  Member& m = members_[i];
   spdlog::error("leader: {} sent a value out of bounds: {}; dropping it", name(i), text);
+  drop_for(i, ont::NotUnderstoodReason::kBadContent, in_reply_to, text, "bad value: " + text);
+}
+
+bool Roster::charge(std::size_t i, const net::Peer& peer, std::size_t body_bytes) {
+  Member& m = members_[i];
+  const std::size_t bytes =
+      kFrameHeaderBytes + body_bytes + (peer.authenticated_as.empty() ? 0 : kMacTrailerBytes);
+  if (m.budget.spend(bytes)) return true;
+  const std::string text = fmt::format(
+      "reply budget: a frame of {} bytes {} with {} bytes of the budget left ({} bytes a step, "
+      "twice the largest state {} can send; PROTOCOL.md section 9)",
+      bytes, m.budget_step.empty() ? "before the first step" : "after " + m.budget_step,
+      m.budget.left(), m.budget.per_step(), name(i));
+  spdlog::error("leader: {} is over its reply budget: {}; dropping it", name(i), text);
+  drop_for(i, ont::NotUnderstoodReason::kUnexpected, "", text, "over budget: " + text);
+  return false;
+}
+
+void Roster::drop_for(std::size_t i, ont::NotUnderstoodReason reason,
+                      const std::string& in_reply_to, const std::string& text,
+                      const std::string& why) {
+  Member& m = members_[i];
   if (m.peer) {
     ont::Envelope e = m.envelope;
     e.in_reply_to = in_reply_to;
-    network_.send_and_close(
-        *m.peer,
-        body_for(m, ont::make_message(
-                        e, ont::NotUnderstood{ont::NotUnderstoodReason::kBadContent, text})));
+    network_.send_and_close(*m.peer,
+                            body_for(m, ont::make_message(e, ont::NotUnderstood{reason, text})));
     by_peer_.erase(*m.peer);
     m.peer.reset();
   }
@@ -148,7 +169,7 @@ void Roster::refuse_value(std::size_t i, const std::string& in_reply_to, const s
   }
   m.lost = true;
   m.refused_value = true;
-  m.dropped = "bad value: " + text;
+  m.dropped = why;
   if (events_.lost) events_.lost(i, m.dropped);
 }
 
@@ -216,6 +237,7 @@ void Roster::on_join(const net::Peer& peer, const acl::Message& message,
   m.lost = false;
   m.envelope = reply_envelope(received.envelope);
   by_peer_[peer.id] = *found;
+  m.budget_step.clear();
   ont::Assignment assignment;
   assignment.follower = scenario_.followers[*found];
   assignment.dt = scenario_.dt;
@@ -227,6 +249,9 @@ void Roster::on_join(const net::Peer& peer, const acl::Message& message,
   // offer decides; no offer, the agree is the one of PROTOCOL.md section 4.
   const std::optional<acl::Representation> choice = acl::choose(message);
   m.representation = choice.value_or(acl::Representation::kString);
+  m.budget = ReplyBudget(
+      2 * largest_state_frame(received.envelope.sender, self_, received.envelope.conversation_id,
+                              scenario_.steps(), m.representation, !peer.authenticated_as.empty()));
   if (choice) {
     acl::Message agree = ont::make_message(m.envelope, ont::Content{assignment});
     acl::add_choice(agree, *choice);
@@ -343,8 +368,10 @@ std::string Roster::missing() const {
 
 void Roster::send(std::size_t i, acl::Performative performative, std::string_view content_text,
                   const std::string& reply_with) {
-  const Member& m = members_[i];
+  Member& m = members_[i];
   if (!active(i)) return;
+  m.budget.on_step_sent();  // a step: room for its reply (PROTOCOL.md section 9)
+  m.budget_step = reply_with;
   ont::Envelope e = m.envelope;
   e.reply_with = reply_with;
   e.in_reply_to.clear();

@@ -7,7 +7,9 @@
 // and decodes every frame; a joined follower's state reply goes to the clock
 // policy once it is known to come from that follower's conversation and every
 // value in it is within the bounds of acl/bounds.hpp; a value out of bounds
-// drops the follower (it is never relayed).
+// drops the follower (it is never relayed). Every frame of a joined follower
+// is first charged to its reply budget (leader/reply_budget.hpp): one over it
+// is refused unread and drops the follower.
 //
 // It talks to the network only through net::PeerNetwork (the hub, or a test's
 // fake) and is fed the network's events by its owner: on_connect, on_frame,
@@ -28,6 +30,7 @@
 #include "acl/representation.hpp"
 #include "common/scenario.hpp"
 #include "leader/formation_plan.hpp"
+#include "leader/reply_budget.hpp"
 #include "net/log_limit.hpp"
 #include "net/peer_network.hpp"
 #include "net/session.hpp"
@@ -99,8 +102,11 @@ class Roster {
   /// released() says why).
   void release(std::size_t i, const std::string& why);
   const std::string& released(std::size_t i) const { return members_[i].released; }
-  /// Follower i was dropped for a value out of bounds (PROTOCOL.md section 7).
+  /// Follower i was dropped for what it sent: a value out of bounds
+  /// (PROTOCOL.md section 7) or more bytes than its reply budget (section 9).
   bool refused_value(std::size_t i) const { return members_[i].refused_value; }
+  /// Follower i's reply budget [bytes per step] (0 before it joined).
+  std::size_t reply_budget(std::size_t i) const { return members_[i].budget.per_step(); }
 
  private:
   struct Member {
@@ -113,6 +119,8 @@ class Roster {
     std::string released;        ///< why it was released (a robot it follows is lost)
     /// What it is sent in after its agree (acl/PROTOCOL.md section 12.1).
     acl::Representation representation = acl::Representation::kString;
+    ReplyBudget budget;       ///< bytes it may still send (PROTOCOL.md section 9)
+    std::string budget_step;  ///< :reply-with of the last step sent to it
   };
 
   void on_join(const net::Peer& peer, const acl::Message& message,
@@ -129,6 +137,14 @@ class Roster {
   /// A state with a value out of bounds: not-understood (bad-content) naming
   /// the field, the connection closed, the follower dropped (lost to the run).
   void refuse_value(std::size_t i, const std::string& in_reply_to, const std::string& text);
+  /// Charges a frame of follower i to its reply budget; false when it is
+  /// over it: the frame is refused unread (not-understood naming the budget)
+  /// and the follower dropped.
+  bool charge(std::size_t i, const net::Peer& peer, std::size_t body_bytes);
+  /// not-understood (reason, text), the connection closed, the follower
+  /// dropped for what it sent (summary.json's network.dropped: `why`).
+  void drop_for(std::size_t i, acl::ontology::NotUnderstoodReason reason,
+                const std::string& in_reply_to, const std::string& text, const std::string& why);
   acl::ontology::Envelope reply_envelope(const acl::ontology::Envelope& request) const;
   void refuse(const net::Peer& peer, const acl::ontology::Envelope& request,
               acl::ontology::RefuseReason reason, const std::string& text);

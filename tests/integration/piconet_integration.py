@@ -1313,6 +1313,214 @@ def test_insecure_listen():
     log(f"a 4-byte key: exit 2: {said.strip()}")
 
 
+
+# --------------------------------------------------------------------------
+# Attacks by a joined peer (issue 12): helpers shared with scripts/attack-study.
+
+
+def padded(body, size):
+    """A message body grown to `size` bytes by a user parameter the leader
+    ignores (` :X-pad #N"xx...`, a byte-length string, before its last ')'):
+    still a valid state."""
+    overhead = len(b' :X-pad #"')
+    n = size - len(body) - overhead
+    n -= len(str(n))
+    return body[:-1] + b" :X-pad #%d\"%s)" % (n, b"x" * n)
+
+
+class PaddingProxy:
+    """A peer between a real follower and the leader that relays every frame
+    both ways and pads the follower's states from step `pad_from` on to
+    `size` bytes (the attack "replies padded to 64 KiB"). No key: it relays
+    bare frames. `padded` counts the states it padded; `first_padded_at` is
+    the monotonic time of the first."""
+
+    STATE_K = re.compile(rb'\(state :k (\d+) ')
+
+    def __init__(self, leader_address, pad_from, size=65536):
+        self.leader_address = leader_address
+        self.pad_from = pad_from
+        self.size = size
+        self.padded = 0
+        self.first_padded_at = None
+        self.server = socket.create_server(("127.0.0.1", 0))
+        self.uri = f"tcp://127.0.0.1:{self.server.getsockname()[1]}"
+        self.thread = threading.Thread(target=self._serve, daemon=True)
+        self.thread.start()
+
+    def _serve(self):
+        self.server.settimeout(120)
+        try:
+            follower, _ = self.server.accept()
+        except OSError:
+            return
+        leader = socket.create_connection(self.leader_address, timeout=30)
+        up = threading.Thread(target=self._up, args=(follower, leader), daemon=True)
+        up.start()
+        try:
+            leader.settimeout(None)
+            while True:
+                chunk = leader.recv(65536)
+                if not chunk:
+                    break
+                follower.sendall(chunk)
+        except OSError:
+            pass
+        with contextlib.suppress(OSError):
+            follower.shutdown(socket.SHUT_WR)
+        up.join(60)
+        follower.close()
+        leader.close()
+
+    def _up(self, follower, leader):
+        try:
+            while True:
+                body = read_frame(follower, None)
+                if body is None:
+                    break
+                m = self.STATE_K.search(body)
+                if body.startswith(b"(inform") and m and int(m.group(1)) >= self.pad_from:
+                    body = padded(body, self.size)
+                    if self.first_padded_at is None:
+                        self.first_padded_at = time.monotonic()
+                    self.padded += 1
+                leader.sendall(frame(body))
+        except OSError:
+            pass
+        with contextlib.suppress(OSError):
+            leader.shutdown(socket.SHUT_WR)
+
+    def close(self):
+        self.server.close()
+
+
+def rows_equal_local_prefix(work, names, what):
+    """Every robot's trace of the network run holds the same number of rows,
+    each equal to leader --local's; returns that number."""
+    rows = {n: (work / "network" / f"trace_{n}.csv").read_bytes().splitlines() for n in names}
+    counts = {n: len(r) - 1 for n, r in rows.items()}
+    check(len(set(counts.values())) == 1, f"{what}: traces of unequal length: {counts}")
+    for n, r in rows.items():
+        ref = (work / "local" / f"trace_{n}.csv").read_bytes().splitlines()[:len(r)]
+        check(r == ref, f"{what}: trace_{n}.csv up to the end differs from leader --local")
+    return counts[names[0]]
+
+
+def test_hostile_padded_replies():
+    """A peer relaying f3's states padded to 64 KiB (a user parameter the
+    leader ignores: valid states, 100 times what a state needs) from step 50
+    on. The leader refuses the first padded frame unread (over f3's reply
+    budget, PROTOCOL.md section 9), answers not-understood naming the budget
+    and drops f3; the lockstep run ends (peer-lost) with summary.json naming
+    f3 in network.dropped, every robot's trace complete up to step 49 and
+    equal to `leader --local`'s, and the other followers exit 0."""
+    work = work_dir("hostile_padded_replies")
+    short = shortened(scenario_file("examples", "formation_four_robots.json"), ARGS.steps, work,
+                      transport={"join_timeout": 60.0})
+    run_local(short, work / "local")
+    names = follower_names(short)
+    victim, pad_from = "f3", 50
+    leader = Leader(short, work / "network")
+    proxy = PaddingProxy(leader.address, pad_from)
+    procs = {}
+    try:
+        procs = {n: start_follower(n, proxy.uri if n == victim else leader.uri,
+                                   work / "network" / "followers") for n in names}
+        code = leader.wait(120)
+        ended_at = time.monotonic()
+        text = leader.text()
+        check(code == 1, f"leader exited {code}, expected 1\n{text}")
+        for n in names:
+            rc = procs[n].wait(60)
+            if n == victim:
+                check(rc == 4, f"{victim} (not understood, then closed) exited {rc}, expected 4")
+            else:
+                check(rc == 0, f"follower {n} exited {rc} after the leader's cancel")
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+        leader.kill()
+        proxy.close()
+    check(proxy.padded >= 1, "no state was padded")
+    summary = load_json(work / "network" / "summary.json")
+    dropped = summary["network"]["dropped"]
+    check(len(dropped) == 1 and dropped[0]["robot"] == victim
+          and dropped[0]["reason"].startswith("over budget: reply budget: a frame of 65540 bytes "
+                                              f"after step-{pad_from}"),
+          f"summary.json's network.dropped: {dropped}")
+    check(summary["network"]["lost"] == [victim], f"lost: {summary['network']['lost']}")
+    said = (work / "network" / "followers" / f"{victim}.log").read_text(errors="replace")
+    check("reply budget" in said, f"{victim} was not told of the budget:\n{said[-2000:]}")
+    rows = rows_equal_local_prefix(work, ["leader"] + names, "padded replies")
+    check(rows == pad_from, f"{rows} rows recorded, expected {pad_from} (steps 0..{pad_from - 1})")
+    log(f"{proxy.padded} padded state(s) of 65536 bytes sent; the leader ended "
+        f"{(ended_at - proxy.first_padded_at) * 1e3:.0f} ms after the first "
+        f"; dropped: {dropped[0]['reason'][:160]}")
+    log(f"every trace complete up to step {rows - 1} and equal to leader --local's; "
+        "the other followers exited 0")
+
+
+def test_stalled_follower_lockstep():
+    """A follower stopped (SIGSTOP) in a lockstep run: the leader's reply
+    timeout (--reply-timeout 3) fires before the other followers'
+    leader-silence timeout (--leader-timeout 6, longer, as by default 90 s
+    against 60 s): the leader ends the run with cancel (peer-lost) naming the
+    stalled follower, the others exit 0 with their traces complete, and every
+    trace of the run equals `leader --local`'s up to the stall."""
+    work = work_dir("stalled_follower_lockstep")
+    short = shortened(scenario_file("examples", "formation_four_robots.json"), 5000, work,
+                      transport={"join_timeout": 60.0})
+    run_local(short, work / "local")
+    names = follower_names(short)
+    victim = "f2"
+    leader = Leader(short, work / "network", "--progress", "--reply-timeout", "3")
+    procs = {}
+    try:
+        procs = {n: start_follower(n, leader.uri, work / "network" / "followers",
+                                   "--leader-timeout", "6") for n in names}
+        wait_for(lambda: progress_k(leader) > 50, 120, "the run to start")
+        os.kill(procs[victim].pid, signal.SIGSTOP)
+        stopped_at = time.monotonic()
+        code = leader.wait(120)
+        ended_after = time.monotonic() - stopped_at
+        text = leader.text()
+        check(code == 1, f"leader exited {code}, expected 1\n{text}")
+        check(any("no reply to step" in l and f"from {victim}" in l for l in text.splitlines()),
+              f"the leader's error does not name {victim}:\n{text[-3000:]}")
+        for n in names:
+            if n == victim:
+                continue
+            rc = procs[n].wait(60)
+            check(rc == 0, f"follower {n} exited {rc} after the leader's cancel, expected 0\n"
+                  + (work / "network" / "followers" / f"{n}.log").read_text(errors="replace")[-2000:])
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(p.pid, signal.SIGCONT)
+                p.kill()
+        leader.kill()
+    summary = load_json(work / "network" / "summary.json")
+    error = summary["network"].get("error", "")
+    check(f"from {victim}" in error and "no reply to step" in error,
+          f"summary.json's network.error does not name {victim}: {summary['network']}")
+    rows = rows_equal_local_prefix(work, ["leader"] + names, "stalled run")
+    # The others' own traces: complete up to the step the leader cancelled
+    # (they answered it), each row equal to leader --local's.
+    for n in names:
+        if n == victim:
+            continue
+        own = (work / "network" / "followers" / n / f"trace_{n}.csv")
+        got, ref = read_csv(own), read_csv(work / "local" / f"trace_{n}.csv")
+        check(len(got) >= rows, f"{n}'s own trace has {len(got)} rows, the leader's {rows}")
+        for i, g in enumerate(got):
+            for c in ("k", "t", "x", "y", "theta", "v", "omega"):
+                check(g[c] == ref[i][c], f"{n}'s own trace differs at row {i}, column {c}")
+    log(f"{victim} stopped at step ~{rows}: the leader ended {ended_after:.1f} s later: {error}")
+    log("the other followers exited 0 with their traces complete")
+
+
 def main():
     global ARGS
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])

@@ -61,10 +61,12 @@ class FakeNetwork final : public net::PeerNetwork {
     closed_.insert(peer);
   }
 
-  // The followers' side.
-  net::Peer connect(FakeFollower* follower) {
-    const net::Peer peer{next_++, "", "fake://" + std::to_string(next_ - 1), ""};
+  // The followers' side. `authenticated_as`: the robot named in the peer's
+  // hello, as the hub reports it with a key (empty: no key).
+  net::Peer connect(FakeFollower* follower, const std::string& authenticated_as = "") {
+    const net::Peer peer{next_++, "", "fake://" + std::to_string(next_ - 1), authenticated_as};
     open_.insert(peer.id);
+    if (!authenticated_as.empty()) authenticated_[peer.id] = authenticated_as;
     followers_[peer.id] = follower;
     boost::asio::post(io_, [this, peer] { run_->on_connect(peer); });
     return peer;
@@ -85,7 +87,9 @@ class FakeNetwork final : public net::PeerNetwork {
  private:
   net::Peer at(net::PeerId id) const {
     const auto it = names_.find(id);
-    return {id, it == names_.end() ? "" : it->second, "fake://" + std::to_string(id), ""};
+    const auto as = authenticated_.find(id);
+    return {id, it == names_.end() ? "" : it->second, "fake://" + std::to_string(id),
+            as == authenticated_.end() ? "" : as->second};
   }
   void end(net::PeerId peer, const std::string& why) {
     if (!open_.contains(peer)) return;
@@ -102,6 +106,7 @@ class FakeNetwork final : public net::PeerNetwork {
   net::PeerId next_ = 1;
   std::set<net::PeerId> open_, closing_, closed_;
   std::map<net::PeerId, std::string> names_;
+  std::map<net::PeerId, std::string> authenticated_;
   std::map<net::PeerId, FakeFollower*> followers_;
 };
 
@@ -112,7 +117,7 @@ class FakeFollower {
       : network_(network), name_(std::move(name)) {}
 
   void join(const std::string& as = "") {
-    peer_ = network_.connect(this).id;
+    peer_ = network_.connect(this, authenticated_as).id;
     const ont::Join join{as.empty() ? name_ : as, ont::kProtocolVersion};
     if (offer) {  // acl/PROTOCOL.md section 12.1
       acl::Message m = ont::make_message(envelope(ont::join_reply_with(name_), ""), join);
@@ -158,6 +163,11 @@ class FakeFollower {
   std::vector<bool> bit_efficient;
   /// Changes the reply (and its envelope) before it is sent.
   std::function<void(ont::StepReply&, ont::Envelope&)> tamper;
+  /// Changes the reply's frame body (step k's) before it is sent.
+  std::function<void(std::int64_t k, std::string& body)> rewrite;
+  /// The robot its hello names, as the network authenticates it (empty:
+  /// no key).
+  std::string authenticated_as;
 
   std::vector<ont::Received> received;
   std::optional<ont::Assignment> assignment;
@@ -215,9 +225,11 @@ class FakeFollower {
     reply.sent = 0.0;
     ont::Envelope e = envelope("", r.envelope.reply_with);
     if (tamper) tamper(reply, e);
-    network_.deliver(peer_, representation == acl::Representation::kString
-                                ? ont::encode(e, ont::Content{reply})
-                                : acl::encode_as(ont::make_message(e, reply), representation));
+    std::string body = representation == acl::Representation::kString
+                           ? ont::encode(e, ont::Content{reply})
+                           : acl::encode_as(ont::make_message(e, reply), representation);
+    if (rewrite) rewrite(step.k, body);
+    network_.deliver(peer_, std::move(body));
   }
   /// PROTOCOL.md section 11: hold, brake, waiting.
   void on_step_without_law(const ont::Received& r, const ont::Step& step) {

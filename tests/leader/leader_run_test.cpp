@@ -522,5 +522,120 @@ TEST_F(LeaderRunTest, RealtimeReleasesTheFollowersOfALostRobotInsteadOfFeedingIt
   EXPECT_EQ(run_->recorder().leader_rows(), 21u);
 }
 
+/// Inserts ` :X-pad #N"...` (a user parameter the leader ignores, a
+/// byte-length string of N bytes) before the message's last ')', so that the
+/// body is `bytes` long.
+void pad_to(std::string& body, std::size_t bytes) {
+  const std::size_t overhead = std::string(" :X-pad #\"").size();
+  std::size_t n = bytes - body.size() - overhead;
+  n -= std::to_string(n).size();
+  body.insert(body.size() - 1, " :X-pad #" + std::to_string(n) + "\"" + std::string(n, 'x'));
+}
+
+TEST_F(LeaderRunTest, AReplyOverTheReplyBudgetIsRefusedUnreadAndDropsItsFollower) {
+  make(three_levels(0.05));
+  // From step 2 on, f1's replies are padded to 64 KiB: valid states (the
+  // padding is a user parameter the leader ignores), some 100 times what a
+  // state needs.
+  follower("f1").rewrite = [](std::int64_t k, std::string& body) {
+    if (k >= 2) pad_to(body, 65536);
+  };
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitRunFailed);
+  const auto nu = follower("f1").contents<ont::NotUnderstood>();
+  ASSERT_EQ(nu.size(), 1u);
+  EXPECT_EQ(nu[0].reason, ont::NotUnderstoodReason::kUnexpected);
+  EXPECT_THAT(nu[0].text, HasSubstr("reply budget: a frame of 65540 bytes after step-2 with "));
+  EXPECT_THAT(nu[0].text, HasSubstr("twice the largest state f1 can send"));
+  const auto& network = run_->summary()["network"];
+  ASSERT_EQ(network["dropped"].size(), 1u);
+  EXPECT_EQ(network["dropped"][0]["robot"], "f1");
+  EXPECT_EQ(network["dropped"][0]["reason"], "over budget: " + nu[0].text);
+  EXPECT_EQ(network["lost"], nlohmann::json::array({"f1"}));
+  EXPECT_THAT(network["error"].get<std::string>(), HasSubstr("follower f1 lost at step 2"));
+  // Every robot's trace is complete up to step 1, and equal to simulate()'s.
+  const SimulationResult sim = simulate(scenario_);
+  const Recorder& rec = run_->recorder();
+  for (std::size_t r = 0; r < sim.robots.size(); ++r) {
+    SCOPED_TRACE(sim.robots[r].name);
+    ASSERT_EQ(rec.run(r).rows.size(), 2u);
+    EXPECT_EQ(rec.run(r).rows[0], sim.robots[r].rows[0]);
+    EXPECT_EQ(rec.run(r).rows[1], sim.robots[r].rows[1]);
+  }
+}
+
+TEST_F(LeaderRunTest, RepliesWithinTheReplyBudgetAreTakenAndTheRunEqualsSimulate) {
+  // Every state carries as many bytes again as a state of PROTOCOL.md's
+  // example (an unknown parameter of a later version, say): within the
+  // budget, which is twice the largest state.
+  make(three_levels(0.2));
+  std::size_t largest = 0;
+  for (auto& f : followers_) {
+    f->rewrite = [&largest](std::int64_t, std::string& body) {
+      if (acl::is_bit_efficient(body)) return;  // binary: left as it is
+      pad_to(body, body.size() + 434);
+      largest = std::max(largest, body.size());
+    };
+  }
+  // f1 answers in the bit-efficient form, whose budget is its own.
+  follower("f1").offer = acl::Representation::kBitEfficient;
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitOk);
+  EXPECT_EQ(run_->summary()["network"]["dropped"].size(), 0u);
+  const SimulationResult sim = simulate(scenario_);
+  for (std::size_t r = 0; r < sim.robots.size(); ++r) {
+    EXPECT_EQ(run_->recorder().run(r).rows, sim.robots[r].rows) << sim.robots[r].name;
+  }
+  EXPECT_GT(largest, 800u);
+}
+
+TEST_F(LeaderRunTest, ManySmallFramesInOneStepAreOverTheBudgetToo) {
+  // Not one padded frame but a stream of small bad ones in one step (each
+  // would be answered not-understood): the budget cuts them off.
+  make(three_levels(0.05));
+  follower("f2").rewrite = [this](std::int64_t k, std::string&) {
+    if (k != 1) return;
+    for (int n = 0; n < 2000; ++n) follower("f2").send_raw("x");
+  };
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitRunFailed);
+  const auto nu = follower("f2").contents<ont::NotUnderstood>();
+  ASSERT_FALSE(nu.empty());
+  EXPECT_LT(nu.size(), 2000u);  // answered until the budget ran out, then dropped
+  EXPECT_THAT(nu.back().text, HasSubstr("reply budget: a frame of 5 bytes after step-1"));
+  EXPECT_EQ(run_->summary()["network"]["dropped"][0]["robot"], "f2");
+}
+
+TEST_F(LeaderRunTest, ASubscribeForAnotherRobotThanTheAuthenticatedHellosIsRefused) {
+  make(three_levels(0.05));
+  // With a key, the hub reports the robot whose key sealed the peer's
+  // frames (the name of its hello): a holder of f2's key asks to join as f1.
+  FakeFollower impostor(*network_, "f1");
+  impostor.authenticated_as = "f2";
+  impostor.join();
+  run_for(std::chrono::milliseconds(100));
+  const auto refusals = impostor.contents<ont::Refusal>();
+  ASSERT_EQ(refusals.size(), 1u);
+  EXPECT_EQ(refusals[0].reason, ont::RefuseReason::kBadParameters);
+  EXPECT_EQ(refusals[0].text, "authenticated as 'f2' (its hello), joins as 'f1'");
+  EXPECT_TRUE(impostor.contents<ont::Assignment>().empty());
+  EXPECT_FALSE(network_->is_open(impostor.peer()));
+  // f1's place is still free: the real f1, authenticated as f1, joins, and
+  // so does the formation; the run equals simulate().
+  for (std::size_t i = 0; i < followers_.size(); ++i) {
+    followers_[i]->authenticated_as = scenario_.followers[i].name;
+  }
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitOk);
+  const SimulationResult sim = simulate(scenario_);
+  for (std::size_t r = 0; r < sim.robots.size(); ++r) {
+    EXPECT_EQ(run_->recorder().run(r).rows, sim.robots[r].rows) << sim.robots[r].name;
+  }
+}
+
 }  // namespace
 }  // namespace piconet::leader
