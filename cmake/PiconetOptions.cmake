@@ -15,6 +15,10 @@ function(piconet_target_options target)
                                             -fno-sanitize-recover=undefined)
     target_link_options(${target} PUBLIC -fsanitize=address,undefined)
   endif()
+  if(PICONET_SANITIZE_THREAD)
+    target_compile_options(${target} PUBLIC -fsanitize=thread -fno-omit-frame-pointer)
+    target_link_options(${target} PUBLIC -fsanitize=thread)
+  endif()
   # The distributed run must reproduce simulate() to the last bit: never let
   # the compiler contract a*b+c into an FMA in one binary and not another.
   target_compile_options(${target} PRIVATE -ffp-contract=off)

@@ -108,9 +108,9 @@ add_test(NAME integration.live_view
                  --bin ${PROJECT_BINARY_DIR}
                  --source ${PROJECT_SOURCE_DIR}
                  --work ${CMAKE_CURRENT_BINARY_DIR}/live_view)
-# The sanitizer build watches the realtime piconet only: the replay and the
+# The sanitizer builds watch the realtime piconet only: the replay and the
 # lockstep run feed the same view server, which the release build checks.
-if(PICONET_SANITIZE)
+if(PICONET_SANITIZE OR PICONET_SANITIZE_THREAD)
   set_tests_properties(integration.live_view PROPERTIES ENVIRONMENT LIVE_VIEW_ONLY_REALTIME=1)
 endif()
 set_tests_properties(integration.live_view PROPERTIES

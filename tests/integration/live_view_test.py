@@ -232,6 +232,22 @@ def run_piconet(args, browser, work, label, name, **changes):
         check_page(browser, url, work, label, robots, robots - 1)
     finally:
         stop(proc)
+    sanitizer_reports(work / f"run_{label}" / "logs", label)
+
+
+# What a sanitizer build's processes write when they find something (the
+# piconet run is stopped by SIGTERM, so its exit codes say nothing of it).
+SANITIZER_REPORTS = ("WARNING: ThreadSanitizer", "ERROR: AddressSanitizer", "runtime error:",
+                     "ERROR: LeakSanitizer")
+
+
+def sanitizer_reports(logs, label):
+    for f in sorted(logs.glob("*.log")):
+        text = f.read_text(errors="replace")
+        for marker in SANITIZER_REPORTS:
+            if marker in text:
+                at = text.index(marker)
+                raise Failure(f"{label}: {f.name} holds a sanitizer report:\n{text[at:at + 3000]}")
 
 
 def main():
