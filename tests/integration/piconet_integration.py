@@ -231,7 +231,7 @@ def lockstep_equals_local(scenario, name, hosts=None, own_columns=None, extra=()
 class Leader:
     """A leader started by hand (for tests that need a misbehaving peer)."""
 
-    def __init__(self, scenario, out, *extra):
+    def __init__(self, scenario, out, *extra, preexec_fn=None):
         self.out = Path(out)
         self.out.mkdir(parents=True, exist_ok=True)
         self.log_path = self.out / "leader.log"
@@ -240,7 +240,7 @@ class Leader:
         self.proc = subprocess.Popen(
             [leader_bin(), "--scenario", str(scenario), "--out", str(out),
              "--listen", "tcp://127.0.0.1:0", "--log-level", "debug", *extra],
-            stdout=subprocess.PIPE, stderr=self.log)
+            stdout=subprocess.PIPE, stderr=self.log, preexec_fn=preexec_fn)
         said = []
         while True:  # the first line is the bound address
             line = self.proc.stdout.readline().decode().strip()
@@ -1328,25 +1328,39 @@ def padded(body, size):
     return body[:-1] + b" :X-pad #%d\"%s)" % (n, b"x" * n)
 
 
-class PaddingProxy:
-    """A peer between a real follower and the leader that relays every frame
-    both ways and pads the follower's states from step `pad_from` on to
-    `size` bytes (the attack "replies padded to 64 KiB"). No key: it relays
-    bare frames. `padded` counts the states it padded; `first_padded_at` is
-    the monotonic time of the first."""
+class MemberProxy:
+    """A hostile member of the formation: a peer between a real follower and
+    the leader that relays every frame both ways and changes what the
+    follower says. `rewrite(k, body)` gets each state (k = its :k) and
+    returns the bytes to send instead, or None to relay it as it is. From
+    the first state with k >= `flood_from` on, it sends nothing of the
+    follower's any more but 1-byte frames as fast as it can, and stops
+    reading the leader's (the attack "1-byte frames, never reading"). With
+    `key` (the piconet key: a key holder in the middle) it answers the
+    follower's hello as a leader would and says its own to the leader
+    (PROTOCOL.md section 13), checking nothing and sealing every frame it
+    sends afresh. `changed` counts the states it changed or the frames it
+    flooded; `first_change_at` is the monotonic time of the first."""
 
     STATE_K = re.compile(rb'\(state :k (\d+) ')
 
-    def __init__(self, leader_address, pad_from, size=65536):
+    def __init__(self, leader_address, rewrite=None, flood_from=None, key=None):
         self.leader_address = leader_address
-        self.pad_from = pad_from
-        self.size = size
-        self.padded = 0
-        self.first_padded_at = None
+        self.rewrite = rewrite
+        self.flood_from = flood_from
+        self.key = key
+        self.changed = 0
+        self.first_change_at = None
+        self.flooding = False
         self.server = socket.create_server(("127.0.0.1", 0))
         self.uri = f"tcp://127.0.0.1:{self.server.getsockname()[1]}"
         self.thread = threading.Thread(target=self._serve, daemon=True)
         self.thread.start()
+
+    def _changed(self):
+        if self.first_change_at is None:
+            self.first_change_at = time.monotonic()
+        self.changed += 1
 
     def _serve(self):
         self.server.settimeout(120)
@@ -1355,22 +1369,50 @@ class PaddingProxy:
         except OSError:
             return
         leader = socket.create_connection(self.leader_address, timeout=30)
+        self.seal_up = self.seal_down = None
+        if self.key is not None:
+            hello = read_frame(follower, 30)  # piconet-auth 1 follower ROBOT NONCE
+            _, _, _, robot, follower_nonce = hello.decode().split()
+            ours = os.urandom(16)
+            follower.sendall(frame(f"piconet-auth 1 leader {ours.hex()}"))
+            down_key = auth.session_key(self.key, ours, bytes.fromhex(follower_nonce), robot)
+            theirs = os.urandom(16)
+            leader.sendall(frame(f"piconet-auth 1 follower {robot} {theirs.hex()}"))
+            reply = read_frame(leader, 30)
+            up_key = auth.session_key(self.key, bytes.fromhex(reply.split()[-1].decode()),
+                                      theirs, robot)
+            self.seal_up = [up_key, b"F", 0]
+            self.seal_down = [down_key, b"L", 0]
         up = threading.Thread(target=self._up, args=(follower, leader), daemon=True)
         up.start()
         try:
-            leader.settimeout(None)
-            while True:
-                chunk = leader.recv(65536)
-                if not chunk:
+            while not self.flooding:
+                body = read_frame(leader, None)
+                if body is None:
                     break
-                follower.sendall(chunk)
+                if self.seal_down is not None:
+                    body = body[:-40]
+                follower.sendall(self._frame(self.seal_down, body))
         except OSError:
             pass
-        with contextlib.suppress(OSError):
-            follower.shutdown(socket.SHUT_WR)
-        up.join(60)
+        if not self.flooding:
+            with contextlib.suppress(OSError):
+                follower.shutdown(socket.SHUT_WR)
+        up.join(120)
         follower.close()
         leader.close()
+
+    def _frame(self, seal, body):
+        """A frame of `body` (a received sealed body loses its trailer first)."""
+        if seal is None:
+            return frame(body)
+        return frame(self._sealed(seal, body))
+
+    @staticmethod
+    def _sealed(seal, message):
+        ks, direction, seq = seal
+        seal[2] += 1
+        return message + seq.to_bytes(8, "big") + auth.frame_tag(ks, direction, seq, message)
 
     def _up(self, follower, leader):
         try:
@@ -1378,13 +1420,21 @@ class PaddingProxy:
                 body = read_frame(follower, None)
                 if body is None:
                     break
+                if self.seal_up is not None:
+                    body = body[:-40]
                 m = self.STATE_K.search(body)
-                if body.startswith(b"(inform") and m and int(m.group(1)) >= self.pad_from:
-                    body = padded(body, self.size)
-                    if self.first_padded_at is None:
-                        self.first_padded_at = time.monotonic()
-                    self.padded += 1
-                leader.sendall(frame(body))
+                k = int(m.group(1)) if body.startswith(b"(inform") and m else None
+                if k is not None and self.flood_from is not None and k >= self.flood_from:
+                    self.flooding = True
+                    while True:
+                        leader.sendall(self._frame(self.seal_up, b"x"))
+                        self._changed()
+                if k is not None and self.rewrite is not None:
+                    changed = self.rewrite(k, body)
+                    if changed is not None:
+                        body = changed
+                        self._changed()
+                leader.sendall(self._frame(self.seal_up, body))
         except OSError:
             pass
         with contextlib.suppress(OSError):
@@ -1394,14 +1444,21 @@ class PaddingProxy:
         self.server.close()
 
 
-def rows_equal_local_prefix(work, names, what):
-    """Every robot's trace of the network run holds the same number of rows,
-    each equal to leader --local's; returns that number."""
+def padding_from(k0, size=65536):
+    """A MemberProxy rewrite: states from step k0 on padded to `size` bytes."""
+    return lambda k, body: padded(body, size) if k >= k0 else None
+
+
+def rows_equal_local_prefix(work, names, what, local=None):
+    """Every robot's trace of the network run (work/network) holds the same
+    number of rows, each equal to leader --local's (in `local`, by default
+    work/local); returns that number."""
+    local = Path(local) if local is not None else work / "local"
     rows = {n: (work / "network" / f"trace_{n}.csv").read_bytes().splitlines() for n in names}
     counts = {n: len(r) - 1 for n, r in rows.items()}
     check(len(set(counts.values())) == 1, f"{what}: traces of unequal length: {counts}")
     for n, r in rows.items():
-        ref = (work / "local" / f"trace_{n}.csv").read_bytes().splitlines()[:len(r)]
+        ref = (local / f"trace_{n}.csv").read_bytes().splitlines()[:len(r)]
         check(r == ref, f"{what}: trace_{n}.csv up to the end differs from leader --local")
     return counts[names[0]]
 
@@ -1421,7 +1478,7 @@ def test_hostile_padded_replies():
     names = follower_names(short)
     victim, pad_from = "f3", 50
     leader = Leader(short, work / "network")
-    proxy = PaddingProxy(leader.address, pad_from)
+    proxy = MemberProxy(leader.address, rewrite=padding_from(pad_from))
     procs = {}
     try:
         procs = {n: start_follower(n, proxy.uri if n == victim else leader.uri,
@@ -1442,7 +1499,7 @@ def test_hostile_padded_replies():
                 p.kill()
         leader.kill()
         proxy.close()
-    check(proxy.padded >= 1, "no state was padded")
+    check(proxy.changed >= 1, "no state was padded")
     summary = load_json(work / "network" / "summary.json")
     dropped = summary["network"]["dropped"]
     check(len(dropped) == 1 and dropped[0]["robot"] == victim
@@ -1454,8 +1511,8 @@ def test_hostile_padded_replies():
     check("reply budget" in said, f"{victim} was not told of the budget:\n{said[-2000:]}")
     rows = rows_equal_local_prefix(work, ["leader"] + names, "padded replies")
     check(rows == pad_from, f"{rows} rows recorded, expected {pad_from} (steps 0..{pad_from - 1})")
-    log(f"{proxy.padded} padded state(s) of 65536 bytes sent; the leader ended "
-        f"{(ended_at - proxy.first_padded_at) * 1e3:.0f} ms after the first "
+    log(f"{proxy.changed} padded state(s) of 65536 bytes sent; the leader ended "
+        f"{(ended_at - proxy.first_change_at) * 1e3:.0f} ms after the first "
         f"; dropped: {dropped[0]['reason'][:160]}")
     log(f"every trace complete up to step {rows - 1} and equal to leader --local's; "
         "the other followers exited 0")
