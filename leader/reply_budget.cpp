@@ -1,5 +1,7 @@
 #include "leader/reply_budget.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 
 namespace piconet::leader {
@@ -27,6 +29,11 @@ std::size_t largest_state_frame(const acl::AgentIdentifier& follower,
   state.commanded = Twist{longest, longest};
   const std::string body = acl::encode_as(ont::make_message(e, ont::Content{state}), r);
   return kFrameHeaderBytes + body.size() + (authenticated ? kMacTrailerBytes : 0);
+}
+
+std::size_t held_steps(bool realtime, double rate_hz) {
+  if (!realtime) return 2;
+  return std::max<std::size_t>(2, static_cast<std::size_t>(std::ceil(rate_hz)));
 }
 
 }  // namespace piconet::leader

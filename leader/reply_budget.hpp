@@ -5,10 +5,12 @@
 // room for twice the largest state it can send, framed (the largest state
 // once more for what the protocol allows around it: AID addresses, keys a
 // later version adds, a not-understood or its cancel in the same step).
-// Budget it does not spend carries over, up to two steps' worth (realtime:
-// a reply a tick late, then a braking state). Every frame it sends costs its
-// bytes on the wire (4-byte header, message, 40-byte trailer with a key)
-// before it is decoded; a frame over what is left is refused.
+// Budget it does not spend carries over, up to two steps' worth in lockstep
+// (where one state answers each step) and one second's worth in realtime
+// (rate-hz steps, at least two: a radio link that stalls hands over the
+// replies it held all at once). Every frame it sends costs its bytes on the
+// wire (4-byte header, message, 40-byte trailer with a key) before it is
+// decoded; a frame over what is left is refused.
 //
 // The largest state is computed with the encoder, for this follower: its
 // own AID (as its subscribe wrote it), the leader's, its conversation-id,
@@ -42,17 +44,16 @@ std::size_t largest_state_frame(const acl::AgentIdentifier& follower,
                                 acl::Representation r, bool authenticated);
 
 /// A follower's budget: per_step bytes for each step sent to it, at most
-/// 2 * per_step held.
+/// held_steps * per_step held.
 class ReplyBudget {
  public:
   ReplyBudget() = default;
-  /// Starts full (2 * per_step): a follower may answer before its first step.
-  explicit ReplyBudget(std::size_t per_step) : per_step_(per_step), left_(2 * per_step) {}
+  /// Starts full: a follower may answer before its first step.
+  ReplyBudget(std::size_t per_step, std::size_t held_steps)
+      : per_step_(per_step), most_(held_steps * per_step), left_(most_) {}
 
   /// A step was sent to the follower.
-  void on_step_sent() {
-    left_ = left_ + per_step_ > 2 * per_step_ ? 2 * per_step_ : left_ + per_step_;
-  }
+  void on_step_sent() { left_ = most_ - left_ < per_step_ ? most_ : left_ + per_step_; }
   /// Takes `bytes` for a frame; false (and nothing taken) when fewer are left.
   bool spend(std::size_t bytes) {
     if (bytes > left_) return false;
@@ -60,11 +61,17 @@ class ReplyBudget {
     return true;
   }
   std::size_t per_step() const { return per_step_; }
+  std::size_t most() const { return most_; }
   std::size_t left() const { return left_; }
 
  private:
   std::size_t per_step_ = 0;
+  std::size_t most_ = 0;
   std::size_t left_ = 0;
 };
+
+/// How many steps' worth a follower may hold: 2 in lockstep, rate-hz (one
+/// second's worth, at least 2) in realtime.
+std::size_t held_steps(bool realtime, double rate_hz);
 
 }  // namespace piconet::leader

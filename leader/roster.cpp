@@ -251,7 +251,8 @@ void Roster::on_join(const net::Peer& peer, const acl::Message& message,
   m.representation = choice.value_or(acl::Representation::kString);
   m.budget = ReplyBudget(
       2 * largest_state_frame(received.envelope.sender, self_, received.envelope.conversation_id,
-                              scenario_.steps(), m.representation, !peer.authenticated_as.empty()));
+                              scenario_.steps(), m.representation, !peer.authenticated_as.empty()),
+      held_steps(scenario_.clock.mode == ClockSpec::Mode::kRealtime, scenario_.clock.rate_hz));
   if (choice) {
     acl::Message agree = ont::make_message(m.envelope, ont::Content{assignment});
     acl::add_choice(agree, *choice);

@@ -95,7 +95,7 @@ TEST(LargestStateFrame, NoDoubleHasALongerTextThanTheOneUsed) {
 }
 
 TEST(ReplyBudget, EachStepAddsItsBudgetAndAtMostTwoStepsAreHeld) {
-  ReplyBudget b(1000);
+  ReplyBudget b(1000, 2);
   EXPECT_EQ(b.per_step(), 1000u);
   EXPECT_EQ(b.left(), 2000u);  // full at join
   EXPECT_TRUE(b.spend(600));
@@ -115,6 +115,24 @@ TEST(ReplyBudget, EachStepAddsItsBudgetAndAtMostTwoStepsAreHeld) {
     b.on_step_sent();
     ASSERT_TRUE(b.spend(700)) << k;
   }
+}
+
+TEST(ReplyBudget, RealtimeHoldsOneSecondsWorthSoThatAStalledLinksRepliesPass) {
+  EXPECT_EQ(held_steps(false, 50.0), 2u);
+  EXPECT_EQ(held_steps(true, 50.0), 50u);
+  EXPECT_EQ(held_steps(true, 0.5), 2u);
+  EXPECT_EQ(held_steps(true, 99.5), 100u);
+  // 50 Hz: the link stalls for a second, then hands over the 50 replies it
+  // held at once; the next second's replies come one a step again.
+  ReplyBudget b(1148, held_steps(true, 50.0));
+  for (int k = 0; k < 50; ++k) b.on_step_sent();
+  for (int n = 0; n < 50; ++n) ASSERT_TRUE(b.spend(574)) << n;
+  for (int k = 0; k < 500; ++k) {
+    b.on_step_sent();
+    ASSERT_TRUE(b.spend(574)) << k;
+  }
+  // A padded 64 KiB state is over a second's worth at 50 Hz (57,400 bytes).
+  EXPECT_FALSE(b.spend(65540));
 }
 
 }  // namespace
