@@ -1521,8 +1521,8 @@ def test_hostile_padded_replies():
 def test_stalled_follower_lockstep():
     """A follower stopped (SIGSTOP) in a lockstep run: the leader's reply
     timeout (--reply-timeout 3) fires before the other followers'
-    leader-silence timeout (--leader-timeout 6, longer, as by default 90 s
-    against 60 s): the leader ends the run with cancel (peer-lost) naming the
+    leader-silence timeout (--leader-timeout 15: longer, as by default 90 s
+    against 60 s, with a margin for a loaded machine): the leader ends the run with cancel (peer-lost) naming the
     stalled follower, the others exit 0 with their traces complete, and every
     trace of the run equals `leader --local`'s up to the stall."""
     work = work_dir("stalled_follower_lockstep")
@@ -1535,7 +1535,7 @@ def test_stalled_follower_lockstep():
     procs = {}
     try:
         procs = {n: start_follower(n, leader.uri, work / "network" / "followers",
-                                   "--leader-timeout", "6") for n in names}
+                                   "--leader-timeout", "15") for n in names}
         wait_for(lambda: progress_k(leader) > 50, 120, "the run to start")
         os.kill(procs[victim].pid, signal.SIGSTOP)
         stopped_at = time.monotonic()
