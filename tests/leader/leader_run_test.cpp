@@ -637,5 +637,28 @@ TEST_F(LeaderRunTest, ASubscribeForAnotherRobotThanTheAuthenticatedHellosIsRefus
   }
 }
 
+TEST_F(LeaderRunTest, RealtimeDropsAFollowerOverItsReplyBudgetAndCarriesOn) {
+  auto j = three_levels(0.2);
+  j["clock"] = {{"mode", "realtime"}, {"rate_hz", 500}, {"stale_after", 0.1}};
+  make(j);
+  // At 500 Hz a second's worth is held (500 steps of twice the largest
+  // state): 64 KiB states from step 5 on drain it within a few steps.
+  follower("f2").rewrite = [](std::int64_t k, std::string& body) {
+    if (k >= 5) pad_to(body, 65536);
+  };
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitRunFailed);  // complete, with a robot dropped
+  const auto& s = run_->summary();
+  EXPECT_EQ(s["realtime"]["ticks"], 21);
+  ASSERT_EQ(s["network"]["dropped"].size(), 1u);
+  EXPECT_EQ(s["network"]["dropped"][0]["robot"], "f2");
+  EXPECT_THAT(s["network"]["dropped"][0]["reason"].get<std::string>(),
+              HasSubstr("over budget: reply budget: a frame of 65540 bytes after step-"));
+  // f3 follows f2: released, not fed f2's last state.
+  ASSERT_EQ(s["network"]["released"].size(), 1u);
+  EXPECT_EQ(s["network"]["released"][0]["robot"], "f3");
+}
+
 }  // namespace
 }  // namespace piconet::leader
