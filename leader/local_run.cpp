@@ -10,13 +10,14 @@
 namespace piconet::leader {
 
 SimulationResult run_local(const Scenario& scenario, const std::filesystem::path& out_dir,
-                           std::ostream& table) {
+                           std::ostream& table, LocalOutput output) {
   spdlog::info("scenario {}: {} robots, {} steps of dt = {} s", scenario.name,
                1 + scenario.followers.size(), scenario.steps(), scenario.dt);
   const auto start = std::chrono::steady_clock::now();
   const SimulationResult result = simulate(scenario);
   const auto simulated = std::chrono::steady_clock::now();
-  const auto traces = result.traces();
+  // The summary is computed from the rows either way; only the files differ.
+  const auto traces = output == LocalOutput::kTraces ? result.traces() : std::vector<RobotTrace>{};
   write_run_directory(out_dir, traces, result.summary);
   const auto written = std::chrono::steady_clock::now();
   using std::chrono::duration;

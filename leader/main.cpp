@@ -5,8 +5,9 @@
 //       listens (prints "listening URI" on stdout and writes OUT/endpoint.txt),
 //       lets the scenario's followers join and runs the formation over the
 //       network (leader/network_run.hpp);
-//   leader --scenario FILE --out DIR --local
-//       runs the whole formation in this process (leader/local_run.hpp).
+//   leader --scenario FILE --out DIR --local [--summary-only]
+//       runs the whole formation in this process (leader/local_run.hpp);
+//       --summary-only writes summary.json without the trace files.
 //   --view PORT  serves the live view on http://127.0.0.1:PORT/ (0: the OS
 //       chooses; the address is printed as "view URL" on stdout). A network
 //       run is shown as it runs; a --local run is replayed after it is
@@ -46,7 +47,13 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   app.add_option("--out", out_dir, "run directory for traces and summary.json")
       ->default_str("runs/<scenario name>");
-  app.add_flag("--local", local, "simulate every robot in this process (no network)");
+  CLI::Option* local_flag =
+      app.add_flag("--local", local, "simulate every robot in this process (no network)");
+  bool summary_only = false;
+  app.add_flag("--summary-only", summary_only,
+               "with --local: write summary.json alone, no trace files (for studies that run "
+               "many scenarios; the summary is the same as with traces)")
+      ->needs(local_flag);
   app.add_option("--listen", listen,
                  "endpoint to listen on, overriding the scenario's transport.listen: "
                  "tcp://HOST:PORT (port 0: the OS chooses), rfcomm://hciN/CHANNEL or "
@@ -203,7 +210,10 @@ int main(int argc, char** argv) {
       hold();
       return code;
     }
-    const auto result = piconet::leader::run_local(scenario, out_dir, std::cout);
+    const auto result =
+        piconet::leader::run_local(scenario, out_dir, std::cout,
+                                   summary_only ? piconet::leader::LocalOutput::kSummaryOnly
+                                                : piconet::leader::LocalOutput::kTraces);
     if (view) piconet::leader::replay(result, *view, view_speed);
     hold();
   } catch (const std::exception& e) {

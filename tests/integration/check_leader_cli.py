@@ -23,7 +23,7 @@ def main():
 
     help_run = subprocess.run([leader, "--help"], capture_output=True, text=True)
     check(help_run.returncode == 0, "--help exits 0")
-    for option in ("--scenario", "--out", "--local", "--log-level", "--adapter"):
+    for option in ("--scenario", "--out", "--local", "--summary-only", "--log-level", "--adapter"):
         check(option in help_run.stdout, f"--help lists {option}")
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -102,6 +102,38 @@ def main():
         for key in ("scenario", "dt", "duration", "steps", "clock", "robots", "collisions",
                     "collision_count"):
             check(key in summary, f"summary has {key}")
+
+        # --summary-only: summary.json alone, byte for byte the one written with
+        # the traces; also under a link model (its "links" block).
+        faulty = json.load(open(example))
+        faulty["link"] = {"model": "faults", "seed": 3, "loss_down": 0.2, "loss_up": 0.1,
+                          "delay": 0.012, "jitter": 0.01}
+        faulty_file = os.path.join(tmp, "faulty.json")
+        json.dump(faulty, open(faulty_file, "w"))
+        for scenario, name in ((example, "example"), (faulty_file, "faults link")):
+            full, alone = os.path.join(tmp, "full"), os.path.join(tmp, "alone")
+            for d, extra in ((full, []), (alone, ["--summary-only"])):
+                run = subprocess.run([leader, "--scenario", scenario, "--out", d, "--local",
+                                      "--log-level", "warn"] + extra,
+                                     capture_output=True, text=True)
+                check(run.returncode == 0, f"{name} {extra} exits 0: {run.stderr.strip()}")
+            check(sorted(os.listdir(alone)) == ["summary.json"],
+                  f"{name}: --summary-only writes summary.json alone: {sorted(os.listdir(alone))}")
+            check(len(os.listdir(full)) > 1, f"{name}: without it the traces are written")
+            with open(os.path.join(full, "summary.json"), "rb") as a, \
+                    open(os.path.join(alone, "summary.json"), "rb") as b:
+                check(a.read() == b.read(), f"{name}: --summary-only's summary.json is the same")
+            if scenario == faulty_file:
+                check("links" in json.load(open(os.path.join(alone, "summary.json"))),
+                      "faults link: the summary has its links block")
+            for d in (full, alone):
+                for f in os.listdir(d):
+                    os.remove(os.path.join(d, f))
+        run = subprocess.run([leader, "--scenario", example, "--summary-only"],
+                             capture_output=True, text=True, timeout=60)
+        check(run.returncode != 0 and "--local" in run.stderr + run.stdout,
+              f"--summary-only without --local is refused naming --local (got {run.returncode}: "
+              f"{run.stderr.strip()})")
     if failures:
         return 1
     print("leader command line ok")
