@@ -81,6 +81,26 @@ set_tests_properties(integration.plot_and_report PROPERTIES
   ENVIRONMENT "PICONET_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 # --- end of scripts/plot and scripts/report ------------------------------------
 
+# --- scripts/link-study (sweeps of the link models through GNU parallel) ------
+# A tiny sweep (3 s runs, 2 values per axis, 2 seeds) of faults and of
+# bluetooth-br run by GNU parallel: the job list's format, the job log, the
+# summary-only run folders and the table checked against the summaries it
+# gathered. And the margin formulas of scripts/plotlib/margins.py, each
+# against a direct computation.
+add_test(NAME integration.link_study
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/link_study_test.py
+                 --bin ${PROJECT_BINARY_DIR}
+                 --source ${PROJECT_SOURCE_DIR}
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/link_study)
+set_tests_properties(integration.link_study PROPERTIES LABELS integration TIMEOUT 600)
+add_test(NAME integration.link_margins
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/link_margins_test.py)
+set_tests_properties(integration.link_margins PROPERTIES
+  LABELS "integration;python"
+  TIMEOUT 300
+  ENVIRONMENT "PICONET_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+# --- end of scripts/link-study ------------------------------------------------
+
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   # The leader's command line: --help, exit codes, run directory (fast).
