@@ -147,16 +147,23 @@ def main():
     src = a.source
     fig12 = os.path.join(src, "scenarios", "paper", "fig12_ssc_eq44.json")
 
-    # faults: 2 loss values x 2 seeds (loss 0 runs once), 2 delays.
+    # faults: 2 loss values x 2 seeds (loss 0 runs once), 2 delays; at 90 % loss the
+    # seeds differ in every statistic, so the table must aggregate each the right way.
     out = os.path.join(a.work, "faults")
-    study(src, [fig12, "--bin", a.bin, "--duration", "3", "--dt", "0.01", "--loss", "0,0.3",
+    study(src, [fig12, "--bin", a.bin, "--duration", "3", "--dt", "0.01", "--loss", "0,0.9",
                 "--delay", "0,0.15", "--seeds", "2", "--jobs", "2"], out)
-    ids = ["ideal", "loss-0", "loss-0.3-s1", "loss-0.3-s2", "delay-0", "delay-0.15"]
+    ids = ["ideal", "loss-0", "loss-0.9-s1", "loss-0.9-s2", "delay-0", "delay-0.15"]
     ids = check_jobs(out, leader, ids)
     check_joblog(out, len(ids))
     expected = recompute(out, ids, ["f1", "f2"], 0.25)  # link-study's default --converged
+    with open(os.path.join(out, "runs.csv")) as f:
+        seeds = [r for r in csv.DictReader(f) if r["axis"] == "loss" and r["value"] == "0.9"
+                 and r["follower"] == "f2"]
+    check(len(seeds) == 2 and all(seeds[0][k] != seeds[1][k] for k in
+                                  ("mean", "max", "final", "age_mean")),
+          "the two seeds at 90 % loss differ in mean, max, final and age (the test's premise)")
     table = check_table(out, expected)
-    for run_id, loss in (("loss-0.3-s1", 0.3), ("delay-0.15", 0.0)):
+    for run_id, loss in (("loss-0.9-s1", 0.9), ("delay-0.15", 0.0)):
         with open(os.path.join(out, "scenarios", run_id + ".json")) as f:
             s = json.load(f)
         check(s["link"]["model"] == "faults" and s["link"]["loss_down"] == loss
