@@ -55,7 +55,11 @@ def _style_x(ax, axis, pts, dt):
 def _delay_scale(ax, pts, dt):
     """Delays from 0: linear up to dt, logarithmic above."""
     ax.set_xscale("symlog", linthresh=dt, linscale=0.5)
-    ax.set_xlim(0.0, max([r["value"] for r in pts] + [dt]) * 1.3)
+    top = max([r["value"] for r in pts] + [dt]) * 1.3
+    ax.set_xlim(0.0, top)
+    decades = [10.0 ** e for e in range(-6, 4) if 2 * dt <= 10.0 ** e <= top]
+    ax.set_xticks([0.0] + decades)
+    ax.set_xticklabels(["0"] + [f"{d:g}" for d in decades])
 
 
 def _followers(table, scenario):
