@@ -193,13 +193,12 @@ def keeps_up(table, axis, value):
     return bool(rows) and dt is not None and all(r["age_max"] <= 2 * dt + 1e-9 for r in rows)
 
 
-def plot_cost(path, table, scenario, model):
+def plot_cost(path, table, scenario, model, dt):
     """Per follower: formation error mean and max under `ideal`, under the
     model with every follower a slave at the scenario's dt (the base point),
     and at the smallest dt of the dt axis at which the piconet keeps up."""
     followers = _followers(table, scenario)
     n = len(followers)
-    dt = float(scenario["dt"])
     base = [r for r in table if r["axis"] == "slaves" and int(r["value"]) == n]
     if not base:
         base = [r for r in table if r["axis"] == "per" and r["value"] == 0]
@@ -229,7 +228,7 @@ def plot_cost(path, table, scenario, model):
     h, lab = axes[0].get_legend_handles_labels()
     fig.legend(h, lab, fontsize=8, loc="lower center", ncol=len(series), frameon=False)
     fig.suptitle(f"{scenario.get('name', '')}: what the {n}-slave schedule costs against ideal "
-                 f"(stale_after = {float(scenario.get('stale_after', 0.2)):g} s)")
+                 f"(stale_after = {scenario.get('stale_after', 'as the scenario says')} s)")
     fig.tight_layout(rect=(0.0, 0.07, 1.0, 1.0))
     fig.savefig(path, dpi=DPI, bbox_inches="tight", pad_inches=0.15)
     plt.close(fig)
@@ -241,5 +240,5 @@ def plot_study(out, table, scenario, model, converged, dt, stale_after):
                            dt, stale_after),
                plot_age(os.path.join(out, "age.png"), table, scenario, model, dt)]
     if model == "bluetooth-br":
-        written.append(plot_cost(os.path.join(out, "cost.png"), table, scenario, model))
+        written.append(plot_cost(os.path.join(out, "cost.png"), table, scenario, model, dt))
     return written
