@@ -67,7 +67,7 @@ std::string to_hex(std::string_view bytes) {
 }
 
 std::string read_protocol_document() {
-  const auto doc = std::filesystem::path(__FILE__).parent_path() / "../../acl/PROTOCOL.md";
+  const auto doc = std::filesystem::path(PICONET_PROTOCOL_DOC);
   std::ifstream in(doc);
   EXPECT_TRUE(in) << "cannot open " << doc;
   std::stringstream buffer;

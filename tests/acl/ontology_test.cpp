@@ -640,7 +640,7 @@ struct DocumentExample {
 };
 
 std::vector<DocumentExample> protocol_document_examples() {
-  const auto doc = std::filesystem::path(__FILE__).parent_path() / "../../acl/PROTOCOL.md";
+  const auto doc = std::filesystem::path(PICONET_PROTOCOL_DOC);
   std::ifstream in(doc);
   EXPECT_TRUE(in) << "cannot open " << doc;
   std::stringstream buffer;

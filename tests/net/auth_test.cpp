@@ -66,7 +66,7 @@ TEST(AuthVectors, SessionKeyAndFrameTagsAreTheProtocolDocuments) {
 
 // The vector lines of acl/PROTOCOL.md section 13 ("session key      HEX").
 std::map<std::string, std::string> document_vectors() {
-  const auto doc = std::filesystem::path(__FILE__).parent_path() / "../../acl/PROTOCOL.md";
+  const auto doc = std::filesystem::path(PICONET_PROTOCOL_DOC);
   std::ifstream in(doc);
   EXPECT_TRUE(in) << "cannot open " << doc;
   std::stringstream buffer;
