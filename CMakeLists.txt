@@ -6,6 +6,7 @@ option(PICONET_WARNINGS "Build piconet targets with -Wall -Wextra -Wpedantic" ON
 option(PICONET_WERROR "Treat warnings as errors" OFF)
 option(PICONET_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(PICONET_BUILD_TESTS "Build the unit and integration tests" ON)
+option(PICONET_BUILD_UNIT_TESTS "With PICONET_BUILD_TESTS: build the GoogleTest unit tests too" ON)
 option(PICONET_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
 option(PICONET_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 
@@ -35,7 +36,6 @@ add_subdirectory(leader)
 add_subdirectory(follower)
 
 if(PICONET_BUILD_TESTS)
-  find_package(GTest REQUIRED)
   enable_testing()
   add_subdirectory(tests)
 endif()

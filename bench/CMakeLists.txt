@@ -25,3 +25,7 @@ piconet_target_options(raw_round_baseline)
 add_executable(ontology_bench ontology_bench.cpp)
 target_link_libraries(ontology_bench PRIVATE bench_allocation_count piconet::acl benchmark::benchmark)
 piconet_target_options(ontology_bench)
+
+# Every benchmark binary: scripts/test builds them (compiled, not run) beside
+# the integration tests' programs. A new benchmark is added here too.
+add_custom_target(piconet_benchmarks DEPENDS acl_codec_bench raw_round_baseline ontology_bench)

@@ -2,11 +2,19 @@
 # scripts/piconet, or by hand where a test needs a peer that misbehaves.
 # Each is one CTest test with label "integration"; they make no timing
 # assertion in lockstep and wait with generous timeouts (a loaded 2-core
-# machine slows them down, it does not fail them).
+# machine slows them down, it does not fail them), so lockstep tests run
+# side by side. The realtime ones measure time: they take the lock
+# piconet_realtime, so no two of them share the CPU (a test counts as realtime
+# when its name says "realtime"; the live view and the Bluetooth guest take the
+# lock too).
 find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter)
 
 set(PICONET_INTEGRATION_STEPS 300 CACHE STRING
     "Steps of the shortened scenarios of the lockstep integration tests")
+
+# What the integration tests run: `cmake --build --target
+# piconet_integration_programs` builds it without the unit tests.
+add_custom_target(piconet_integration_programs DEPENDS leader follower)
 
 set(driver ${CMAKE_CURRENT_SOURCE_DIR}/piconet_integration.py)
 set(work ${CMAKE_CURRENT_BINARY_DIR}/work)
@@ -24,11 +32,11 @@ function(piconet_integration_test name test)
   set_tests_properties(integration.${name} PROPERTIES
                        LABELS integration
                        TIMEOUT 900
-                       SKIP_RETURN_CODE 77
-                       # Each test uses its own scratch folder; the realtime
-                       # ones measure time, so they do not share the CPU with
-                       # another integration test.
-                       RESOURCE_LOCK piconet_integration)
+                       SKIP_RETURN_CODE 77)
+  # Each test uses its own scratch folder; see above for the lock.
+  if(name MATCHES "realtime")
+    set_tests_properties(integration.${name} PROPERTIES RESOURCE_LOCK piconet_realtime)
+  endif()
 endfunction()
 
 # 1. Every formation scenario of scenarios/paper/ (those with followers).
@@ -117,7 +125,7 @@ set_tests_properties(integration.live_view PROPERTIES
                      LABELS "integration;chromium"
                      TIMEOUT 600
                      SKIP_RETURN_CODE 77
-                     RESOURCE_LOCK piconet_integration)
+                     RESOURCE_LOCK piconet_realtime)
 # --- end of the live view --------------------------------------------------------
 
 # --- scripts/test-bluetooth (RFCOMM over virtual controllers in a qemu guest) ---
@@ -138,8 +146,14 @@ if(CMAKE_BUILD_TYPE STREQUAL "Release")
   set_tests_properties(integration.bluetooth PROPERTIES
                        LABELS "integration;bluetooth;slow"
                        TIMEOUT 900
-                       # Realtime runs measure time; the guest wants a CPU.
-                       RESOURCE_LOCK piconet_integration)
+                       # The longest test (the guest boots in software
+                       # emulation, btvirt may be built first): CTest starts
+                       # it first so that the lockstep tests run beside
+                       # it (scripts/bluetooth/run-guest raises the
+                       # emulator's priority for its timed phases); no
+                       # realtime test of the host runs with it.
+                       COST 10000
+                       RESOURCE_LOCK piconet_realtime)
 endif()
 # --- end of scripts/test-bluetooth ----------------------------------------------
 
@@ -162,7 +176,10 @@ foreach(case sbc_ssc bearing_schedule input_limits deep_mixed links realtime
                    ${case})
   set_tests_properties(integration.doc_follower.${case} PROPERTIES
                        LABELS integration
-                       TIMEOUT 900
-                       RESOURCE_LOCK piconet_integration)
+                       TIMEOUT 900)
+  if(case MATCHES "realtime")
+    set_tests_properties(integration.doc_follower.${case} PROPERTIES
+                         RESOURCE_LOCK piconet_realtime)
+  endif()
 endforeach()
 # --- end of acl/PROTOCOL.md held to the code ----------------------------------
