@@ -1315,7 +1315,7 @@ def test_insecure_listen():
 
 
 # --------------------------------------------------------------------------
-# Attacks by a joined peer (issue 12): helpers shared with scripts/attack-study.
+# Attacks by a joined peer (issue 12): code shared with scripts/attack-study.
 
 
 def padded(body, size):
