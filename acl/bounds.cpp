@@ -35,6 +35,11 @@ std::string check_robot(const RobotReport& robot, const std::string& path) {
   return twist(robot.twist, path);
 }
 
+std::string check_join(const Join& join) {
+  if (!join.pose) return "";
+  return check_robot(RobotReport{join.robot, *join.pose, Twist{}}, "join.pose");
+}
+
 std::string check_state(const StepReply& state) {
   if (auto t = check_robot(state.robot, "state.robot"); !t.empty()) return t;
   if (state.commanded) {

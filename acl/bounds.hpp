@@ -19,6 +19,8 @@ namespace piconet::acl::ontology {
 
 /// A robot's pose and input at `path` ("state.robot", "step.robots[1]").
 std::string check_robot(const RobotReport& robot, const std::string& path);
+/// A subscribe's :pose when it has one (`join.pose.x` ...), as a state's.
+std::string check_join(const Join& join);
 /// A follower's state: its robot, :commanded and :sent. (Its :k and :t, the
 /// step it answers, are the clock's checks, PROTOCOL.md section 7.)
 std::string check_state(const StepReply& state);

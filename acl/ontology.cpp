@@ -165,7 +165,10 @@ struct WriteContent {
   std::string& out;
 
   void operator()(const Join& j) const {
-    Writer(out).open("join").name("robot", j.robot).integer("version", j.version).close();
+    Writer w(out);
+    w.open("join").name("robot", j.robot).integer("version", j.version);
+    if (j.pose) w.pose("pose", *j.pose);
+    w.close();
   }
   void operator()(const Assignment& a) const {
     Writer w(out);
@@ -460,7 +463,11 @@ std::variant<SbcLaw, SscLaw> read_law(const Expression& e, const Path& path) {
   return law;
 }
 
-Join read_join(const Fields& f) { return Join{f.name("robot"), f.integer("version", 1)}; }
+Join read_join(const Fields& f) {
+  Join j{f.name("robot"), f.integer("version", 1), std::nullopt};
+  if (const Expression* e = f.find("pose")) j.pose = read_pose(*e, f.path("pose"));
+  return j;
+}
 
 /// The agree's fields for form only, and the rules of the wire-only ones
 /// (dt > 0, steps >= 0). The follower's own rules (gains, targets, schedule,

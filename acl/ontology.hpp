@@ -55,6 +55,10 @@ inline constexpr std::int64_t kProtocolVersion = 1;                 ///< join :v
 struct Join {
   std::string robot;
   std::int64_t version = kProtocolVersion;
+  /// The robot's pose now, when it knows it (a realtime rejoin after its
+  /// link dropped, PROTOCOL.md section 5 "Rejoining"): the leader takes it
+  /// back from there. Checked like a state's pose (acl/bounds.hpp).
+  std::optional<Pose> pose;
   friend bool operator==(const Join&, const Join&) = default;
 };
 

@@ -40,6 +40,10 @@ struct TransportSpec {
   std::string listen = "tcp://127.0.0.1:0";  ///< endpoint URI the leader listens on
   int max_followers = 7;                     ///< hub limit (RFCOMM: at most 7)
   double join_timeout = 10.0;                ///< [s] to wait for every follower to join
+  /// Realtime: how long the leader keeps the place of a follower whose
+  /// connection ended, for it to join again (acl/PROTOCOL.md section 5,
+  /// "Rejoining") [s]; 0: none (its followers are released at once).
+  double rejoin_within = 10.0;
   /// The key file that authenticates every frame (acl/PROTOCOL.md,
   /// "Authentication"); relative to the scenario file's folder. Empty: none.
   std::string key_file;

@@ -696,6 +696,11 @@ TransportSpec read_transport(const json& j, const std::string& path) {
     }
   }
   if (const json* v = o.find("join_timeout")) t.join_timeout = positive(*v, o.path("join_timeout"));
+  if (const json* v = o.find("rejoin_within")) {
+    t.rejoin_within = checked(
+        *v, o.path("rejoin_within"), [](double x) { return x >= 0.0 && x <= 86400.0; },
+        "must be >= 0 and <= 86400 (s)");
+  }
   if (const json* v = o.find("key_file")) {
     if (!v->is_string() || v->get<std::string>().empty() || v->get<std::string>().size() > 4096) {
       fail(o.path("key_file"), *v, "must be the path of a key file (a non-empty string)");

@@ -27,7 +27,8 @@ FollowerRun::FollowerRun(const boost::asio::any_io_executor& executor, Options o
       on_finished_(std::move(on_finished)),
       silence_timer_(executor),
       stale_timer_(executor),
-      flush_timer_(executor) {}
+      flush_timer_(executor),
+      retry_timer_(executor) {}
 
 void FollowerRun::start() {
   if (!options_.out.empty()) check_writable_directory(options_.out);
@@ -35,20 +36,65 @@ void FollowerRun::start() {
       .connected =
           [this] {
             if (finished_) return;
-            spdlog::info("{}: asking to join", options_.name);
-            link_.send(ont::Join{options_.name, ont::kProtocolVersion},
-                       ont::join_reply_with(options_.name), "");
-            last_heard_ = Clock::now();
-            arm_silence_timer();
+            ont::Join join{options_.name, ont::kProtocolVersion, std::nullopt};
+            if (rejoining_) {
+              // A robot that knows where it is says so (PROTOCOL.md section 5).
+              join.pose = step_->pose();
+              spdlog::info("{}: asking to join again at its pose", options_.name);
+            } else {
+              spdlog::info("{}: asking to join", options_.name);
+              last_heard_ = Clock::now();
+              arm_silence_timer();
+            }
+            link_.send(join, ont::join_reply_with(options_.name), "");
           },
-      .unreachable = [this](const std::string& why) { finish(kExitConnect, why); },
+      .unreachable =
+          [this](const std::string& why) {
+            if (rejoining_) return retry(why);
+            finish(kExitConnect, why);
+          },
       .received = [this](ont::Received r) { on_received(std::move(r)); },
-      .ended = [this](const std::string& why) { finish(kExitLeaderLost, why); },
+      .ended = [this](const std::string& why, bool refused) { on_link_ended(why, refused); },
+  });
+}
+
+void FollowerRun::on_link_ended(const std::string& why, bool refused) {
+  if (finished_) return;
+  // Lockstep cannot make a step good; a frame that failed authentication is
+  // not a leader to go back to; before the agree there is nothing to resume.
+  if (refused || !step_ || !step_->realtime()) return finish(kExitLeaderLost, why);
+  if (!rejoining_) {
+    rejoining_ = true;
+    backoff_ = kFirstRetry;
+    spdlog::warn("{}: {}; driving on under its own model and connecting again for up to {} s",
+                 options_.name, why,
+                 format_number(std::chrono::duration<double>(options_.leader_timeout).count()));
+  }
+  retry(why);
+}
+
+void FollowerRun::retry(const std::string& why) {
+  if (finished_) return;
+  spdlog::debug("{}: {}; next attempt in {} ms", options_.name, why, backoff_.count());
+  retry_timer_.expires_after(backoff_);
+  backoff_ = std::min(backoff_ * 2, kMaxRetry);
+  retry_timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (!ec && !finished_) link_.reconnect();
   });
 }
 
 void FollowerRun::on_received(ont::Received received) {
   if (finished_) return;
+  if (rejoining_ && std::holds_alternative<ont::Refusal>(received.content) &&
+      std::get<ont::Refusal>(received.content).reason == ont::RefuseReason::kDuplicateRobot) {
+    // The leader has not yet seen the old connection end: try again.
+    const auto& refusal = std::get<ont::Refusal>(received.content);
+    return retry("refused again: " + refusal.text);
+  }
+  if (rejoining_ && !std::holds_alternative<ont::Assignment>(received.content) &&
+      !std::holds_alternative<ont::Refusal>(received.content)) {
+    return;  // nothing counts before the new agree
+  }
   last_heard_ = Clock::now();
   if (auto* step = std::get_if<ont::Step>(&received.content)) {
     on_step(received, std::move(*step));
@@ -78,6 +124,31 @@ void FollowerRun::on_received(ont::Received received) {
 }
 
 void FollowerRun::on_assignment(const ont::Received& received, const ont::Assignment& a) {
+  if (step_ && rejoining_) {
+    // The new agree: the same run (its rules, dt, steps, clock); the robot
+    // goes on from its own pose, which it sent.
+    const ont::Assignment& old = step_->assignment();
+    std::string bad;
+    try {
+      FollowerStep check(options_.name, a);
+    } catch (const std::exception& e) {
+      bad = e.what();
+    }
+    if (bad.empty() && (a.dt != old.dt || a.steps != old.steps || a.clock.mode != old.clock.mode)) {
+      bad = "agree.dt/steps/clock: not the run it joined first";
+    }
+    if (!bad.empty()) {
+      finish(kExitLeaderLost, "the leader's new agree is not acceptable: " + bad,
+             ont::Cancellation{ont::CancelReason::kError, bad});
+      return;
+    }
+    rejoining_ = false;
+    ++rejoins_;
+    link_.set_leader(received.envelope.sender);
+    spdlog::warn("{}: joined again at step {} (rejoin {})", options_.name, step_->next_k(),
+                 rejoins_);
+    return;
+  }
   if (step_) {
     unexpected(received, "a second agree");
     return;
@@ -202,6 +273,7 @@ void FollowerRun::finish(int code, const std::string& why, std::optional<ont::Ca
   silence_timer_.cancel();
   stale_timer_.cancel();
   flush_timer_.cancel();
+  retry_timer_.cancel();
   close_trace();
   // The reason is the last line the follower writes.
   if (!why.empty()) spdlog::error("{}: {}", options_.name, why);

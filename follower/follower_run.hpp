@@ -8,6 +8,14 @@
 // falls silent or sends what cannot be acted on, or on SIGINT/SIGTERM
 // (non-zero), its trace written in every case once it has its agree: streamed
 // while it runs, flushed twice a second and at every end.
+//
+// Realtime, once it has its agree, a connection that ends (not on a frame
+// that failed authentication) is not the end: the robot drives on under its
+// own model (braking after stale_after) and the follower connects again with
+// backoff (kFirstRetry doubling to kMaxRetry) until leader_timeout has passed
+// since it last heard the leader; it joins with a subscribe that carries its
+// pose and goes on from the leader's next step (PROTOCOL.md section 5,
+// "Rejoining").
 
 #include <boost/asio/any_io_executor.hpp>
 #include <boost/asio/steady_timer.hpp>
@@ -76,6 +84,12 @@ class FollowerRun {
   int exit_code() const { return exit_code_; }
   /// The step, once the agree has been taken.
   const FollowerStep* step() const { return step_ ? &*step_ : nullptr; }
+  /// Times it joined again after its connection ended.
+  int rejoins() const { return rejoins_; }
+
+  /// Realtime reconnection backoff: the first wait, doubled up to the last.
+  static constexpr std::chrono::milliseconds kFirstRetry{100};
+  static constexpr std::chrono::milliseconds kMaxRetry{2000};
 
  private:
   void on_received(acl::ontology::Received received);
@@ -88,6 +102,10 @@ class FollowerRun {
   void cannot_act(const StepError& e);
   void unexpected(const acl::ontology::Received& received, const std::string& what);
   void arm_stale_timer();
+  /// The connection ended: a realtime rejoin, or the end (exit 4).
+  void on_link_ended(const std::string& why, bool refused);
+  /// The next connection attempt after the backoff.
+  void retry(const std::string& why);
   void arm_silence_timer();
   /// Ends the run: a cancel to the leader when `leave` says why.
   void finish(int code, const std::string& why,
@@ -105,6 +123,10 @@ class FollowerRun {
   std::chrono::steady_clock::time_point last_heard_;  ///< newest frame from the leader
   boost::asio::steady_timer stale_timer_;
   boost::asio::steady_timer flush_timer_;
+  boost::asio::steady_timer retry_timer_;
+  std::chrono::milliseconds backoff_ = kFirstRetry;
+  bool rejoining_ = false;  ///< its connection ended; joining again
+  int rejoins_ = 0;
   std::unique_ptr<TraceStream> trace_;  ///< trace_<name>.csv, written while the run goes
   std::size_t streamed_ = 0;            ///< rows appended to trace_
   std::optional<FollowerStep> step_;

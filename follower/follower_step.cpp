@@ -49,10 +49,6 @@ ont::StepReply FollowerStep::lockstep(const ont::Step& step) {
 
 std::optional<ont::StepReply> FollowerStep::realtime(const ont::Step& step) {
   check(step);
-  if (step.link) {
-    throw StepError("the leader sent step.link in step " + std::to_string(step.k) +
-                    ": a realtime run has no link model in simulated time");
-  }
   if (step.k < next_k_) return std::nullopt;  // older than what we acted on
   if (step.k > model_.step()) {
     // The steps in between passed with the input held (or braked).

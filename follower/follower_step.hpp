@@ -13,7 +13,9 @@
 // - realtime: the newest step only; over the steps it did not hear about the
 //   robot moved with its held input (or (0, 0) after braking), integrated
 //   one step of dt at a time (at most kMaxCatchUp steps); a step older than
-//   the last one acted on is dropped.
+//   the last one acted on is dropped. While a robot it follows is away
+//   (PROTOCOL.md section 5, "Rejoining") the step's `link` says what to do,
+//   as in lockstep.
 
 #include <cstdint>
 #include <optional>
@@ -70,6 +72,9 @@ class FollowerStep {
 
   /// The next step due (lockstep) or the one after the last acted on.
   std::int64_t next_k() const { return next_k_; }
+  /// The robot's pose in its own model (where the last step acted on took
+  /// it; at rest there after brake()).
+  const Pose& pose() const { return model_.pose(); }
   /// This follower's own trace: simulate()'s rows of this robot, but for the
   /// position error, which needs the mission reference only the leader has.
   const std::vector<TraceRow>& rows() const { return rows_; }

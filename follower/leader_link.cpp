@@ -65,6 +65,18 @@ SessionLink::~SessionLink() { stop(); }
 
 void SessionLink::start(Events events) {
   events_ = std::move(events);
+  connect();
+}
+
+void SessionLink::reconnect() {
+  if (session_) session_->stop();
+  session_.reset();
+  stopped_ = false;
+  representation_ = acl::Representation::kString;
+  connect();
+}
+
+void SessionLink::connect() {
   spdlog::info("{}: connecting to {}", options_.name, remote_.to_string());
   net::async_connect(executor_, remote_, connect_options_, [this](net::ConnectResult result) {
     if (stopped_) return;
@@ -88,9 +100,10 @@ void SessionLink::start(Events events) {
                       if (stopped_) return;
                       // A frame that fails authentication is not acted on:
                       // the session ended on it, and says which check failed.
-                      events_.ended(why.ec == boost::system::errc::permission_denied
-                                        ? "refused what came from the leader: " + why.what
-                                        : "the leader vanished: " + why.what);
+                      const bool refused = why.ec == boost::system::errc::permission_denied;
+                      events_.ended(refused ? "refused what came from the leader: " + why.what
+                                            : "the leader vanished: " + why.what,
+                                    refused);
                     });
     spdlog::info("{}: connected to {}", options_.name, session_->peer());
     events_.connected();

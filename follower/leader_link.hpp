@@ -32,12 +32,17 @@ class LeaderLink {
     std::function<void(const std::string& why)> unreachable;
     /// A message from the leader, decoded.
     std::function<void(acl::ontology::Received received)> received;
-    /// The connection ended other than by stop() (the reason).
-    std::function<void(const std::string& why)> ended;
+    /// The connection ended other than by stop() (the reason); `refused`:
+    /// on a frame that failed authentication (PROTOCOL.md section 13).
+    std::function<void(const std::string& why, bool refused)> ended;
   };
   virtual ~LeaderLink() = default;
 
   virtual void start(Events events) = 0;
+  /// Connects again after `ended` or `unreachable` (a realtime rejoin):
+  /// the same events follow; the conversation starts over in the string
+  /// form until the new agree.
+  virtual void reconnect() = 0;
   /// One message in the conversation (:conversation-id formation-NAME) to
   /// the leader (the agree's sender once known).
   virtual void send(const acl::ontology::Content& content, const std::string& reply_with,
@@ -72,6 +77,7 @@ class SessionLink final : public LeaderLink {
   ~SessionLink() override;
 
   void start(Events events) override;
+  void reconnect() override;
   void send(const acl::ontology::Content& content, const std::string& reply_with,
             const std::string& in_reply_to) override;
   void send_and_close(const acl::ontology::Content& content) override;
@@ -79,6 +85,7 @@ class SessionLink final : public LeaderLink {
   void stop() override;
 
  private:
+  void connect();
   void on_frame(std::string body);
   acl::ontology::Envelope envelope(const std::string& reply_with,
                                    const std::string& in_reply_to) const;

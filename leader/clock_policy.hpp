@@ -13,6 +13,7 @@
 #include <cstddef>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -62,6 +63,18 @@ class ClockPolicy {
                         const acl::ontology::Envelope& envelope) = 0;
   /// Follower i is gone.
   virtual void on_lost(std::size_t i, const std::string& why) = 0;
+  /// Realtime: follower i's connection ended and its place is kept for a
+  /// rejoin (Roster::away()).
+  virtual void on_away(std::size_t i, const std::string& why) {
+    (void)i;
+    (void)why;
+  }
+  /// Realtime: follower i joins again; `pose` is the subscribe's when it
+  /// gave one. Returns the pose its new agree starts it from.
+  virtual Pose on_rejoin(std::size_t i, const std::optional<Pose>& pose) {
+    (void)i;
+    return pose.value_or(Pose{});
+  }
   /// Cancels the policy's timers; nothing runs afterwards.
   virtual void stop() = 0;
   /// The step the run is at (N + 1 once step N is done).

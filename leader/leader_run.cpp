@@ -38,19 +38,32 @@ LeaderRun::LeaderRun(const boost::asio::any_io_executor& executor, const Scenari
       shut_down_(std::move(shut_down)),
       plan_(scenario),
       recorder_(scenario),
-      roster_(executor, scenario, plan_, network, RosterOptions{options.handshake_timeout},
-              Roster::Events{
-                  .all_joined = [this] { start_run(); },
-                  .reply =
-                      [this](std::size_t i, const ont::StepReply& reply,
-                             const ont::Envelope& envelope) {
-                        if (running_ && !finished_) clock_->on_reply(i, reply, envelope);
-                      },
-                  .lost =
-                      [this](std::size_t i, const std::string& why) {
-                        if (running_ && !finished_) clock_->on_lost(i, why);
-                      },
-              }),
+      roster_(
+          executor, scenario, plan_, network,
+          RosterOptions{options.handshake_timeout, scenario.clock.mode == ClockSpec::Mode::kRealtime
+                                                       ? scenario.transport.rejoin_within
+                                                       : 0.0},
+          Roster::Events{
+              .all_joined = [this] { start_run(); },
+              .reply =
+                  [this](std::size_t i, const ont::StepReply& reply,
+                         const ont::Envelope& envelope) {
+                    if (running_ && !finished_) clock_->on_reply(i, reply, envelope);
+                  },
+              .lost =
+                  [this](std::size_t i, const std::string& why) {
+                    if (running_ && !finished_) clock_->on_lost(i, why);
+                  },
+              .away =
+                  [this](std::size_t i, const std::string& why) {
+                    if (running_ && !finished_) clock_->on_away(i, why);
+                  },
+              .rejoin = [this](std::size_t i,
+                               const std::optional<Pose>& pose) -> std::optional<Pose> {
+                if (running_ && !finished_) return clock_->on_rejoin(i, pose);
+                return std::nullopt;
+              },
+          }),
       join_timer_(executor),
       progress_timer_(executor),
       linger_timer_(executor),
@@ -68,8 +81,11 @@ void LeaderRun::start() {
     std::vector<std::string> names;
     for (std::size_t r = 0; r < recorder_.robot_count(); ++r)
       names.push_back(recorder_.run(r).name);
-    trace_files_ =
-        std::make_unique<TraceFiles>(options_.out, names, link::has_link_model(scenario_));
+    // Realtime traces carry the link columns too: a follower's data_age and
+    // what its step said while a robot it follows was away.
+    trace_files_ = std::make_unique<TraceFiles>(
+        options_.out, names,
+        link::has_link_model(scenario_) || scenario_.clock.mode == ClockSpec::Mode::kRealtime);
     recorder_.set_sink(trace_files_.get());
     do_flush();
   }
@@ -186,7 +202,10 @@ void LeaderRun::write_outputs() {
   if (!error_.empty()) network["error"] = error_;
   nlohmann::json lost = nlohmann::json::array();
   for (std::size_t i = 0; i < roster_.size(); ++i) {
-    if (roster_.lost(i) && roster_.released(i).empty()) lost.push_back(roster_.name(i));
+    // A robot still away at the end is lost too (network.rejoins says so).
+    if ((roster_.lost(i) || roster_.away(i)) && roster_.released(i).empty()) {
+      lost.push_back(roster_.name(i));
+    }
   }
   network["lost"] = lost;
   // Those the leader dropped, with the reason (a value out of bounds: "bad

@@ -45,7 +45,13 @@ RealtimeClock::RealtimeClock(const RunContext& context)
       leader_(context.scenario.leader, context.scenario.dt),
       followers_(context.scenario.followers.size()),
       tick_timer_(context.executor) {
-  for (const auto& f : context.scenario.followers) observers_.emplace_back(f, context.scenario.dt);
+  const Scenario& scenario = context.scenario;
+  for (const auto& f : scenario.followers) {
+    observers_.emplace_back(f, scenario.dt);
+    policy_.push_back(f.stale_policy.value_or(scenario.stale_policy));
+    stale_after_.push_back(
+        f.stale_after.value_or(scenario.stale_after.value_or(scenario.clock.stale_after)));
+  }
 }
 
 void RealtimeClock::start() {
@@ -65,6 +71,11 @@ std::optional<std::size_t> RealtimeClock::lost_leader(std::size_t i) const {
     if (robot > 0 && context_.roster.lost(robot - 1)) return robot - 1;
   }
   return std::nullopt;
+}
+
+std::int64_t RealtimeClock::held_k(std::size_t robot) const {
+  if (robot == 0) return k_;
+  return std::clamp<std::int64_t>(followers_[robot - 1].state_k, 0, k_);
 }
 
 formation::RobotState RealtimeClock::state_of(std::size_t robot) const {
@@ -107,8 +118,8 @@ void RealtimeClock::on_tick() {
     if (context_.roster.active(i) &&
         now - followers_[i].heard > net::steady_duration(context_.reply_timeout)) {
       const std::string why = "no reply for " + format_number(context_.reply_timeout) + " s";
-      context_.roster.drop(i, why);
-      on_lost(i, why);
+      context_.roster.lose_connection(i, why);  // away (its place kept) or dropped
+      if (context_.roster.lost(i)) on_lost(i, why);
     }
   }
   leader_.compute(static_cast<long>(k_));
@@ -133,10 +144,31 @@ void RealtimeClock::on_tick() {
     step.t = t;
     Sent sent;
     const auto& robots = context_.plan.leader_robots[i];
+    // While a robot it follows is away, once that state is older than its
+    // stale_after, the step says what to do (its stale_policy) and carries
+    // each state as it was reported, with the step it is of.
+    std::int64_t oldest = k_;
+    bool away = false;
+    for (const std::size_t robot : robots) {
+      oldest = std::min(oldest, held_k(robot));
+      away = away || (robot > 0 && context_.roster.away(robot - 1));
+    }
+    const double age = t - context_.scenario.time(static_cast<long>(oldest));
+    const bool stale = away && age > stale_after_[i];
+    if (stale) step.link = ont::StepLink{stale_action_of(policy_[i]), {}};
+    sent.link = {age, stale_action_name(stale ? step.link->action : StaleAction::kFresh)};
     for (std::size_t n = 0; n < robots.size(); ++n) {
       const formation::RobotState s = state_of(robots[n]);
-      step.robots.push_back({context_.plan.leader_names[i][n], s.pose, s.twist});
       sent.leaders.push_back(s);
+      if (stale) {
+        const std::size_t r = robots[n];
+        const formation::RobotState reported =
+            r == 0 || !followers_[r - 1].state ? s : *followers_[r - 1].state;
+        step.robots.push_back({context_.plan.leader_names[i][n], reported.pose, reported.twist});
+        step.link->held.push_back(held_k(r));
+      } else {
+        step.robots.push_back({context_.plan.leader_names[i][n], s.pose, s.twist});
+      }
     }
     step.sent = net::wall_clock_seconds();
     sent.steady = Clock::now();
@@ -211,13 +243,53 @@ void RealtimeClock::on_reply(std::size_t i, const ont::StepReply& reply,
   FollowerModel& model = observers_[i];
   model.observe(static_cast<long>(reply.k), reply.robot.pose, reply.robot.twist, it->second.leaders,
                 reply.commanded);
-  context_.recorder.record_follower(i, model, it->second.leaders);
+  context_.recorder.record_follower(i, model, it->second.leaders, it->second.link);
   f.sent.erase(f.sent.begin(), std::next(it));
 }
 
 void RealtimeClock::on_lost(std::size_t i, const std::string& why) {
   spdlog::warn("leader: {} lost at step {} ({}); carrying on without it", context_.roster.name(i),
                k_, why);
+}
+
+void RealtimeClock::on_away(std::size_t i, const std::string& why) {
+  spdlog::warn("leader: {} lost at step {} ({}); carrying on without it, its place kept for {} s",
+               context_.roster.name(i), k_, why,
+               format_number(context_.scenario.transport.rejoin_within));
+  Gap gap;
+  gap.follower = i;
+  gap.why = why;
+  gap.lost_k = k_;
+  gap.lost = Clock::now();
+  gaps_.push_back(std::move(gap));
+}
+
+Pose RealtimeClock::on_rejoin(std::size_t i, const std::optional<Pose>& pose) {
+  Follower& f = followers_[i];
+  const FollowerSpec& spec = context_.scenario.followers[i];
+  Pose now = spec.initial_pose;
+  if (pose) {
+    now = *pose;  // a robot that knows where it is (checked by the roster)
+  } else if (f.state) {
+    // The leader's newest state of it: where that state's input took it by
+    // the end of its step; a robot whose process is gone stands still.
+    now = f.state_k < context_.scenario.steps() && f.state->twist != Twist{}
+              ? integrate(f.state->pose, f.state->twist, context_.scenario.dt)
+              : f.state->pose;
+  }
+  f.state = formation::RobotState{now, Twist{}};
+  f.state_k = k_;
+  f.sent.clear();
+  f.heard = Clock::now();
+  for (auto it = gaps_.rbegin(); it != gaps_.rend(); ++it) {
+    if (it->follower != i || it->rejoined_k) continue;
+    it->rejoined_k = k_;
+    it->seconds = std::chrono::duration<double>(f.heard - it->lost).count();
+    it->pose_from = pose ? "subscribe" : "leader";
+    it->pose = now;
+    break;
+  }
+  return now;
 }
 
 void RealtimeClock::summarize(nlohmann::json& extra) const {
@@ -234,6 +306,28 @@ void RealtimeClock::summarize(nlohmann::json& extra) const {
                               latency_)},
       {"round_trip",
        percentiles("step sent -> reply received on the leader's steady clock [s]", round_trip_)}};
+  // Every gap: where the run was when the leader lost the robot and when it
+  // was back (steps and run time), how long it was away on the wall clock.
+  nlohmann::json rejoins = nlohmann::json::array();
+  for (const Gap& g : gaps_) {
+    const double lost_t = context_.scenario.time(static_cast<long>(g.lost_k));
+    nlohmann::json entry = {{"robot", context_.roster.name(g.follower)},
+                            {"why", g.why},
+                            {"lost_at", {{"k", g.lost_k}, {"t", lost_t}}}};
+    if (g.rejoined_k) {
+      entry["rejoined_at"] = {{"k", *g.rejoined_k},
+                              {"t", context_.scenario.time(static_cast<long>(*g.rejoined_k))}};
+      entry["gap"] = g.seconds;
+      entry["pose_from"] = g.pose_from;
+      entry["pose"] = {{"x", g.pose.x}, {"y", g.pose.y}, {"theta", g.pose.theta}};
+    } else {
+      entry["rejoined_at"] = nullptr;
+      entry["gap"] = nullptr;
+    }
+    rejoins.push_back(std::move(entry));
+  }
+  extra["network"]["rejoins"] = rejoins;
+  extra["network"]["rejoin_within"] = context_.scenario.transport.rejoin_within;
 }
 
 }  // namespace piconet::leader

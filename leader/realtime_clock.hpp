@@ -9,6 +9,18 @@
 // follower silent for reply_timeout is lost; the run carries on without it,
 // and the followers of a lost robot are released (cancel, peer-lost).
 //
+// Rejoining (acl/PROTOCOL.md section 5, "Rejoining"): a follower whose
+// connection ends (or that falls silent) is first `away` for the scenario's
+// transport.rejoin_within. Meanwhile the robots that follow it get steps
+// with `:link` once its newest state is older than their stale_after: their
+// stale_policy's action (hold, brake, extrapolate) with the step each state
+// is of, as in lockstep under a link model; the leader's traces of them
+// carry data_age and stale_action. When it joins again its agree starts it
+// from its current pose (its subscribe's :pose, else the leader's newest
+// state of it moved over that state's step, at rest since). Not back in
+// time, it is lost and its followers are released. summary.json's
+// network.rejoins lists every gap.
+//
 // A reply is taken only for a step sent to its follower and not answered yet
 // (a newer one than its last reply): :t and :in-reply-to must be that step's.
 // A braking state (no :in-reply-to) says where the follower stopped.
@@ -18,6 +30,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "common/robot_model.hpp"
@@ -33,6 +46,8 @@ class RealtimeClock final : public ClockPolicy {
   void on_reply(std::size_t i, const acl::ontology::StepReply& reply,
                 const acl::ontology::Envelope& envelope) override;
   void on_lost(std::size_t i, const std::string& why) override;
+  void on_away(std::size_t i, const std::string& why) override;
+  Pose on_rejoin(std::size_t i, const std::optional<Pose>& pose) override;
   void stop() override;
   long step() const override { return static_cast<long>(k_); }
   std::string_view clock() const override { return "realtime"; }
@@ -45,6 +60,18 @@ class RealtimeClock final : public ClockPolicy {
     std::vector<formation::RobotState> leaders;  ///< the states relayed
     Clock::time_point steady;
     double wall = 0.0;
+    LinkColumns link;  ///< the data's age and what the step said to do with it
+  };
+  /// One time a follower was away (summary.json's network.rejoins).
+  struct Gap {
+    std::size_t follower = 0;
+    std::string why;
+    std::int64_t lost_k = 0;
+    Clock::time_point lost;
+    std::optional<std::int64_t> rejoined_k;
+    double seconds = 0.0;   ///< lost -> rejoined on the steady clock
+    std::string pose_from;  ///< "subscribe" or "leader"
+    Pose pose;              ///< the agree's initial pose
   };
   struct Follower {
     std::optional<formation::RobotState>
@@ -60,12 +87,17 @@ class RealtimeClock final : public ClockPolicy {
   formation::RobotState state_of(std::size_t robot) const;
   /// A lost follower among those follower i follows.
   std::optional<std::size_t> lost_leader(std::size_t i) const;
+  /// The step robot's newest state is of (k_ for the leader, 0 before any).
+  std::int64_t held_k(std::size_t robot) const;
 
   RunContext context_;
   LeaderModel leader_;
   formation::RobotState leader_state_;
   std::vector<FollowerModel> observers_;
   std::vector<Follower> followers_;
+  std::vector<StalePolicy> policy_;  ///< per follower
+  std::vector<double> stale_after_;  ///< per follower [s]
+  std::vector<Gap> gaps_;
   boost::asio::steady_timer tick_timer_;
   Clock::time_point started_;
   Clock::duration period_{};

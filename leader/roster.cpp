@@ -93,8 +93,10 @@ void Roster::on_joined_content(std::size_t i, const net::Peer& peer, const acl::
   if (const auto* reply = std::get_if<ont::StepReply>(&received.content)) {
     on_reply(i, *reply, received.envelope);
   } else if (const auto* cancel = std::get_if<ont::Cancellation>(&received.content)) {
-    on_left(i, "left: " + std::string(ont::to_string(cancel->reason)) +
-                   (cancel->text.empty() ? "" : ": " + cancel->text));
+    on_left(i,
+            "left: " + std::string(ont::to_string(cancel->reason)) +
+                (cancel->text.empty() ? "" : ": " + cancel->text),
+            false);
   } else if (const auto* nu = std::get_if<ont::NotUnderstood>(&received.content)) {
     spdlog::warn("leader: {} did not understand us: {}: {}", name(i), ont::to_string(nu->reason),
                  nu->text);
@@ -184,6 +186,12 @@ void Roster::on_join(const net::Peer& peer, const acl::Message& message,
                "'");
     return;
   }
+  // A rejoining robot's pose passes the bounds of every state (PROTOCOL.md
+  // section 7) before anything else sees it.
+  if (const std::string bad = ont::check_join(join); !bad.empty()) {
+    refuse(peer, received.envelope, ont::RefuseReason::kBadParameters, bad);
+    return;
+  }
   if (network_.full()) {
     refuse(peer, received.envelope, ont::RefuseReason::kPiconetFull,
            "the piconet holds its maximum of " + std::to_string(network_.limit()) + " followers");
@@ -196,12 +204,14 @@ void Roster::on_join(const net::Peer& peer, const acl::Message& message,
     return;
   }
   Member& m = members_[*found];
-  if (m.peer || running_) {
+  if (m.peer || (running_ && !m.away)) {
     refuse(peer, received.envelope, ont::RefuseReason::kDuplicateRobot,
            m.peer ? "'" + join.robot + "' has joined already"
-                  : "the run has started; '" + join.robot + "' can not rejoin");
+                  : "the run has started; '" + join.robot + "' can not rejoin" +
+                        (m.lost && options_.rejoin_within > 0 ? " (it is lost to the run)" : ""));
     return;
   }
+  const bool rejoin = running_;
   const net::JoinResult result = network_.join(peer.id, join.robot);
   if (result != net::JoinResult::kJoined) {
     refuse(peer, received.envelope,
@@ -222,6 +232,15 @@ void Roster::on_join(const net::Peer& peer, const acl::Message& message,
   assignment.steps = scenario_.steps();
   assignment.duration = scenario_.duration;
   assignment.clock = scenario_.clock;
+  if (rejoin) {
+    // Taken back from where it is now (PROTOCOL.md section 5, "Rejoining").
+    m.away = false;
+    if (m.away_timer) m.away_timer->cancel();
+    if (events_.rejoin) {
+      if (const auto now = events_.rejoin(*found, join.pose))
+        assignment.follower.initial_pose = *now;
+    }
+  }
   body_.clear();
   // The representation of the rest of the conversation: the follower's
   // offer decides; no offer, the agree is the one of PROTOCOL.md section 4.
@@ -235,6 +254,15 @@ void Roster::on_join(const net::Peer& peer, const acl::Message& message,
     ont::encode(m.envelope, ont::Content{assignment}, body_);  // :in-reply-to the subscribe
   }
   network_.send(peer.id, body_);
+  if (rejoin) {
+    spdlog::warn("leader: {} rejoined from {} at pose ({}, {}, {}) from {} ({})", join.robot,
+                 peer.address, format_number(assignment.follower.initial_pose.x),
+                 format_number(assignment.follower.initial_pose.y),
+                 format_number(assignment.follower.initial_pose.theta),
+                 join.pose ? "its subscribe" : "the leader's last state of it",
+                 acl::to_option(m.representation));
+    return;
+  }
   ++joined_;
   spdlog::info("leader: {} joined from {} ({}/{}, {})", join.robot, peer.address, joined_,
                members_.size(), acl::to_option(m.representation));
@@ -256,12 +284,12 @@ void Roster::on_disconnect(const net::Peer& peer, const net::SessionEnd& why) {
   }
   by_peer_.erase(peer.id);
   members_[*member].peer.reset();
-  on_left(*member, "connection ended: " + why.what);
+  on_left(*member, "connection ended: " + why.what, true);
 }
 
-void Roster::on_left(std::size_t i, const std::string& why) {
+void Roster::on_left(std::size_t i, const std::string& why, bool may_rejoin) {
   Member& m = members_[i];
-  if (m.lost) return;
+  if (m.lost || m.away) return;
   if (m.peer) {
     by_peer_.erase(*m.peer);
     network_.close(*m.peer);
@@ -272,8 +300,45 @@ void Roster::on_left(std::size_t i, const std::string& why) {
     spdlog::warn("leader: {} left before the run started ({}); waiting for it again", name(i), why);
     return;
   }
+  if (may_rejoin && options_.rejoin_within > 0) {
+    go_away(i, why);
+    return;
+  }
   m.lost = true;
   if (events_.lost) events_.lost(i, why);
+}
+
+void Roster::go_away(std::size_t i, const std::string& why) {
+  Member& m = members_[i];
+  m.away = true;
+  m.away_why = why;
+  if (!m.away_timer) m.away_timer = std::make_unique<boost::asio::steady_timer>(executor_);
+  m.away_timer->expires_after(net::steady_duration(options_.rejoin_within));
+  m.away_timer->async_wait([this, i](const boost::system::error_code& ec) {
+    Member& away = members_[i];
+    if (ec || closed_ || !away.away) return;
+    away.away = false;
+    away.lost = true;
+    const std::string lost_why =
+        away.away_why + "; not back within " + format_number(options_.rejoin_within) + " s";
+    if (events_.lost) events_.lost(i, lost_why);
+  });
+  if (events_.away) events_.away(i, why);
+}
+
+void Roster::lose_connection(std::size_t i, const std::string& why) {
+  Member& m = members_[i];
+  if (m.lost || m.away) return;
+  if (options_.rejoin_within <= 0 || !running_) {
+    drop(i, why);
+    return;
+  }
+  if (m.peer) {
+    by_peer_.erase(*m.peer);
+    network_.close(*m.peer);
+    m.peer.reset();
+  }
+  go_away(i, why);
 }
 
 void Roster::refuse_state(std::size_t i, const std::string& in_reply_to, const std::string& text) {
@@ -315,6 +380,9 @@ std::size_t Roster::cancel_all(ont::CancelReason reason, const std::string& text
   if (closed_) return 0;
   closed_ = true;
   handshakes_.clear();
+  for (auto& m : members_) {
+    if (m.away_timer) m.away_timer->cancel();
+  }
   std::size_t sent = 0;
   for (auto& m : members_) {
     if (!m.peer) continue;

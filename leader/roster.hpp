@@ -11,7 +11,16 @@
 //
 // It talks to the network only through net::PeerNetwork (the hub, or a test's
 // fake) and is fed the network's events by its owner: on_connect, on_frame,
-// on_disconnect. Timers (the handshake timeout) run on the given executor.
+// on_disconnect. Timers (the handshake timeout, a lost robot's place) run on
+// the given executor.
+//
+// Rejoining (realtime, acl/PROTOCOL.md section 5 "Rejoining"): with
+// RosterOptions::rejoin_within > 0, a follower whose connection ends after
+// the run started (or that the clock finds silent) is `away`: its place is
+// kept that long for a new connection that joins with its name (and, with a
+// key, authenticates as it); that one gets a new agree whose initial pose is
+// the robot's current pose (Events::rejoin). A second live connection with
+// the name is still refused. Not back in time, it is lost.
 
 #include <boost/asio/any_io_executor.hpp>
 #include <boost/asio/steady_timer.hpp>
@@ -37,6 +46,9 @@ namespace piconet::leader {
 struct RosterOptions {
   /// Close a connection that has not joined within this long [s].
   double handshake_timeout = 5.0;
+  /// Realtime: keep a lost connection's place this long for a rejoin [s];
+  /// 0: a follower whose connection ends is lost at once.
+  double rejoin_within = 0.0;
 };
 
 class Roster {
@@ -52,6 +64,13 @@ class Roster {
     /// Follower i is gone after the run started (its session ended, or it
     /// left with cancel); the roster has closed it.
     std::function<void(std::size_t i, const std::string& why)> lost;
+    /// Follower i's connection ended after the run started and its place is
+    /// kept for rejoin_within (the roster has closed it).
+    std::function<void(std::size_t i, const std::string& why)> away;
+    /// Follower i joins again (its place was kept), saying where it is when
+    /// it knows (the subscribe's :pose, checked): the pose its agree starts
+    /// it from (nullopt: the scenario's initial pose).
+    std::function<std::optional<Pose>(std::size_t i, const std::optional<Pose>& pose)> rejoin;
   };
 
   Roster(const boost::asio::any_io_executor& executor, const Scenario& scenario,
@@ -72,6 +91,11 @@ class Roster {
   /// Joined and neither lost nor cancelled.
   bool active(std::size_t i) const;
   bool lost(std::size_t i) const { return members_[i].lost; }
+  /// Its connection ended and its place is kept for a rejoin.
+  bool away(std::size_t i) const { return members_[i].away; }
+  /// Follower i's connection is closed because of `why` (the clock found it
+  /// silent): away with its place kept when rejoin_within > 0, else dropped.
+  void lose_connection(std::size_t i, const std::string& why);
   std::size_t joined() const { return joined_; }
   std::size_t size() const { return members_.size(); }
   /// Names of the followers that have not joined, ", "-separated.
@@ -111,6 +135,9 @@ class Roster {
     std::string dropped;         ///< why the leader dropped it
     bool refused_value = false;  ///< dropped for a value out of bounds
     std::string released;        ///< why it was released (a robot it follows is lost)
+    bool away = false;           ///< its place is kept for a rejoin
+    std::string away_why;        ///< why its connection ended
+    std::unique_ptr<boost::asio::steady_timer> away_timer;  ///< the place's end
     /// What it is sent in after its agree (acl/PROTOCOL.md section 12.1).
     acl::Representation representation = acl::Representation::kString;
   };
@@ -125,7 +152,11 @@ class Roster {
                          const acl::ontology::Received& received);
   void on_reply(std::size_t i, const acl::ontology::StepReply& reply,
                 const acl::ontology::Envelope& envelope);
-  void on_left(std::size_t i, const std::string& why);
+  /// Gone: cancel (`may_rejoin` false), or the connection ended (true:
+  /// away if rejoining is on and the run has started).
+  void on_left(std::size_t i, const std::string& why, bool may_rejoin);
+  /// Its place is kept for rejoin_within; lost if it is not back by then.
+  void go_away(std::size_t i, const std::string& why);
   /// A state with a value out of bounds: not-understood (bad-content) naming
   /// the field, the connection closed, the follower dropped (lost to the run).
   void refuse_value(std::size_t i, const std::string& in_reply_to, const std::string& text);

@@ -322,6 +322,11 @@ TEST(ScenarioJson, ClockAndTransport) {
             "rfcomm://ADAPTER/CHANNEL");
   j["transport"] = {{"join_timeout", -1}};
   EXPECT_EQ(error_of(j), "transport.join_timeout = -1: must be > 0");
+  EXPECT_NEAR(scenario_from_json(base()).transport.rejoin_within, 10.0, 0.0);  // the default
+  j["transport"] = {{"rejoin_within", 0}};
+  EXPECT_NEAR(scenario_from_json(j).transport.rejoin_within, 0.0, 0.0);
+  j["transport"] = {{"rejoin_within", -0.5}};
+  EXPECT_EQ(error_of(j), "transport.rejoin_within = -0.5: must be >= 0 and <= 86400 (s)");
   j["transport"] = {{"key_file", "keys/piconet.key"}, {"insecure_listen", true}};
   s = scenario_from_json(j);
   EXPECT_EQ(s.transport.key_file, "keys/piconet.key");

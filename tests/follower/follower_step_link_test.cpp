@@ -113,13 +113,20 @@ TEST(FollowerStepLink, BadLinksAreNotActedOn) {
               std::string::npos)
         << e.what();
   }
+  // Realtime takes :link (a robot it follows is away, PROTOCOL.md section 5)
+  // under the same checks.
   FollowerStep realtime("f1", assignment_of(pair("realtime")));
+  bad = linked(0, StaleAction::kHold, 0);
+  bad.link->held = {1};
   try {
-    realtime.realtime(linked(0, StaleAction::kFresh, 0));
+    realtime.realtime(bad);
     ADD_FAILURE();
   } catch (const StepError& e) {
-    EXPECT_NE(std::string(e.what()).find("step.link"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("step.link.held[0] = 1: must be within 0..0"),
+              std::string::npos)
+        << e.what();
   }
+  EXPECT_TRUE(realtime.realtime(linked(0, StaleAction::kFresh, 0)).has_value());
 }
 
 }  // namespace

@@ -266,6 +266,7 @@ TEST(FollowerStep, RealtimeHoldsItsInputOverMissedStepsAndDropsOldOnes) {
 class FakeLink final : public LeaderLink {
  public:
   void start(Events events) override { events_ = std::move(events); }
+  void reconnect() override { ++reconnects; }
   void send(const ont::Content& content, const std::string& reply_with,
             const std::string& in_reply_to) override {
     sent.push_back({content, reply_with, in_reply_to});
@@ -292,6 +293,7 @@ class FakeLink final : public LeaderLink {
   std::vector<Sent> sent;
   std::string leader;
   bool closed = false;
+  int reconnects = 0;
 };
 
 class FollowerRunTest : public ::testing::Test {
@@ -461,6 +463,115 @@ TEST_F(FollowerRunTest, RealtimeALawThatOverflowsBrakesSaysSoAndLeaves) {
   EXPECT_EQ(braking.robot.twist, Twist{});
   const auto& cancel = std::get<ont::Cancellation>(link_.sent.back().content);
   EXPECT_THAT(cancel.text, HasSubstr("the sbc law's input."));
+}
+
+TEST(FollowerStep, RealtimeStepsSayWhatToDoWhileARobotItFollowsIsAway) {
+  // PROTOCOL.md section 5, "Rejoining": the leader's :link, as in lockstep.
+  const Scenario s = two_robots("realtime");
+  const SimulationResult sim = simulate(s);
+  FollowerStep step("f1", assignment_of(s));
+  const ont::StepReply first = *step.realtime(step_of(sim, 0));
+  ont::Step hold = step_of(sim, 1);
+  hold.link = ont::StepLink{StaleAction::kHold, {0}};
+  EXPECT_EQ(step.realtime(hold)->robot.twist, first.robot.twist);
+  ont::Step brake = step_of(sim, 2);
+  brake.link = ont::StepLink{StaleAction::kBrake, {0}};
+  EXPECT_EQ(step.realtime(brake)->robot.twist, Twist{});
+  EXPECT_EQ(step.rows().back().twist, Twist{});
+  EXPECT_FALSE(step.realtime(step_of(sim, 3))->robot.twist == Twist{});  // fresh: the law again
+}
+
+TEST_F(FollowerRunTest, RealtimeConnectsAgainWhenItsLinkDropsAndJoinsAtItsPose) {
+  const Scenario s = two_robots("realtime");
+  const SimulationResult sim = simulate(s);
+  FollowerRun run(io_.get_executor(), options_, link_);
+  run.start();
+  link_.events_.connected();
+  link_.deliver(assignment_of(s));
+  link_.deliver(step_of(sim, 0), "step-0");
+  io_.run_for(std::chrono::milliseconds(5));
+  io_.restart();
+  link_.events_.ended("the leader vanished: end of file", false);
+  EXPECT_FALSE(run.finished());
+  // It brakes after stale_after (0.03 s) and connects again after 100 ms.
+  io_.run_for(std::chrono::milliseconds(200));
+  io_.restart();
+  EXPECT_EQ(link_.reconnects, 1);
+  // Unreachable: it waits twice as long and tries again.
+  link_.events_.unreachable("cannot reach the leader: connection refused");
+  io_.run_for(std::chrono::milliseconds(100));
+  io_.restart();
+  EXPECT_EQ(link_.reconnects, 1);
+  io_.run_for(std::chrono::milliseconds(200));
+  io_.restart();
+  EXPECT_EQ(link_.reconnects, 2);
+  EXPECT_FALSE(run.finished());
+  link_.events_.connected();
+  const auto& join = std::get<ont::Join>(link_.sent.back().content);
+  EXPECT_EQ(join.robot, "f1");
+  ASSERT_TRUE(join.pose.has_value());
+  EXPECT_EQ(*join.pose, run.step()->pose());
+  const Pose stopped = *join.pose;
+  // The leader has not seen the old connection end yet: refused, it tries again.
+  link_.deliver(ont::Refusal{ont::RefuseReason::kDuplicateRobot, "'f1' has joined already"});
+  EXPECT_FALSE(run.finished());
+  io_.run_for(std::chrono::milliseconds(500));
+  io_.restart();
+  EXPECT_EQ(link_.reconnects, 3);
+  link_.events_.connected();
+  ont::Assignment again = assignment_of(s);
+  again.follower.initial_pose = stopped;
+  link_.deliver(again);
+  EXPECT_EQ(run.rejoins(), 1);
+  link_.deliver(step_of(sim, 30), "step-30");
+  io_.run_for(std::chrono::milliseconds(5));
+  const auto& reply = std::get<ont::StepReply>(link_.sent.back().content);
+  EXPECT_EQ(reply.k, 30);
+  EXPECT_EQ(reply.robot.pose, stopped);  // at rest since it braked
+  EXPECT_EQ(run.step()->rows().back().k, 30);
+  EXPECT_FALSE(run.finished());
+}
+
+TEST_F(FollowerRunTest, ALinkThatDropsEndsALockstepRunAndARefusedFrameEndsARealtimeOne) {
+  const Scenario lockstep = two_robots();
+  {
+    FakeLink link;
+    FollowerRun run(io_.get_executor(), options_, link);
+    run.start();
+    link.events_.connected();
+    link.deliver(assignment_of(lockstep));
+    link.events_.ended("the leader vanished: end of file", false);
+    EXPECT_TRUE(run.finished());
+    EXPECT_EQ(run.exit_code(), kExitLeaderLost);
+    EXPECT_EQ(link.reconnects, 0);
+  }
+  {
+    FakeLink link;
+    FollowerRun run(io_.get_executor(), options_, link);
+    run.start();
+    link.events_.connected();
+    link.deliver(assignment_of(two_robots("realtime")));
+    link.events_.ended("refused what came from the leader: not authenticated", true);
+    EXPECT_TRUE(run.finished());
+    EXPECT_EQ(run.exit_code(), kExitLeaderLost);
+  }
+}
+
+TEST_F(FollowerRunTest, RealtimeGivesUpConnectingAgainAfterTheLeaderTimeout) {
+  options_.leader_timeout = std::chrono::milliseconds(300);
+  FollowerRun run(io_.get_executor(), options_, link_);
+  run.start();
+  link_.events_.connected();
+  link_.deliver(assignment_of(two_robots("realtime")));
+  link_.events_.ended("the leader vanished: end of file", false);
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (!run.finished() && std::chrono::steady_clock::now() < until) {
+    io_.run_for(std::chrono::milliseconds(20));
+    io_.restart();
+  }
+  EXPECT_TRUE(run.finished());
+  EXPECT_EQ(run.exit_code(), kExitLeaderLost);
+  EXPECT_GE(link_.reconnects, 1);
 }
 
 }  // namespace

@@ -55,6 +55,8 @@ piconet_integration_test(netns netns)                                      # 5.
 piconet_integration_test(follower_killed_lockstep follower_killed_lockstep) # 6.
 piconet_integration_test(follower_killed_realtime follower_killed_realtime)
 piconet_integration_test(follower_silent_realtime follower_silent_realtime)
+piconet_integration_test(rejoin_killed_realtime rejoin_killed_realtime)  # issue 11: rejoin
+piconet_integration_test(rejoin_link_lost_realtime rejoin_link_lost_realtime)
 piconet_integration_test(leader_killed leader_killed)
 piconet_integration_test(leader_killed_traces leader_killed_traces)
 piconet_integration_test(interrupt interrupt)

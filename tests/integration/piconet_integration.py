@@ -766,6 +766,175 @@ def test_follower_silent_realtime():
     log(f"realtime leader dropped the silent {victim} and carried on")
 
 
+def rejoin_scenario(work, seconds=8.0):
+    """realtime_three (f3 follows the leader and f1) run for `seconds`."""
+    return shortened(scenario_file("integration", "realtime_three.json"), None, work,
+                     duration=seconds, transport={"join_timeout": 60.0, "rejoin_within": 30.0})
+
+
+def check_rejoined(work, victim, pose_from):
+    """The run completed with no robot lost: its summary records one gap of
+    `victim` and its rejoin; the leader's traces hold every step of the
+    leader; f3 (which follows the victim) braked while the victim was away
+    (its stale policy, the default) and tracked again after."""
+    summary = load_json(work / "network" / "summary.json")
+    network = summary["network"]
+    check(network["lost"] == [] and network["released"] == [],
+          f"lost {network['lost']}, released {network['released']}")
+    gaps = [g for g in network["rejoins"] if g["robot"] == victim]
+    check(len(gaps) == 1 and gaps[0]["rejoined_at"] is not None,
+          f"summary.json network.rejoins = {network['rejoins']}")
+    gap = gaps[0]
+    check(gap["pose_from"] == pose_from, f"pose_from {gap['pose_from']}, expected {pose_from}")
+    lost_k, back_k = gap["lost_at"]["k"], gap["rejoined_at"]["k"]
+    steps = network["completed_steps"]
+    leader_rows = read_csv(work / "network" / "trace_leader.csv")
+    check([int(r["k"]) for r in leader_rows] == list(range(steps)),
+          f"trace_leader.csv lacks rows: {len(leader_rows)} of {steps}")
+    f3 = read_csv(work / "network" / "trace_f3.csv")
+    braked = [r for r in f3 if r["stale_action"] == "brake"]
+    check(braked, f"f3 never braked while {victim} was away (steps {lost_k}..{back_k})")
+    for r in braked:
+        check(lost_k < int(r["k"]) <= back_k + 1 and float(r["v"]) == 0.0
+              and float(r["omega"]) == 0.0, f"f3 braked outside the gap or moved: {r}")
+        check(float(r["data_age"]) > 0.2, f"f3 braked on data {r['data_age']} s old: {r}")
+    after = [r for r in f3 if int(r["k"]) > back_k + 1]
+    check(after and all(r["stale_action"] == "fresh" for r in after),
+          f"f3 after the rejoin: {[r['stale_action'] for r in after][:10]}")
+    back = [r for r in read_csv(work / "network" / f"trace_{victim}.csv")
+            if int(r["k"]) >= back_k]
+    check(len(back) > 0.5 * (steps - back_k), f"{victim}: {len(back)} rows after its rejoin")
+    log(f"{victim} lost at step {lost_k}, back at step {back_k} after {gap['gap']:.3f} s "
+        f"(pose from {pose_from}); f3 braked on {len(braked)} steps; "
+        f"deadline misses {summary['realtime']['deadline_misses']}")
+
+
+def test_rejoin_killed_realtime():
+    """Rejoin: a follower killed (SIGKILL) mid-run and started again with the
+    same name is taken back from the leader's last state of it."""
+    work = work_dir("rejoin_killed_realtime")
+    scenario = rejoin_scenario(work)
+    names = follower_names(scenario)
+    victim = "f1"
+    leader = Leader(scenario, work / "network", "--progress")
+    procs = {}
+    try:
+        procs = {n: start_follower(n, leader.uri, work / "network" / "followers") for n in names}
+        wait_for(lambda: "run started" in leader.text(), 60, "the run to start")
+        wait_for(lambda: progress_k(leader) >= 100 or "run complete" in leader.text(), 60,
+                 "step 100")
+        procs[victim].kill()
+        procs[victim].wait(30)
+        wait_for(lambda: f"{victim} lost at step" in leader.text(), 30, "the leader to lose f1")
+        time.sleep(1.5)
+        again = start_follower(victim, leader.uri, work / "network" / "followers_again")
+        code = leader.wait(120)
+        check(code == 0, f"leader exited {code}\n{leader.text()}")
+        check(again.wait(60) == 0, f"the restarted {victim} exited {again.returncode}")
+        for n in names[1:]:
+            check(procs[n].wait(60) == 0, f"follower {n} exited {procs[n].returncode}")
+    finally:
+        for p in list(procs.values()) + ([again] if "again" in locals() else []):
+            if p.poll() is None:
+                p.kill()
+        leader.kill()
+    check_rejoined(work, victim, "leader")
+
+
+class CuttingProxy:
+    """A TCP relay between one follower and the leader whose link can be cut:
+    cut() closes the relayed connections and refuses new ones for a while."""
+
+    def __init__(self, target):
+        self.target = target
+        self.server = socket.create_server(("127.0.0.1", 0))
+        self.uri = f"tcp://127.0.0.1:{self.server.getsockname()[1]}"
+        self.pairs = []
+        self.blocked_until = 0.0
+        self.lock = threading.Lock()
+        threading.Thread(target=self._accept, daemon=True).start()
+
+    def _accept(self):
+        while True:
+            try:
+                client, _ = self.server.accept()
+            except OSError:
+                return
+            if time.monotonic() < self.blocked_until:
+                client.close()
+                continue
+            upstream = socket.create_connection(self.target, timeout=10)
+            upstream.settimeout(None)
+            with self.lock:
+                self.pairs.append((client, upstream))
+            for a, b in ((client, upstream), (upstream, client)):
+                threading.Thread(target=self._pump, args=(a, b), daemon=True).start()
+
+    @staticmethod
+    def _pump(a, b):
+        try:
+            while True:
+                data = a.recv(65536)
+                if not data:
+                    break
+                b.sendall(data)
+        except OSError:
+            pass
+        for s in (a, b):
+            with contextlib.suppress(OSError):
+                s.shutdown(socket.SHUT_RDWR)
+
+    def cut(self, seconds):
+        self.blocked_until = time.monotonic() + seconds
+        with self.lock:
+            pairs, self.pairs = self.pairs, []
+        for pair in pairs:
+            for s in pair:
+                with contextlib.suppress(OSError):
+                    s.shutdown(socket.SHUT_RDWR)
+
+    def close(self):
+        self.server.close()
+
+
+def test_rejoin_link_lost_realtime():
+    """Rejoin: f1's link is lost (its connections closed, new ones refused
+    for 1.5 s) while its process runs on; it connects again, authenticates
+    like a new robot (a keyed piconet), joins with its pose and is taken
+    back from there."""
+    work = work_dir("rejoin_link_lost_realtime")
+    key = work / "piconet.key"
+    key.write_text(os.urandom(32).hex() + "\n")
+    scenario = rejoin_scenario(work)
+    names = follower_names(scenario)
+    victim = "f1"
+    leader = Leader(scenario, work / "network", "--key", str(key), "--progress")
+    proxy = CuttingProxy(leader.address)
+    procs = {}
+    try:
+        procs = {n: start_follower(n, proxy.uri if n == victim else leader.uri,
+                                   work / "network" / "followers", "--key", str(key))
+                 for n in names}
+        wait_for(lambda: "run started" in leader.text(), 60, "the run to start")
+        wait_for(lambda: progress_k(leader) >= 100 or "run complete" in leader.text(), 60,
+                 "step 100")
+        proxy.cut(1.5)
+        wait_for(lambda: f"{victim} rejoined" in leader.text(), 60, "f1 to rejoin")
+        code = leader.wait(120)
+        check(code == 0, f"leader exited {code}\n{leader.text()}")
+        for n in names:
+            check(procs[n].wait(60) == 0, f"follower {n} exited {procs[n].returncode}")
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+        leader.kill()
+        proxy.close()
+    own_log = (work / "network" / "followers" / f"{victim}.log").read_text(errors="replace")
+    check("joined again" in own_log, f"{victim}'s log does not say it joined again:\n{own_log}")
+    check_rejoined(work, victim, "subscribe")
+
+
 def test_leader_killed():
     """6c. A leader killed mid-run (lockstep and realtime): every follower
     stops within stale_after and exits non-zero with a clear message."""

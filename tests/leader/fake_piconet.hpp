@@ -113,7 +113,7 @@ class FakeFollower {
 
   void join(const std::string& as = "") {
     peer_ = network_.connect(this).id;
-    const ont::Join join{as.empty() ? name_ : as, ont::kProtocolVersion};
+    const ont::Join join{as.empty() ? name_ : as, ont::kProtocolVersion, pose_at_join};
     if (offer) {  // acl/PROTOCOL.md section 12.1
       acl::Message m = ont::make_message(envelope(ont::join_reply_with(name_), ""), join);
       acl::add_offer(m, {*offer, acl::Representation::kString});
@@ -146,6 +146,8 @@ class FakeFollower {
   void send_raw(std::string body) { network_.deliver(peer_, std::move(body)); }
   net::PeerId peer() const { return peer_; }
 
+  /// The pose its subscribe carries (a rejoin of a robot that knows it).
+  std::optional<Pose> pose_at_join;
   /// Stops answering from this step on.
   std::optional<std::int64_t> silent_from;
   /// Hangs up instead of answering this step.

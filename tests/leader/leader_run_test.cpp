@@ -88,6 +88,15 @@ class LeaderRunTest : public ::testing::Test {
     io_.run_for(d);
     io_.restart();
   }
+  /// Runs until the leader has recorded step k (or 10 s).
+  void run_until_step(long k) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (std::chrono::steady_clock::now() < until) {
+      const auto& rows = run_->recorder().run(0).rows;
+      if (!rows.empty() && rows.back().k >= k) return;
+      run_for(std::chrono::milliseconds(2));
+    }
+  }
   static nlohmann::json without_network(nlohmann::json summary) {
     summary.erase("network");
     return summary;
@@ -494,6 +503,7 @@ TEST_F(LeaderRunTest, RealtimeDropsAFollowerForABadValueAndReleasesItsFollowers)
 TEST_F(LeaderRunTest, RealtimeReleasesTheFollowersOfALostRobotInsteadOfFeedingItsLastState) {
   auto j = three_levels(0.2);
   j["clock"] = {{"mode", "realtime"}, {"rate_hz", 500}, {"stale_after", 0.1}};
+  j["transport"]["rejoin_within"] = 0;  // no place kept: released at once
   make(j);
   follower("f1").hang_up_at = 10;
   join_all();
@@ -520,6 +530,148 @@ TEST_F(LeaderRunTest, RealtimeReleasesTheFollowersOfALostRobotInsteadOfFeedingIt
     EXPECT_LE(steps.back().k, 11);
   }
   EXPECT_EQ(run_->recorder().leader_rows(), 21u);
+}
+
+/// Realtime with rejoining: 100 steps of 0.01 s at 200 Hz (0.5 s of wall
+/// clock); f1 (followed by f2, and by f3 with f2) hangs up at step 10.
+nlohmann::json rejoining(double rejoin_within) {
+  auto j = three_levels(1.0);
+  j["clock"] = {{"mode", "realtime"}, {"rate_hz", 200}, {"stale_after", 0.05}};
+  j["transport"]["rejoin_within"] = rejoin_within;
+  return j;
+}
+
+TEST_F(LeaderRunTest, RealtimeTakesARejoiningFollowerBackFromThePoseItSends) {
+  make(rejoining(10.0));
+  follower("f1").hang_up_at = 10;
+  join_all();
+  run_until_step(5);
+  // A second live connection with f1's name is refused.
+  FakeFollower twin(*network_, "f1");
+  twin.join();
+  run_until_step(40);
+  ASSERT_EQ(twin.contents<ont::Refusal>().size(), 1u);
+  EXPECT_EQ(twin.contents<ont::Refusal>()[0].reason, ont::RefuseReason::kDuplicateRobot);
+  // A pose out of bounds is refused, naming the field.
+  FakeFollower wild(*network_, "f1");
+  wild.pose_at_join = Pose{1e7, 0, 0};
+  wild.join();
+  run_for(std::chrono::milliseconds(5));
+  ASSERT_EQ(wild.contents<ont::Refusal>().size(), 1u);
+  EXPECT_EQ(wild.contents<ont::Refusal>()[0].reason, ont::RefuseReason::kBadParameters);
+  EXPECT_THAT(wild.contents<ont::Refusal>()[0].text,
+              HasSubstr("join.pose.x = 1e+07: must be finite and within +-1e+06 m"));
+  // f1 is back, where it says it is.
+  FakeFollower back(*network_, "f1");
+  const Pose where{-1.25, 2.5, 0.125};
+  back.pose_at_join = where;
+  back.join();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitOk);
+  ASSERT_TRUE(back.assignment.has_value());
+  EXPECT_EQ(back.assignment->follower.initial_pose, where);
+  const auto& network = run_->summary()["network"];
+  EXPECT_EQ(network["lost"], nlohmann::json::array());
+  EXPECT_EQ(network["released"], nlohmann::json::array());
+  ASSERT_EQ(network["rejoins"].size(), 1u);
+  const auto& gap = network["rejoins"][0];
+  EXPECT_EQ(gap["robot"], "f1");
+  EXPECT_THAT(gap["why"].get<std::string>(), HasSubstr("connection ended"));
+  const long lost_k = gap["lost_at"]["k"];
+  const long back_k = gap["rejoined_at"]["k"];
+  EXPECT_GE(lost_k, 10);
+  EXPECT_GE(back_k, 40);
+  EXPECT_GT(gap["gap"].get<double>(), 0.0);
+  EXPECT_EQ(gap["pose_from"], "subscribe");
+  EXPECT_EQ(gap["pose"]["x"].get<double>(), where.x);
+  // The new f1's first reply starts where it said; it answers to the end.
+  ASSERT_FALSE(back.rows.empty());
+  EXPECT_EQ(back.rows.front().pose, where);
+  EXPECT_GE(back.rows.front().k, back_k);
+  EXPECT_EQ(run_->recorder().run(2).rows.back().k, 100);  // robot 2 = followers[1] = f1
+  // f2 follows f1: while f1 was away its steps said brake (the default
+  // policy) once f1's state was older than stale_after, with the step f1's
+  // state is of; the leader's trace of f2 says so too. Fresh again after.
+  long braked = 0;
+  bool fresh_after = false;
+  for (const auto& st : follower("f2").contents<ont::Step>()) {
+    if (st.link) {
+      EXPECT_EQ(st.link->action, StaleAction::kBrake) << st.k;
+      ASSERT_EQ(st.link->held.size(), 1u);
+      EXPECT_LT(st.link->held[0], lost_k + 1) << st.k;
+      EXPECT_GT(st.t - static_cast<double>(st.link->held[0]) * 0.01, 0.05) << st.k;
+      EXPECT_GT(st.k, lost_k);
+      EXPECT_LE(st.k, back_k);
+      ++braked;
+    } else if (st.k > back_k) {
+      fresh_after = true;
+    }
+  }
+  EXPECT_GT(braked, 10);
+  EXPECT_TRUE(fresh_after);
+  long traced_brake = 0;
+  for (const auto& row : run_->recorder().run(3).rows) {  // f2
+    if (row.stale_action == "brake") {
+      ++traced_brake;
+      EXPECT_EQ(row.twist, Twist{}) << row.k;
+    } else {
+      EXPECT_EQ(row.stale_action, "fresh") << row.k;
+    }
+    ASSERT_TRUE(row.data_age.has_value());
+  }
+  EXPECT_GT(traced_brake, 0);
+}
+
+TEST_F(LeaderRunTest, RealtimeRejoinWithoutAPoseStartsFromTheLeadersLastStateAndHoldsUnderHold) {
+  auto j = rejoining(10.0);
+  j["followers"][2]["stale_policy"] = "hold";  // f2
+  make(j);
+  follower("f1").hang_up_at = 10;
+  join_all();
+  run_until_step(40);
+  const TraceRow last = run_->recorder().run(2).rows.back();  // f1's newest state
+  FakeFollower back(*network_, "f1");
+  back.join();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitOk);
+  const auto& gap = run_->summary()["network"]["rejoins"][0];
+  EXPECT_EQ(gap["pose_from"], "leader");
+  ASSERT_TRUE(back.assignment.has_value());
+  EXPECT_EQ(back.assignment->follower.initial_pose, integrate(last.pose, last.twist, 0.01));
+  // f2 held its input while f1 was away.
+  long held = 0;
+  for (const auto& st : follower("f2").contents<ont::Step>()) {
+    if (st.link) {
+      EXPECT_EQ(st.link->action, StaleAction::kHold);
+      ++held;
+    }
+  }
+  EXPECT_GT(held, 0);
+  const auto& rows = run_->recorder().run(3).rows;
+  for (std::size_t n = 1; n < rows.size(); ++n) {
+    if (rows[n].stale_action == "hold" && rows[n - 1].k + 1 == rows[n].k) {
+      EXPECT_EQ(rows[n].twist, rows[n - 1].twist) << rows[n].k;
+    }
+  }
+}
+
+TEST_F(LeaderRunTest, RealtimeARobotNotBackInTimeIsLostAndItsFollowersAreReleased) {
+  make(rejoining(0.1));
+  follower("f1").hang_up_at = 10;
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitOk);
+  const auto& network = run_->summary()["network"];
+  EXPECT_EQ(network["lost"], nlohmann::json::array({"f1"}));
+  EXPECT_EQ(network["released"].size(), 2u);
+  ASSERT_EQ(network["rejoins"].size(), 1u);
+  EXPECT_TRUE(network["rejoins"][0]["rejoined_at"].is_null());
+  EXPECT_EQ(network["rejoin_within"], 0.1);
+  for (const char* name : {"f2", "f3"}) {
+    const auto cancels = follower(name).contents<ont::Cancellation>();
+    ASSERT_EQ(cancels.size(), 1u) << name;
+    EXPECT_EQ(cancels[0].reason, ont::CancelReason::kPeerLost);
+  }
 }
 
 }  // namespace
