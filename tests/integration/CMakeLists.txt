@@ -168,3 +168,13 @@ foreach(case sbc_ssc bearing_schedule input_limits deep_mixed links realtime
                        RESOURCE_LOCK piconet_integration)
 endforeach()
 # --- end of acl/PROTOCOL.md held to the code ----------------------------------
+
+# scripts/soak's smoke: 15 s of the realtime seven-follower formation at
+# 100 Hz with followers killed and restarted (they rejoin) and hostile peers;
+# the long run is `scripts/soak MINUTES` (README "Soak").
+add_test(NAME soak.smoke
+         COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/scripts/soak 0.25
+                 --kill-every 2 --hostile-every 1.5 --sample 1
+                 --out ${work}/soak --bin ${PROJECT_BINARY_DIR})
+set_tests_properties(soak.smoke PROPERTIES LABELS "integration;slow" TIMEOUT 300
+                     RESOURCE_LOCK piconet_integration)
