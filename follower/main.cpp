@@ -37,7 +37,8 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--leader-timeout", leader_timeout,
-                 "seconds of silence from the leader before giving up")
+                 "seconds of silence from the leader before giving up (realtime: also how long "
+                 "it tries to connect again after its connection ended)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   std::string encoding = "string";
