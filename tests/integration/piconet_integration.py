@@ -937,20 +937,23 @@ def test_rejoin_link_lost_realtime():
 
 def test_leader_killed():
     """6c. A leader killed mid-run (lockstep and realtime): every follower
-    stops within stale_after and exits non-zero with a clear message."""
+    stops within stale_after and exits non-zero with a clear message (in
+    realtime after trying to connect again for its --leader-timeout, here 3 s:
+    PROTOCOL.md section 5, "Rejoining")."""
     for scenario in (scenario_file("integration", "long_lockstep.json"),
                      scenario_file("integration", "realtime_three.json")):
         work = work_dir("leader_killed_" + scenario.stem)
         names = follower_names(scenario)
         stale_after = float(load_json(scenario).get("clock", {}).get("stale_after", 0.2))
         leader = Leader(scenario, work / "network")
+        realtime = load_json(scenario).get("clock", {}).get("mode") == "realtime"
+        extra = ("--leader-timeout", "3") if realtime else ()
         procs = {}
         try:
-            procs = {n: start_follower(n, leader.uri, work / "network" / "followers")
+            procs = {n: start_follower(n, leader.uri, work / "network" / "followers", *extra)
                      for n in names}
             wait_for(lambda: "run started" in leader.text(), 60, "the run to start")
             time.sleep(0.5)
-            realtime = load_json(scenario).get("clock", {}).get("mode") == "realtime"
             if realtime:
                 # A leader that hangs (no FIN): every follower brakes after stale_after.
                 leader.proc.send_signal(signal.SIGSTOP)

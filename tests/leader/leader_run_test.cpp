@@ -624,7 +624,8 @@ TEST_F(LeaderRunTest, RealtimeTakesARejoiningFollowerBackFromThePoseItSends) {
 
 TEST_F(LeaderRunTest, RealtimeRejoinWithoutAPoseStartsFromTheLeadersLastStateAndHoldsUnderHold) {
   auto j = rejoining(10.0);
-  j["followers"][2]["stale_policy"] = "hold";  // f2
+  j["followers"][2]["stale_policy"] = "hold";         // f2
+  j["followers"][0]["stale_policy"] = "extrapolate";  // f3 (SSC on f1 and f2)
   make(j);
   follower("f1").hang_up_at = 10;
   join_all();
@@ -647,6 +648,22 @@ TEST_F(LeaderRunTest, RealtimeRejoinWithoutAPoseStartsFromTheLeadersLastStateAnd
     }
   }
   EXPECT_GT(held, 0);
+  // f3 extrapolates: its steps carry f1's state as f1 reported it last,
+  // with the step it is of, and f2's newest.
+  long extrapolated = 0;
+  for (const auto& st : follower("f3").contents<ont::Step>()) {
+    if (!st.link) continue;
+    EXPECT_EQ(st.link->action, StaleAction::kExtrapolate);
+    ASSERT_EQ(st.link->held.size(), 2u);
+    ASSERT_EQ(st.robots.size(), 2u);
+    EXPECT_EQ(st.robots[0].name, "f1");
+    if (st.k <= gap["rejoined_at"]["k"].get<long>()) {
+      EXPECT_EQ(st.link->held[0], last.k) << st.k;
+      EXPECT_EQ(st.robots[0].pose, last.pose) << st.k;
+    }
+    ++extrapolated;
+  }
+  EXPECT_GT(extrapolated, 0);
   const auto& rows = run_->recorder().run(3).rows;
   for (std::size_t n = 1; n < rows.size(); ++n) {
     if (rows[n].stale_action == "hold" && rows[n - 1].k + 1 == rows[n].k) {
