@@ -315,8 +315,9 @@ void Roster::go_away(std::size_t i, const std::string& why) {
   if (!m.away_timer) m.away_timer = std::make_unique<boost::asio::steady_timer>(executor_);
   m.away_timer->expires_after(net::steady_duration(options_.rejoin_within));
   m.away_timer->async_wait([this, i](const boost::system::error_code& ec) {
+    if (ec || closed_) return;  // cancelled: the roster may be gone
     Member& away = members_[i];
-    if (ec || closed_ || !away.away) return;
+    if (!away.away) return;
     away.away = false;
     away.lost = true;
     const std::string lost_why =
