@@ -63,6 +63,8 @@ piconet_integration_test(netns netns)                                      # 5.
 piconet_integration_test(follower_killed_lockstep follower_killed_lockstep) # 6.
 piconet_integration_test(follower_killed_realtime follower_killed_realtime)
 piconet_integration_test(follower_silent_realtime follower_silent_realtime)
+piconet_integration_test(rejoin_killed_realtime rejoin_killed_realtime)  # issue 11: rejoin
+piconet_integration_test(rejoin_link_lost_realtime rejoin_link_lost_realtime)
 piconet_integration_test(leader_killed leader_killed)
 piconet_integration_test(leader_killed_traces leader_killed_traces)
 piconet_integration_test(interrupt interrupt)
@@ -203,3 +205,13 @@ foreach(case sbc_ssc bearing_schedule input_limits deep_mixed links realtime
   endif()
 endforeach()
 # --- end of acl/PROTOCOL.md held to the code ----------------------------------
+
+# scripts/soak's smoke: 15 s of the realtime seven-follower formation at
+# 100 Hz with followers killed and restarted (they rejoin) and hostile peers;
+# the long run is `scripts/soak MINUTES` (README "Soak").
+add_test(NAME soak.smoke
+         COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/scripts/soak 0.25
+                 --kill-every 2 --hostile-every 1.5 --sample 1
+                 --out ${work}/soak --bin ${PROJECT_BINARY_DIR})
+set_tests_properties(soak.smoke PROPERTIES LABELS "integration;slow" TIMEOUT 300
+                     RESOURCE_LOCK piconet_integration)
