@@ -79,6 +79,22 @@ bool Session::send(std::string_view body) {
 }
 
 void Session::transmit_body(std::string_view body) {
+  const std::size_t trailer = mac_ ? kAuthTrailerBytes : 0;
+  if (!options_.link) return frame_and_put(body);
+  if (body.size() + trailer > options_.max_frame_bytes) {
+    // A local error, thrown here as without a link layer (not from a timer).
+    std::string ignored;
+    acl::append_frame(std::string(body.size() + trailer, ' '), ignored, options_.max_frame_bytes);
+  }
+  std::weak_ptr<Session> weak = weak_from_this();
+  options_.link->on_send(std::string(body), acl::kFrameHeaderBytes + body.size() + trailer,
+                         [weak](std::string b) {
+                           if (auto self = weak.lock()) self->frame_and_put(b);
+                         });
+}
+
+void Session::frame_and_put(std::string_view body) {
+  if (ended_ || overflowed_) return;
   std::string frame;
   if (mac_) {
     sealed_.assign(body);
@@ -95,14 +111,15 @@ void Session::transmit_body(std::string_view body) {
 // --- authentication ---------------------------------------------------------
 
 void Session::receive(std::string body) {
-  if (!options_.auth) return deliver(std::move(body));
+  const std::size_t frame_bytes = acl::kFrameHeaderBytes + body.size();  // trailer included
+  if (!options_.auth) return deliver(std::move(body), frame_bytes);
   if (!mac_) return on_hello(body);
   if (const std::string bad = mac_->open(body); !bad.empty()) {
     return fail(boost::system::errc::make_error_code(boost::system::errc::permission_denied),
                 "not authenticated: frame " + std::to_string(mac_->received() + 1) +
                     " after the hello: " + bad);
   }
-  deliver(std::move(body));
+  deliver(std::move(body), frame_bytes);
 }
 
 void Session::on_hello(std::string_view body) {
@@ -154,37 +171,30 @@ void Session::stop() {
   close_now();
 }
 
-// --- the link-layer seam ----------------------------------------------------
+// --- the socket and the link-layer seam ------------------------------------
 
-void Session::transmit(std::string frame) {
-  const auto put = [this](std::string f) {
-    if (ended_ || overflowed_) return;
-    if (in_flight_.empty() && write_queue_.empty() && socket_.non_blocking()) {
-      // Idle socket: write at once. A completed async_write would post its
-      // handler, one more trip through the scheduler per frame. What
-      // does not fit (or an error) goes the queued way, so errors are still
-      // reported from a handler, never from inside send().
-      boost::system::error_code ec;
-      const std::size_t n = socket_.write_some(boost::asio::buffer(f), ec);
-      if (!ec && n == f.size()) {
-        ++frames_sent_;
-        return;
-      }
-      if (!ec && n > 0) f.erase(0, n);
+void Session::transmit(std::string f) {
+  if (ended_ || overflowed_) return;
+  if (in_flight_.empty() && write_queue_.empty() && socket_.non_blocking()) {
+    // Idle socket: write at once. A completed async_write would post its
+    // handler, one more trip through the scheduler per frame. What does not
+    // fit (or an error) goes the queued way, so errors are still reported
+    // from a handler, never from inside send().
+    boost::system::error_code ec;
+    const std::size_t n = socket_.write_some(boost::asio::buffer(f), ec);
+    if (!ec && n == f.size()) {
+      ++frames_sent_;
+      return;
     }
-    if (queued_bytes_ + f.size() > options_.max_queued_bytes) return overflow();
-    queued_bytes_ += f.size();
-    write_queue_.push_back(std::move(f));
-    if (in_flight_.empty()) do_write();
-  };
-  if (!options_.link) return put(std::move(frame));
-  std::weak_ptr<Session> weak = weak_from_this();
-  options_.link->on_send(std::move(frame), [weak, put](std::string f) {
-    if (auto self = weak.lock()) put(std::move(f));
-  });
+    if (!ec && n > 0) f.erase(0, n);
+  }
+  if (queued_bytes_ + f.size() > options_.max_queued_bytes) return overflow();
+  queued_bytes_ += f.size();
+  write_queue_.push_back(std::move(f));
+  if (in_flight_.empty()) do_write();
 }
 
-void Session::deliver(std::string body) {
+void Session::deliver(std::string body, std::size_t frame_bytes) {
   const auto up = [this](std::string b) {
     if (ended_ || closing_ || !on_frame_) return;
     ++frames_received_;
@@ -192,7 +202,7 @@ void Session::deliver(std::string body) {
   };
   if (!options_.link) return up(std::move(body));
   std::weak_ptr<Session> weak = weak_from_this();
-  options_.link->on_receive(std::move(body), [weak, up](std::string b) {
+  options_.link->on_receive(std::move(body), frame_bytes, [weak, up](std::string b) {
     if (auto self = weak.lock()) up(std::move(b));
   });
 }

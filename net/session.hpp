@@ -9,9 +9,10 @@
 // max_frame_bytes are refused as soon as their header is in.
 //
 // The send/receive path passes through one place, the LinkLayer: between
-// framing and the socket. The default (none) is the ideal link. A fault
-// injector (loss, delay, jitter, bandwidth, disconnects) or a timing model of
-// a Bluetooth BR/EDR piconet (DESIGN.md section 8) is a LinkLayer.
+// the application's frame bodies and the framing (and, with authentication,
+// the seal). The default (none) is the ideal link. The wall-clock link models
+// (net/realtime_link.hpp: faults, a Bluetooth BR/EDR piconet; DESIGN.md
+// section 9) are a LinkLayer.
 //
 // With SessionOptions::auth the session authenticates its peer (net/auth.hpp,
 // acl/PROTOCOL.md section "Authentication"): the follower's side sends its
@@ -40,18 +41,29 @@
 
 namespace piconet::net {
 
-/// Between a session's framing and its socket. Both calls run on the
-/// session's executor. `forward` may be called at once, later (from a timer on
-/// the same executor), more than once, or never (the frame is lost); calling
-/// it after the session stopped does nothing.
+/// Between the application and a session's framing. Both calls run on the
+/// session's executor. `forward` may be called at once, later (from a timer
+/// on the same executor), more than once, or never (the frame is lost);
+/// calling it after the session stopped does nothing.
+///
+/// The layer sees message bodies, never the authentication trailer: on send
+/// it sits before the seal (forward() frames the body, seals it with the next
+/// sequence number and puts it on the socket), on receive after the MAC check
+/// (forward() hands the checked body to the application). So a frame the
+/// layer drops or holds back takes no sequence number, and the peer's check
+/// of the sequence (net/auth.hpp) never sees a gap. `frame_bytes` is what the
+/// frame takes on the stream: the 4-byte header, the body and, when the
+/// session is authenticated, the 40-byte trailer (kAuthTrailerBytes). The
+/// authentication handshake's hello frames do not pass the layer.
 class LinkLayer {
  public:
   using Forward = std::function<void(std::string)>;
   virtual ~LinkLayer() = default;
-  /// A whole outgoing frame (header and body); forward() puts it on the socket.
-  virtual void on_send(std::string frame, const Forward& forward) = 0;
-  /// A whole incoming frame body; forward() hands it to the application.
-  virtual void on_receive(std::string body, const Forward& forward) = 0;
+  /// An outgoing body; forward() frames (seals) it and puts it on the socket.
+  virtual void on_send(std::string body, std::size_t frame_bytes, const Forward& forward) = 0;
+  /// An incoming body (checked, trailer removed); forward() hands it to the
+  /// application.
+  virtual void on_receive(std::string body, std::size_t frame_bytes, const Forward& forward) = 0;
 };
 
 /// 4 MiB: some 7,000 step messages of PROTOCOL.md's size (559 bytes) that a
@@ -126,13 +138,15 @@ class Session : public std::enable_shared_from_this<Session> {
  private:
   Session(Protocol::socket socket, SessionOptions options);
 
-  // The one place between framing and socket (see LinkLayer).
+  // The one place between the application and the framing (see LinkLayer).
+  void transmit_body(std::string_view body);
+  void deliver(std::string body, std::size_t frame_bytes);
+  // A whole frame to the socket.
   void transmit(std::string frame);
-  void deliver(std::string body);
   // Authentication: every received body passes here first.
   void receive(std::string body);
   void on_hello(std::string_view body);
-  void transmit_body(std::string_view body);
+  void frame_and_put(std::string_view body);
 
   void do_read();
   void on_read(const boost::system::error_code& ec, std::size_t n);

@@ -361,6 +361,57 @@ TEST_F(AuthSessionTest, LeaderAndFollowerAuthenticateAndFramesSentEarlyWait) {
   EXPECT_EQ(at_follower[0], "(agree)");
 }
 
+// A link layer that loses every second body it is given (both ways) and
+// records the frame sizes it is told.
+class LoseEverySecond : public LinkLayer {
+ public:
+  void on_send(std::string body, std::size_t frame_bytes, const Forward& forward) override {
+    sizes.push_back(frame_bytes);
+    if (n_++ % 2 == 0) forward(std::move(body));
+  }
+  void on_receive(std::string body, std::size_t frame_bytes, const Forward& forward) override {
+    sizes.push_back(frame_bytes);
+    if (n_++ % 2 == 0) forward(std::move(body));
+  }
+  std::vector<std::size_t> sizes;
+
+ private:
+  int n_ = 0;
+};
+
+// The link layer sits before the seal and after the check: bodies it loses
+// take no sequence number, so the peer takes every one that is carried; the
+// sizes it is told count the 40-byte trailer.
+TEST_F(AuthSessionTest, ALinkLayerThatLosesFramesLeavesTheSequenceWhole) {
+  auto leader_options = options(SessionAuth::Role::kLeader, kKey);
+  auto leader_link = std::make_shared<LoseEverySecond>();
+  leader_options.link = leader_link;
+  auto leader = Session::create(std::move(*server_socket_), leader_options);
+  auto follower =
+      Session::create(std::move(*client_socket_), options(SessionAuth::Role::kFollower, kKey));
+  std::vector<std::string> at_leader, at_follower;
+  bool ended = false;
+  leader->start([&](std::string b) { at_leader.push_back(std::move(b)); },
+                [&](const SessionEnd&) { ended = true; });
+  follower->start([&](std::string b) { at_follower.push_back(std::move(b)); },
+                  [&](const SessionEnd&) { ended = true; });
+  for (const char* b : {"up0", "up1", "up2", "up3"}) ASSERT_TRUE(follower->send(b));
+  ASSERT_TRUE(run_until([&] { return leader_link->sizes.size() == 4; }));
+  for (const char* b : {"down0", "down1", "down2", "down3", "down4"}) leader->send(b);
+  ASSERT_TRUE(run_until([&] { return at_follower.size() == 3; }));
+  run_until([] { return false; }, 50ms);
+  EXPECT_FALSE(ended);
+  // The layer loses its n-th body when n is odd: up0 (kept), up1, up2
+  // (kept), up3, then down0 (kept), down1, down2 (kept), down3, down4 (kept).
+  EXPECT_EQ(at_leader, (std::vector<std::string>{"up0", "up2"}));
+  EXPECT_EQ(at_follower, (std::vector<std::string>{"down0", "down2", "down4"}));
+  ASSERT_EQ(leader_link->sizes.size(), 9u);
+  EXPECT_EQ(leader_link->sizes[0], 4 + 3 + kAuthTrailerBytes);
+  EXPECT_EQ(leader_link->sizes[4], 4 + 5 + kAuthTrailerBytes);
+  leader->stop();
+  follower->stop();
+}
+
 TEST_F(AuthSessionTest, AFollowerWithAnotherKeyIsRefusedAtItsFirstFrame) {
   auto leader =
       Session::create(std::move(*server_socket_), options(SessionAuth::Role::kLeader, kKey));

@@ -203,8 +203,10 @@ TEST_F(HubTest, APeerThatSaysNothingTimesOut) {
 class CountingLink : public LinkLayer {
  public:
   explicit CountingLink(int& made) { ++made; }
-  void on_send(std::string frame, const Forward& forward) override { forward(std::move(frame)); }
-  void on_receive(std::string body, const Forward& forward) override {
+  void on_send(std::string body, std::size_t, const Forward& forward) override {
+    forward(std::move(body));
+  }
+  void on_receive(std::string body, std::size_t, const Forward& forward) override {
     forward(body + " via link");
   }
 };

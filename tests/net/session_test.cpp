@@ -276,23 +276,31 @@ TEST_F(SessionTest, BodyOverTheMaximumIsALocalError) {
   client->stop();
 }
 
-// The seam for a future link layer: this one drops every second outgoing
-// frame and marks every incoming one.
+// A link layer that drops every second outgoing body and marks every
+// incoming one; it records the frame sizes it is told.
 class DropEverySecond : public LinkLayer {
  public:
-  void on_send(std::string frame, const Forward& forward) override {
-    if (sent_++ % 2 == 0) forward(std::move(frame));
+  void on_send(std::string body, std::size_t frame_bytes, const Forward& forward) override {
+    sent_bytes.push_back(frame_bytes);
+    if (sent_++ % 2 == 0) forward(std::move(body));
   }
-  void on_receive(std::string body, const Forward& forward) override { forward("seen:" + body); }
+  void on_receive(std::string body, std::size_t frame_bytes, const Forward& forward) override {
+    received_bytes.push_back(frame_bytes);
+    forward("seen:" + body);
+  }
+  std::vector<std::size_t> sent_bytes, received_bytes;
 
  private:
   int sent_ = 0;
 };
 
-TEST_F(SessionTest, LinkLayerSitsBetweenFramingAndSocket) {
+TEST_F(SessionTest, LinkLayerSitsBetweenTheApplicationAndTheFraming) {
   SessionOptions lossy;
-  lossy.link = std::make_shared<DropEverySecond>();
+  auto server_link = std::make_shared<DropEverySecond>();
+  auto client_link = std::make_shared<DropEverySecond>();
+  lossy.link = server_link;
   auto server = Session::create(std::move(*server_socket_), lossy);
+  lossy.link = client_link;
   auto client = Session::create(std::move(*client_socket_), lossy);
   std::vector<std::string> at_server;
   server->start([&](std::string b) { at_server.push_back(std::move(b)); }, {});
@@ -301,8 +309,20 @@ TEST_F(SessionTest, LinkLayerSitsBetweenFramingAndSocket) {
   ASSERT_TRUE(run_until([&] { return at_server.size() == 3; }));
   run_until([] { return false; }, 30ms);
   EXPECT_EQ(at_server, (std::vector<std::string>{"seen:0", "seen:2", "seen:4"}));
+  // Bodies of one byte: 5 bytes on the stream each (the 4-byte header).
+  EXPECT_EQ(client_link->sent_bytes, (std::vector<std::size_t>(5, 5)));
+  EXPECT_EQ(server_link->received_bytes, (std::vector<std::size_t>(3, 5)));
   client->stop();
   server->stop();
+}
+
+TEST_F(SessionTest, ABodyOverTheMaximumIsALocalErrorAlsoThroughALinkLayer) {
+  SessionOptions lossy;
+  lossy.link = std::make_shared<DropEverySecond>();
+  auto client = Session::create(std::move(*client_socket_), lossy);
+  client->start([](std::string) {}, {});
+  EXPECT_THROW(client->send(std::string(acl::kDefaultMaxFrameBytes + 1, 'x')), acl::FrameError);
+  client->stop();
 }
 
 // The session knows only generic::stream_protocol: a Unix stream socket pair
