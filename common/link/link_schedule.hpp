@@ -24,12 +24,10 @@
 #include <functional>
 #include <memory>
 #include <optional>
-#include <queue>
 #include <vector>
 
 #include "common/formation/sbc.hpp"
-#include "common/link/bluetooth_piconet.hpp"
-#include "common/link/faults_link.hpp"
+#include "common/link/link_models.hpp"
 #include "common/scenario.hpp"
 
 namespace piconet::link {
@@ -43,22 +41,12 @@ using MessageSizer = std::function<std::size_t(MessageKind kind, std::size_t rob
 /// They do not depend on the values carried or on any clock.
 std::size_t nominal_message_size(MessageKind kind, std::size_t robots);
 
-inline constexpr std::size_t kFrameHeader = 4;  ///< acl/PROTOCOL.md section 1
-
-/// Per follower link, over the run.
-struct LinkStats {
-  long messages = 0;       ///< offered, both ways (relays included)
-  long lost = 0;           ///< never arrived
-  long resent = 0;         ///< packets sent again (bluetooth-br ARQ)
-  double busy_time = 0.0;  ///< time the link carried this link's bytes [s]
-};
-
 class LinkSchedule {
  public:
   explicit LinkSchedule(const Scenario& scenario, MessageSizer sizer = nominal_message_size);
 
   /// Whether every link is ideal (simulate() then takes today's path).
-  bool all_ideal() const { return all_ideal_; }
+  bool all_ideal() const { return models_.all_ideal(); }
 
   /// Delivers every message that arrives by t, in time order (ties: the
   /// order they were offered; the piconet's turns last among equals).
@@ -74,8 +62,8 @@ class LinkSchedule {
   const Held& held(std::size_t i, std::size_t n) const { return held_[i][n]; }
   /// Link statistics of follower i's link (busy time and resends from the
   /// piconet are added when asked).
-  LinkStats stats(std::size_t i) const;
-  const LinkSpec& spec(std::size_t i) const { return specs_[i]; }
+  LinkStats stats(std::size_t i) const { return models_.stats(i); }
+  const LinkSpec& spec(std::size_t i) const { return models_.spec(i); }
 
  private:
   struct Message {
@@ -85,28 +73,16 @@ class LinkSchedule {
     long k;
     formation::RobotState state;
   };
-  struct Pending {
-    double arrival;
-    std::uint64_t id;
-    bool operator>(const Pending& o) const {
-      return arrival != o.arrival ? arrival > o.arrival : id > o.id;
-    }
-  };
   void offer(Message m, double t, std::size_t bytes);
   void deliver(std::uint64_t id);
 
   MessageSizer sizer_;
-  bool all_ideal_ = true;
-  std::vector<LinkSpec> specs_;
-  std::vector<std::optional<FaultsLink>> faults_;
-  std::vector<std::optional<std::size_t>> slave_;  ///< follower -> piconet slave
-  std::unique_ptr<BluetoothPiconet> piconet_;
+  LinkModels models_;  ///< the models and the order of arrivals (link_models.hpp)
   std::vector<std::vector<std::size_t>> leaders_;     ///< follower -> robot indices it follows
   std::vector<std::vector<std::size_t>> dependents_;  ///< robot -> followers that follow it
   std::vector<std::vector<Held>> held_;
-  std::vector<LinkStats> stats_;
   std::vector<Message> messages_;  ///< by id
-  std::priority_queue<Pending, std::vector<Pending>, std::greater<>> pending_;
+  std::vector<LinkModels::Arrival> arrived_;
 };
 
 }  // namespace piconet::link
