@@ -68,8 +68,11 @@ void LeaderRun::start() {
     std::vector<std::string> names;
     for (std::size_t r = 0; r < recorder_.robot_count(); ++r)
       names.push_back(recorder_.run(r).name);
-    trace_files_ =
-        std::make_unique<TraceFiles>(options_.out, names, link::has_link_model(scenario_));
+    // The link columns (data_age, stale_action) are the lockstep schedule's;
+    // a realtime run under link models reports its links in summary.json.
+    trace_files_ = std::make_unique<TraceFiles>(
+        options_.out, names,
+        link::has_link_model(scenario_) && scenario_.clock.mode != ClockSpec::Mode::kRealtime);
     recorder_.set_sink(trace_files_.get());
     do_flush();
   }
@@ -106,6 +109,16 @@ void LeaderRun::start_run() {
   running_ = true;
   join_timer_.cancel();
   roster_.close_joining();
+  if (const auto& links = options_.realtime_links) {
+    // The models carry the run's messages from step 0 on (the join
+    // conversation was carried ideally), as in a lockstep run.
+    links->start();
+    for (std::size_t i = 0; i < roster_.size(); ++i) {
+      if (const auto peer = roster_.peer(i); peer && !links->bind(*peer, i)) {
+        spdlog::warn("leader: {}'s session has no link layer: its link is ideal", roster_.name(i));
+      }
+    }
+  }
   spdlog::info("leader: run started: {} followers in {} levels, {} steps, {} clock",
                scenario_.followers.size(), plan_.max_level, scenario_.steps(), clock_->clock());
   clock_->start();
@@ -156,6 +169,7 @@ void LeaderRun::end(int code, ont::CancelReason reason, std::string why) {
   if (options_.view) options_.view->publish(view_snapshot(code == kExitOk ? "done" : "failed"));
   if (options_.progress || options_.terminal_progress) print_progress();
   terminal_.done();
+  if (options_.realtime_links) options_.realtime_links->stop();  // the cancels go ideally
   roster_.cancel_all(reason, why);
   write_outputs();
   if (network_.connected() == 0) {
@@ -208,6 +222,25 @@ void LeaderRun::write_outputs() {
   network["released"] = released;
   summary.extra["network"] = network;
   clock_->summarize(summary.extra);
+  if (options_.realtime_links) {
+    std::vector<std::string> names;
+    for (const auto& f : scenario_.followers) names.push_back(f.name);
+    summary.extra["links"] = options_.realtime_links->summary(names);
+    for (const auto& [name, l] : summary.extra["links"].items()) {
+      for (const char* way : {"down", "up"}) {
+        const auto& w = l[way];
+        spdlog::info(
+            "leader: link {} ({}) {}: {} of {} delivered, {} lost, {} held at the end; added "
+            "latency mean {:.3f} ms p99 {:.3f} ms (model {:.3f} ms, {:.3f} ms)",
+            name, l["model"].get<std::string>(), way, w["delivered"].get<long>(),
+            w["offered"].get<long>(), w["lost"].get<long>(), w["discarded"].get<long>(),
+            w["measured_latency"]["mean"].get<double>() * 1e3,
+            w["measured_latency"]["p99"].get<double>() * 1e3,
+            w["model_latency"]["mean"].get<double>() * 1e3,
+            w["model_latency"]["p99"].get<double>() * 1e3);
+      }
+    }
+  }
   summary_ = summary_to_json(summary);
   if (options_.out.empty()) return;
   try {

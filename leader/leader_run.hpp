@@ -29,6 +29,7 @@
 #include "leader/roster.hpp"
 #include "leader/terminal_progress.hpp"
 #include "net/peer_network.hpp"
+#include "net/realtime_link.hpp"
 #include "net/session.hpp"
 #include "view/live_view.hpp"
 
@@ -52,6 +53,13 @@ struct NetworkOptions {
   /// The link layer of each follower's session (net::HubOptions::make_link);
   /// empty = the ideal link.
   std::function<std::shared_ptr<net::LinkLayer>(const net::Peer&)> make_link;
+  /// Realtime under link models: the wall-clock models every follower
+  /// session carries (net/realtime_link.hpp; run_network() makes them and
+  /// sets them as the hub's layers). The run binds each follower's session
+  /// to its link and starts them when the run starts, stops them at its end
+  /// (before its cancels) and writes their summary as summary.json's
+  /// "links". Null: none.
+  std::shared_ptr<net::RealtimeLinks> realtime_links;
   /// Authenticate every follower with these keys (net/auth.hpp); empty: no
   /// authentication, and then the leader listens on loopback only unless
   /// insecure_listen.

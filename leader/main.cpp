@@ -142,27 +142,6 @@ int main(int argc, char** argv) {
         std::this_thread::sleep_for(std::chrono::duration<double>(view_hold));
     };
     if (!local) {
-      // Link models live in simulated time (common/link/): a lockstep run
-      // applies them (leader/lockstep_clock.hpp); a realtime one does not yet,
-      // and must not run as if it did.
-      if (scenario.clock.mode == piconet::ClockSpec::Mode::kRealtime) {
-        std::string modelled;
-        if (!std::holds_alternative<piconet::IdealLink>(scenario.link)) modelled = "link";
-        for (std::size_t i = 0; i < scenario.followers.size() && modelled.empty(); ++i) {
-          const auto& link = scenario.followers[i].link;
-          if (link && !std::holds_alternative<piconet::IdealLink>(*link)) {
-            modelled = "followers[" + std::to_string(i) + "].link";
-          }
-        }
-        if (!modelled.empty()) {
-          std::fprintf(stderr,
-                       "leader: scenario %s: %s names a link model; a realtime piconet of "
-                       "processes does not run link models yet: run it in lockstep or with "
-                       "--local\n",
-                       scenario_file.c_str(), modelled.c_str());
-          return 2;
-        }
-      }
       try {
         if (!key_file.empty()) {
           network.keys = piconet::net::load_key_file(key_file);

@@ -11,8 +11,10 @@
 #include <memory>
 #include <utility>
 
+#include "common/link/lockstep_links.hpp"
 #include "net/endpoint.hpp"
 #include "net/hub.hpp"
+#include "net/realtime_link.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -60,7 +62,16 @@ int run_network(const Scenario& scenario, const NetworkOptions& options) {
       net::Endpoint::parse(options.listen.value_or(scenario.transport.listen));
   net::HubOptions hub_options;
   hub_options.max_followers = static_cast<std::size_t>(scenario.transport.max_followers);
+  NetworkOptions run_options = options;
   hub_options.make_link = options.make_link;
+  if (!options.make_link && scenario.clock.mode == ClockSpec::Mode::kRealtime &&
+      link::has_link_model(scenario)) {
+    // Realtime under link models: this process runs both directions of every
+    // link, and the bluetooth-br piconet's one schedule (net/realtime_link.hpp).
+    auto links = net::RealtimeLinks::create(io.get_executor(), link::link_specs(scenario));
+    hub_options.make_link = [links](const net::Peer& peer) { return links->layer(peer.id); };
+    run_options.realtime_links = std::move(links);
+  }
   if (!options.keys.empty()) {
     auto auth = std::make_shared<net::SessionAuth>();
     auth->role = net::SessionAuth::Role::kLeader;
@@ -78,10 +89,11 @@ int run_network(const Scenario& scenario, const NetworkOptions& options) {
         hub.local_endpoint().to_string());
   }
   boost::asio::signal_set signals(io, SIGINT, SIGTERM);
-  LeaderRun run(io.get_executor(), scenario, options, hub, hub.local_endpoint().to_string(), [&] {
-    signals.cancel();
-    hub.stop();
-  });
+  LeaderRun run(io.get_executor(), scenario, run_options, hub, hub.local_endpoint().to_string(),
+                [&] {
+                  signals.cancel();
+                  hub.stop();
+                });
   signals.async_wait([&](const boost::system::error_code& ec, int signo) {
     if (!ec) run.interrupt(signo);
   });

@@ -77,6 +77,9 @@ class Roster {
   /// Names of the followers that have not joined, ", "-separated.
   std::string missing() const;
   const std::string& name(std::size_t i) const { return scenario_.followers[i].name; }
+  /// The session of follower i while it is joined (the realtime link models
+  /// bind it to its link, net/realtime_link.hpp).
+  std::optional<net::PeerId> peer(std::size_t i) const { return members_[i].peer; }
 
   /// One message to follower i in its conversation: a content encoded
   /// beforehand (encode_content's text) with :reply-with.

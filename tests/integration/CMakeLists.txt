@@ -49,6 +49,9 @@ endforeach()
 piconet_integration_test(bit_efficient bit_efficient)
 piconet_integration_test(collisions collisions)
 piconet_integration_test(realtime realtime)                                # 3.
+foreach(model faults bluetooth-br)                                         # 3b.
+  piconet_integration_test(realtime_link.${model} realtime_link ${model})
+endforeach()
 piconet_integration_test(piconet_limit piconet_limit)                      # 4.
 piconet_integration_test(join_timeout join_timeout)
 piconet_integration_test(netns netns)                                      # 5.

@@ -77,18 +77,20 @@ def main():
               f"a missing transport.key_file exits 2 naming it (got {run.returncode}: "
               f"{run.stderr.strip()})")
 
-        # A link model runs in simulated time: a realtime piconet of processes refuses it.
+        # A realtime piconet takes a link model (net/realtime_link.hpp): it
+        # listens and waits for its followers (here: none come).
         linked = json.load(open(example))
         linked["followers"][2]["link"] = {"model": "faults", "seed": 1, "delay": 0.002}
         linked["clock"] = {"mode": "realtime", "rate_hz": 50}
+        linked["transport"]["join_timeout"] = 0.5
         linked_file = os.path.join(tmp, "linked.json")
         json.dump(linked, open(linked_file, "w"))
         run = subprocess.run([leader, "--scenario", linked_file, "--listen", "tcp://127.0.0.1:0"],
                              capture_output=True, text=True, timeout=60)
-        check(run.returncode == 2 and "followers[2].link names a link model" in run.stderr and
-              "lockstep" in run.stderr,
-              f"a link model in realtime exits 2 naming the field (got {run.returncode}: "
-              f"{run.stderr.strip()})")
+        check(run.returncode == 1 and "join timeout" in run.stderr and
+              run.stdout.startswith("listening tcp://127.0.0.1:"),
+              f"a link model in realtime listens and waits for its followers (got "
+              f"{run.returncode}: {run.stderr.strip()})")
 
         out = os.path.join(tmp, "run")
         run = subprocess.run([leader, "--scenario", example, "--out", out, "--local",

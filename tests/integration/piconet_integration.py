@@ -483,6 +483,91 @@ def test_realtime():
         f"{lat['max'] * 1e3:.3f} ms (run {elapsed:.2f} s)")
 
 
+REALTIME_LINKS = {
+    # 5 % loss each way, 10 ms + up to 10 ms jitter, 100 kB/s, and a 0.4 s
+    # disconnect (shorter than the leader's reply timeout: the run rides
+    # through it, the followers brake after stale_after).
+    "faults": {"model": "faults", "seed": 3, "loss_down": 0.05, "loss_up": 0.05,
+               "delay": 0.010, "jitter": 0.010, "bandwidth": 100000.0,
+               "disconnects": [{"from": 2.0, "to": 2.4}]},
+    # Three slaves of one piconet, 5 % packet errors (ARQ). At 50 Hz the three
+    # steps and states of a period (about 16 slots each slave) would not fit
+    # in its 32 slots, so this run ticks at 25 Hz.
+    "bluetooth-br": {"model": "bluetooth-br", "seed": 3, "packet_error_rate": 0.05},
+}
+
+
+def test_realtime_link(model):
+    """3b. Realtime under a link model, through scripts/piconet: the leader
+    runs both directions of every link on the wall clock (net/realtime_link.hpp).
+    Every frame's measured added latency is at least the model's (a timer never
+    fires early), and not much more (generous: a loaded machine); the faults
+    disconnect loses frames both ways and the followers brake in it; the
+    bluetooth-br piconet resends lost packets; the run completes."""
+    work = work_dir(f"realtime_link_{model}")
+    changes = {"name": f"realtime_link_{model}", "link": REALTIME_LINKS[model]}
+    if model == "bluetooth-br":
+        changes.update(dt=0.04, clock={"rate_hz": 25.0})
+    scenario = shortened(scenario_file("integration", "realtime_three.json"), None, work,
+                         **changes)
+    _, _, elapsed = launcher(scenario, work / "run", timeout=120)
+    summary = load_json(work / "run" / "summary.json")
+    check(summary["clock"] == "realtime", f"clock = {summary['clock']}")
+    links = summary.get("links")
+    check(isinstance(links, dict), f"summary.json has no links section: {list(summary)}")
+    rt = summary["realtime"]
+    slot = 625e-6
+    for name in follower_names(scenario):
+        link = links.get(name)
+        check(isinstance(link, dict) and link["model"] == model, f"{name}: links = {link}")
+        for way in ("down", "up"):
+            w = link[way]
+            what = f"{name} {way}"
+            check(w["offered"] > 50, f"{what}: only {w['offered']} frames offered: {w}")
+            check(w["delivered"] + w["lost"] + w["discarded"] == w["offered"],
+                  f"{what}: delivered + lost + discarded != offered: {w}")
+            mod, meas = w["model_latency"], w["measured_latency"]
+            # Lower bounds strict (each frame's measured >= its model's), upper
+            # ones generous: 50 ms on the mean, 250 ms on the p99.
+            check(meas["mean"] >= mod["mean"] - 1e-9, f"{what}: measured below the model: {w}")
+            check(meas["max"] >= mod["max"] - 1e-9, f"{what}: measured max below the model: {w}")
+            check(meas["mean"] <= mod["mean"] + 0.050, f"{what}: 50 ms over the model: {w}")
+            check(meas["p99"] <= mod["p99"] + 0.250, f"{what}: p99 250 ms over the model: {w}")
+            if model == "faults":
+                spec = REALTIME_LINKS["faults"]
+                check(mod["mean"] >= spec["delay"], f"{what}: model mean under the delay: {w}")
+                # delay + jitter + a frame's 6 ms at 100 kB/s and some queueing
+                check(mod["max"] <= spec["delay"] + spec["jitter"] + 0.015,
+                      f"{what}: model max too large: {w}")
+            else:
+                check(mod["mean"] >= 2 * slot, f"{what}: model mean under 2 slots: {w}")
+            log(f"{what}: {w['delivered']} of {w['offered']} delivered, {w['lost']} lost; added "
+                f"latency mean {meas['mean'] * 1e3:.3f} ms p99 {meas['p99'] * 1e3:.3f} ms "
+                f"(model {mod['mean'] * 1e3:.3f} ms, {mod['p99'] * 1e3:.3f} ms)")
+        if model == "faults":
+            # The 0.4 s disconnect alone loses 20 steps and their replies.
+            check(link["down"]["lost"] >= 15, f"{name}: only {link['down']['lost']} lost down")
+            check(link["up"]["lost"] > 0, f"{name}: nothing lost up")
+            text = (work / "run" / "logs" / f"{name}.log").read_text()
+            braked = re.findall(r"no command for [0-9.]+ s after step (\d+): braking", text)
+            check(any(95 <= int(k) <= 120 for k in braked),
+                  f"{name} did not brake in the disconnect (steps {braked})")
+        else:
+            check(link["resent"] > 0, f"{name}: no packet resent at 5 % errors: {link}")
+            check(link["busy_time"] > 0, f"{name}: no busy time: {link}")
+        rows = read_csv(work / "run" / f"trace_{name}.csv")
+        check(len(rows) > 100, f"{name}: only {len(rows)} rows")
+        check("stale_action" not in rows[0], f"{name}: a realtime trace has the lockstep columns")
+        worst = max(float(r["formation_error"]) for r in rows)
+        check(worst < 1.0, f"{name}: formation error reached {worst} m (bound 1 m)")
+    # The end-to-end one-way latency the leader measures includes the model's.
+    floor = REALTIME_LINKS["faults"]["delay"] if model == "faults" else 2 * slot
+    check(rt["latency"]["p50"] >= floor, f"realtime latency p50 under the model: {rt['latency']}")
+    log(f"realtime under {model}: {rt['ticks']} ticks, latency p50 "
+        f"{rt['latency']['p50'] * 1e3:.3f} ms p99 {rt['latency']['p99'] * 1e3:.3f} ms "
+        f"(run {elapsed:.2f} s)")
+
+
 def test_piconet_limit():
     """4. With the limit at 7, an eighth follower gets refuse with the reason,
     and the seven carry on (their run equals simulate()). The eighth knocks
