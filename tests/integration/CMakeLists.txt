@@ -52,6 +52,7 @@ piconet_integration_test(realtime realtime)                                # 3.
 foreach(model faults bluetooth-br)                                         # 3b.
   piconet_integration_test(realtime_link.${model} realtime_link ${model})
 endforeach()
+piconet_integration_test(realtime_link.faults_keyed realtime_link faults keyed)
 piconet_integration_test(piconet_limit piconet_limit)                      # 4.
 piconet_integration_test(join_timeout join_timeout)
 piconet_integration_test(netns netns)                                      # 5.

@@ -497,22 +497,32 @@ REALTIME_LINKS = {
 }
 
 
-def test_realtime_link(model):
+def test_realtime_link(model, keyed=None):
     """3b. Realtime under a link model, through scripts/piconet: the leader
     runs both directions of every link on the wall clock (net/realtime_link.hpp).
     Every frame's measured added latency is at least the model's (a timer never
     fires early), and not much more (generous: a loaded machine); the faults
     disconnect loses frames both ways and the followers brake in it; the
-    bluetooth-br piconet resends lost packets; the run completes."""
-    work = work_dir(f"realtime_link_{model}")
+    bluetooth-br piconet resends lost packets; the run completes. `keyed`:
+    every frame authenticated, so a frame the model loses must not break the
+    sequence numbers (the model sits before the seal)."""
+    work = work_dir(f"realtime_link_{model}{'_keyed' if keyed else ''}")
     changes = {"name": f"realtime_link_{model}", "link": REALTIME_LINKS[model]}
     if model == "bluetooth-br":
         changes.update(dt=0.04, clock={"rate_hz": 25.0})
+    if keyed:
+        key = work / "piconet.key"
+        key.write_text("piconet " + "5a" * 32 + "\n")
+        changes["transport"] = {"key_file": str(key)}
     scenario = shortened(scenario_file("integration", "realtime_three.json"), None, work,
                          **changes)
     _, _, elapsed = launcher(scenario, work / "run", timeout=120)
     summary = load_json(work / "run" / "summary.json")
     check(summary["clock"] == "realtime", f"clock = {summary['clock']}")
+    if keyed:
+        leader_log = (work / "run" / "logs" / "leader.log").read_text()
+        check("every frame authenticated" in leader_log, "the keyed run is not authenticated")
+        check("not authenticated" not in leader_log, "a frame failed its check:\n" + leader_log)
     links = summary.get("links")
     check(isinstance(links, dict), f"summary.json has no links section: {list(summary)}")
     rt = summary["realtime"]
@@ -552,6 +562,9 @@ def test_realtime_link(model):
             braked = re.findall(r"no command for [0-9.]+ s after step (\d+): braking", text)
             check(any(95 <= int(k) <= 120 for k in braked),
                   f"{name} did not brake in the disconnect (steps {braked})")
+            again = re.findall(r"commands again at step (\d+)", text)
+            check(any(115 <= int(k) <= 140 for k in again),
+                  f"{name} did not track again after the disconnect (steps {again})")
         else:
             check(link["resent"] > 0, f"{name}: no packet resent at 5 % errors: {link}")
             check(link["busy_time"] > 0, f"{name}: no busy time: {link}")
