@@ -309,6 +309,35 @@ TEST_F(RealtimeLinkTest, FramesPassIdeallyBeforeStartUnboundAndAfterStop) {
   EXPECT_FALSE(links_->bind(PeerId{9}, 0));
 }
 
+// Without sockets: the layer called as a session calls it. A modelled frame
+// is never handed on from inside the caller's send (the caller may be
+// iterating over its followers), even with no delay; an ideal link's is.
+TEST(RealtimeLinks, HandsOnFromTheTimerNeverFromInsideTheSend) {
+  boost::asio::io_context io;
+  auto links = RealtimeLinks::create(io.get_executor(), {FaultsLinkSpec{}, IdealLink{}});
+  auto modelled = links->layer(PeerId{1});
+  auto ideal = links->layer(PeerId{2});
+  ASSERT_TRUE(links->bind(PeerId{1}, 0));
+  ASSERT_TRUE(links->bind(PeerId{2}, 1));
+  links->start();
+  std::vector<std::string> out;
+  const auto keep = [&](std::string b) { out.push_back(std::move(b)); };
+  modelled->on_send("a", 5, keep);
+  modelled->on_receive("b", 5, keep);
+  EXPECT_TRUE(out.empty());
+  ideal->on_send("c", 5, keep);
+  EXPECT_EQ(out, (std::vector<std::string>{"c"}));
+  io.run_for(50ms);
+  EXPECT_EQ(out, (std::vector<std::string>{"c", "a", "b"}));
+  EXPECT_EQ(links->stats(0, link::Way::kDown).delivered, 1);
+  EXPECT_EQ(links->stats(0, link::Way::kUp).delivered, 1);
+  EXPECT_EQ(links->stats(1, link::Way::kDown).offered, 0);  // ideal: not modelled at all
+  // A layer whose RealtimeLinks is gone carries frames ideally.
+  links.reset();
+  modelled->on_send("d", 5, keep);
+  EXPECT_EQ(out.back(), "d");
+}
+
 // The uplink is modelled on the leader's receive: a follower's frame reaches
 // the leader's application the model's delay after the leader read it.
 TEST_F(RealtimeLinkTest, TheUplinkIsDelayedOnTheLeadersReceive) {
