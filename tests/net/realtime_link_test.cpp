@@ -7,9 +7,13 @@
 // latency is at least the model's: the lower bounds are strict (the model's
 // value itself, recomputed here independently where it depends on draws).
 // The upper bounds are generous because the machine is loaded (several
-// builds share two cores, load averages of 10 and more): a frame may wait for
-// the scheduler for tens of milliseconds. They catch a layer that adds a
-// period, a serialisation or a round too many, not the scheduler's noise.
+// builds share two cores, load averages of 10 and more): a woken timer may
+// wait ~10 ms for a core, the process may be descheduled for a few hundred
+// milliseconds, and then the frames in flight (a handful) are all late. So
+// the bound that catches a layer adding a delay, a serialisation or a round
+// too many is on the median of the excess over the model (20 ms, under the
+// 30 ms fixed delay a doubling would add), which a few stalls do not move;
+// the largest single excess is bounded only against a hang (500 ms).
 #include "net/realtime_link.hpp"
 
 #include <algorithm>
@@ -35,10 +39,10 @@ using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
 constexpr double kSlot = link::kSlot;
-/// Mean of (measured - model) at most [s]: scheduling delays on a loaded machine.
-constexpr double kMeanExcess = 0.025;
+/// Median of (measured - model) at most [s].
+constexpr double kMedianExcess = 0.020;
 /// Largest single (measured - model) [s]: one long descheduling.
-constexpr double kMaxExcess = 0.300;
+constexpr double kMaxExcess = 0.500;
 
 double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
@@ -153,6 +157,11 @@ double mean(const std::vector<double>& v) {
   return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
 }
 
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
 TEST_F(RealtimeLinkTest, AFixedDelayIsAddedNeverLessAndLittleMore) {
   const double delay = 0.030;
   connect(1, {faults(delay)});
@@ -165,7 +174,7 @@ TEST_F(RealtimeLinkTest, AFixedDelayIsAddedNeverLessAndLittleMore) {
     EXPECT_GE(l, delay);  // strict: a timer never fires early
     excess.push_back(l - delay);
   }
-  EXPECT_LE(mean(excess), kMeanExcess);
+  EXPECT_LE(median(excess), kMedianExcess);
   EXPECT_LE(*std::max_element(excess.begin(), excess.end()), kMaxExcess);
   const auto& w = links_->stats(0, link::Way::kDown);
   EXPECT_EQ(w.delivered, 40);
@@ -196,7 +205,7 @@ TEST_F(RealtimeLinkTest, JitterFollowsTheSeededUniformFrameByFrame) {
     EXPECT_GE(lat[j], model.back()) << "frame " << j;
     excess.push_back(lat[j] - model.back());
   }
-  EXPECT_LE(mean(excess), kMeanExcess);
+  EXPECT_LE(median(excess), kMedianExcess);
   EXPECT_LE(*std::max_element(excess.begin(), excess.end()), kMaxExcess);
   // The draws are uniform: mean delay + jitter / 2 (standard error
   // jitter / sqrt(12 n) = 0.8 ms), and a quarter of them in each quarter.
@@ -234,11 +243,14 @@ TEST_F(RealtimeLinkTest, ABandwidthCapSerialisesFramesOnTheWallClock) {
   for (const auto& [body, at] : pairs_[0]->at_follower) {
     since_first[std::stoul(body)] = seconds(at - sent[0]);
   }
+  std::vector<double> excess;
   for (int j = 0; j < 20; ++j) {
     EXPECT_GE(since_first[j], 0.025 * (j + 1)) << "frame " << j;
     EXPECT_LE(since_first[j], 0.025 * (j + 1) + kMaxExcess) << "frame " << j;
+    excess.push_back(since_first[j] - 0.025 * (j + 1));
   }
-  EXPECT_LE(since_first[19], 0.5 + kMeanExcess * 2);
+  // Only the frames due while a stall lasts are late: the median is not.
+  EXPECT_LE(median(excess), kMedianExcess);
   EXPECT_NEAR(links_->models().stats(0).busy_time, 0.5, 1e-9);
   std::printf("bandwidth: 20 x 500 bytes at 20 kB/s, last after %.3f ms (model 500 ms)\n",
               since_first[19] * 1e3);
