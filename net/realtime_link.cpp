@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numeric>
 #include <utility>
 
 #include <boost/asio/error.hpp>
@@ -49,20 +48,24 @@ double percentile(std::vector<double> samples, double p) {
   return samples[rank - 1];
 }
 
-nlohmann::json latency(const std::vector<double>& samples) {
-  const double sum = std::accumulate(samples.begin(), samples.end(), 0.0);
-  return {{"mean", samples.empty() ? 0.0 : sum / static_cast<double>(samples.size())},
-          {"p99", percentile(samples, 99)},
-          {"max", percentile(samples, 100)}};
+nlohmann::json latency(const RealtimeWayStats& w, double LatencySample::*which, double sum,
+                       double max) {
+  std::vector<double> kept;
+  kept.reserve(w.samples.size());
+  for (const auto& s : w.samples) kept.push_back(s.*which);
+  return {{"mean", w.delivered > 0 ? sum / static_cast<double>(w.delivered) : 0.0},
+          {"p99", percentile(std::move(kept), 99)},
+          {"max", max}};
 }
 
 nlohmann::json way_json(const RealtimeWayStats& w) {
-  return {{"offered", w.offered},
-          {"lost", w.lost},
-          {"delivered", w.delivered},
-          {"discarded", w.discarded},
-          {"model_latency", latency(w.model)},
-          {"measured_latency", latency(w.measured)}};
+  return {
+      {"offered", w.offered},
+      {"lost", w.lost},
+      {"delivered", w.delivered},
+      {"discarded", w.discarded},
+      {"model_latency", latency(w, &LatencySample::model, w.model_sum, w.model_max)},
+      {"measured_latency", latency(w, &LatencySample::measured, w.measured_sum, w.measured_max)}};
 }
 
 }  // namespace
@@ -160,10 +163,9 @@ void RealtimeLinks::run_due() {
       if (it == held_.end()) continue;
       Held h = std::move(it->second);
       held_.erase(it);
-      RealtimeWayStats& w = ways_[h.link][static_cast<std::size_t>(h.way)];
-      ++w.delivered;
-      w.model.push_back(a.time - h.offered);
-      w.measured.push_back(std::chrono::duration<double>(Clock::now() - h.offered_at).count());
+      record(
+          ways_[h.link][static_cast<std::size_t>(h.way)],
+          {a.time - h.offered, std::chrono::duration<double>(Clock::now() - h.offered_at).count()});
       h.forward(std::move(h.body));
       if (!running_) return;  // the hand-on ended the run
     }
@@ -171,6 +173,21 @@ void RealtimeLinks::run_due() {
     // goes on to the next event.
   }
   arm();
+}
+
+void RealtimeLinks::record(RealtimeWayStats& w, const LatencySample& s) {
+  ++w.delivered;
+  w.model_sum += s.model;
+  w.measured_sum += s.measured;
+  w.model_max = std::max(w.model_max, s.model);
+  w.measured_max = std::max(w.measured_max, s.measured);
+  if (w.samples.size() < kKeptLatencySamples) {
+    w.samples.push_back(s);
+    return;
+  }
+  // Algorithm R: the n-th sample replaces a kept one with probability k / n.
+  const auto n = static_cast<std::uint64_t>(w.delivered);
+  if (const std::uint64_t j = reservoir_() % n; j < kKeptLatencySamples) w.samples[j] = s;
 }
 
 nlohmann::json RealtimeLinks::summary(const std::vector<std::string>& names) const {

@@ -50,6 +50,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <random>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -64,16 +65,30 @@
 
 namespace piconet::net {
 
+/// A delivered frame's added latency [s]: the model's (its arrival time
+/// minus the offer time) and the measured one (the steady clock from the
+/// offer to the hand-on, timer lateness included).
+struct LatencySample {
+  double model = 0.0;
+  double measured = 0.0;
+};
+
+/// Delivered frames kept for the percentiles, per direction of a link: every
+/// one up to this many (100 Hz for over 16 minutes), then a uniform sample
+/// of them (reservoir sampling), so that a long run's memory stays bounded.
+/// Counts, sums and maxima are exact.
+inline constexpr std::size_t kKeptLatencySamples = 100'000;
+
 /// One direction of one link on the wall clock, over the run.
 struct RealtimeWayStats {
   long offered = 0;    ///< frames given to the model after start()
   long lost = 0;       ///< lost by the model (faults loss, a disconnect)
   long delivered = 0;  ///< handed on
   long discarded = 0;  ///< still held when the models stopped
-  /// Per delivered frame [s]: the model's added latency (its arrival time
-  /// minus the offer time) and the measured one (the steady clock from the
-  /// offer to the hand-on, timer lateness included).
-  std::vector<double> model, measured;
+  double model_sum = 0.0, measured_sum = 0.0;
+  double model_max = 0.0, measured_max = 0.0;
+  /// In delivery order while delivered <= kKeptLatencySamples.
+  std::vector<LatencySample> samples;
 };
 
 class RealtimeLinks : public std::enable_shared_from_this<RealtimeLinks> {
@@ -123,6 +138,7 @@ class RealtimeLinks : public std::enable_shared_from_this<RealtimeLinks> {
   /// Hands on everything the models deliver by now, then waits for the next.
   void run_due();
   void arm();
+  void record(RealtimeWayStats& w, const LatencySample& s);
 
   struct Held {
     std::size_t link;
@@ -139,6 +155,7 @@ class RealtimeLinks : public std::enable_shared_from_this<RealtimeLinks> {
   std::unordered_map<std::uint64_t, Held> held_;
   std::vector<std::array<RealtimeWayStats, 2>> ways_;
   std::vector<link::LinkModels::Arrival> arrivals_;
+  std::mt19937_64 reservoir_{1};  ///< which samples are kept past kKeptLatencySamples
   Clock::time_point origin_;
   std::optional<Clock::time_point> armed_;  ///< the timer's expiry while it waits
   std::uint64_t generation_ = 0;            ///< of the timer's wait: older waits do nothing

@@ -178,10 +178,13 @@ TEST_F(RealtimeLinkTest, AFixedDelayIsAddedNeverLessAndLittleMore) {
   EXPECT_LE(*std::max_element(excess.begin(), excess.end()), kMaxExcess);
   const auto& w = links_->stats(0, link::Way::kDown);
   EXPECT_EQ(w.delivered, 40);
-  for (std::size_t j = 0; j < w.model.size(); ++j) {
-    EXPECT_NEAR(w.model[j], delay, 1e-9);
-    EXPECT_GE(w.measured[j], w.model[j]);
+  ASSERT_EQ(w.samples.size(), 40u);
+  for (const auto& sample : w.samples) {
+    EXPECT_NEAR(sample.model, delay, 1e-9);
+    EXPECT_GE(sample.measured, sample.model);
   }
+  EXPECT_NEAR(w.model_sum / 40, delay, 1e-9);
+  EXPECT_NEAR(w.model_max, delay, 1e-9);
   std::printf("fixed delay %.1f ms: measured over loopback mean %.3f ms, max %.3f ms\n",
               delay * 1e3, mean(lat) * 1e3, *std::max_element(lat.begin(), lat.end()) * 1e3);
 }
@@ -218,7 +221,8 @@ TEST_F(RealtimeLinkTest, JitterFollowsTheSeededUniformFrameByFrame) {
   }
   // The layer's own record agrees frame by frame (in the order delivered).
   const auto& w = links_->stats(0, link::Way::kDown);
-  std::vector<double> recorded = w.model, expected = model;
+  std::vector<double> recorded, expected = model;
+  for (const auto& sample : w.samples) recorded.push_back(sample.model);
   std::sort(recorded.begin(), recorded.end());
   std::sort(expected.begin(), expected.end());
   ASSERT_EQ(recorded.size(), expected.size());
@@ -280,11 +284,11 @@ TEST_F(RealtimeLinkTest, SevenSlavesShareOnePiconetRoundOnTheWallClock) {
   double last = 0.0;
   for (std::size_t i = 0; i < 7; ++i) {
     const auto& w = links_->stats(i, link::Way::kDown);
-    ASSERT_EQ(w.model.size(), 1u);
-    model.push_back(w.model[0]);
+    ASSERT_EQ(w.samples.size(), 1u);
+    model.push_back(w.samples[0].model);
     const double measured = seconds(pairs_[i]->at_follower[0].second - sent[i]);
-    EXPECT_GE(measured, w.model[0]) << "slave " << i;
-    EXPECT_LE(measured, w.model[0] + kMaxExcess) << "slave " << i;
+    EXPECT_GE(measured, model.back()) << "slave " << i;
+    EXPECT_LE(measured, model.back() + kMaxExcess) << "slave " << i;
     last = std::max(last, measured);
   }
   std::sort(model.begin(), model.end());
@@ -348,6 +352,33 @@ TEST(RealtimeLinks, HandsOnFromTheTimerNeverFromInsideTheSend) {
   links.reset();
   modelled->on_send("d", 5, keep);
   EXPECT_EQ(out.back(), "d");
+}
+
+// A long run keeps at most kKeptLatencySamples per direction (a uniform
+// sample of them past that); counts, means and maxima stay exact.
+TEST(RealtimeLinks, KeepsABoundedSampleOfALongRunsLatencies) {
+  boost::asio::io_context io;
+  FaultsLinkSpec f;
+  f.delay = 0.001;
+  auto links = RealtimeLinks::create(io.get_executor(), {f});
+  auto layer = links->layer(PeerId{1});
+  ASSERT_TRUE(links->bind(PeerId{1}, 0));
+  links->start();
+  const long n = static_cast<long>(kKeptLatencySamples) * 3 / 2;
+  long out = 0;
+  for (long j = 0; j < n; ++j) layer->on_send("x", 5, [&](std::string) { ++out; });
+  while (out < n && io.run_one_for(2s) > 0) {
+  }
+  ASSERT_EQ(out, n);
+  const auto& w = links->stats(0, link::Way::kDown);
+  EXPECT_EQ(w.delivered, n);
+  EXPECT_EQ(w.samples.size(), kKeptLatencySamples);
+  EXPECT_NEAR(w.model_sum / static_cast<double>(n), 0.001, 1e-12);
+  EXPECT_NEAR(w.model_max, 0.001, 1e-12);
+  const auto summary = links->summary({"f1"});
+  EXPECT_EQ(summary["f1"]["down"]["delivered"].get<long>(), n);
+  EXPECT_NEAR(summary["f1"]["down"]["model_latency"]["p99"].get<double>(), 0.001, 1e-12);
+  EXPECT_GE(summary["f1"]["down"]["measured_latency"]["max"].get<double>(), 0.001);
 }
 
 // The uplink is modelled on the leader's receive: a follower's frame reaches
