@@ -7,13 +7,13 @@
 // latency is at least the model's: the lower bounds are strict (the model's
 // value itself, recomputed here independently where it depends on draws).
 // The upper bounds are generous because the machine is loaded (several
-// builds share two cores, load averages of 10 and more): a woken timer may
-// wait ~10 ms for a core, the process may be descheduled for a few hundred
-// milliseconds, and then the frames in flight (a handful) are all late. So
-// the bound that catches a layer adding a delay, a serialisation or a round
-// too many is on the median of the excess over the model (20 ms, under the
-// 30 ms fixed delay a doubling would add), which a few stalls do not move;
-// the largest single excess is bounded only against a hang (500 ms).
+// builds share two cores, load averages of 15): a woken timer may wait
+// 10 to 20 ms for a core, the process may be descheduled for a few hundred
+// milliseconds, and then the frames in flight are all late. So the bound
+// that catches a layer adding a delay, a serialisation or a round too many
+// is on the median of the excess over the model (50 ms, half the 100 ms
+// fixed delay a doubling would add), which a few stalls do not move; the
+// largest single excess is bounded only against a hang (500 ms).
 #include "net/realtime_link.hpp"
 
 #include <algorithm>
@@ -40,7 +40,7 @@ using Clock = std::chrono::steady_clock;
 
 constexpr double kSlot = link::kSlot;
 /// Median of (measured - model) at most [s].
-constexpr double kMedianExcess = 0.020;
+constexpr double kMedianExcess = 0.050;
 /// Largest single (measured - model) [s]: one long descheduling.
 constexpr double kMaxExcess = 0.500;
 
@@ -163,7 +163,7 @@ double median(std::vector<double> v) {
 }
 
 TEST_F(RealtimeLinkTest, AFixedDelayIsAddedNeverLessAndLittleMore) {
-  const double delay = 0.030;
+  const double delay = 0.100;
   connect(1, {faults(delay)});
   links_->start();
   const auto sent = send_down(0, 40, 5ms);
