@@ -287,6 +287,7 @@ void Roster::on_join(const net::Peer& peer, const acl::Message& message,
                  format_number(assignment.follower.initial_pose.theta),
                  join.pose ? "its subscribe" : "the leader's last state of it",
                  acl::to_option(m.representation));
+    if (events_.rejoined) events_.rejoined(*found);
     return;
   }
   ++joined_;

@@ -74,6 +74,9 @@ class Roster {
     /// it knows (the subscribe's :pose, checked): the pose its agree starts
     /// it from (nullopt: the scenario's initial pose).
     std::function<std::optional<Pose>(std::size_t i, const std::optional<Pose>& pose)> rejoin;
+    /// Robot i's new agree is sent (after `rejoin`): its new session carries
+    /// the rest of the run.
+    std::function<void(std::size_t i)> rejoined;
   };
 
   Roster(const boost::asio::any_io_executor& executor, const Scenario& scenario,
@@ -104,6 +107,9 @@ class Roster {
   /// Names of the followers that have not joined, ", "-separated.
   std::string missing() const;
   const std::string& name(std::size_t i) const { return scenario_.followers[i].name; }
+  /// The session of follower i while it is joined (the realtime link models
+  /// bind it to its link, net/realtime_link.hpp).
+  std::optional<net::PeerId> peer(std::size_t i) const { return members_[i].peer; }
 
   /// One message to follower i in its conversation: a content encoded
   /// beforehand (encode_content's text) with :reply-with.
