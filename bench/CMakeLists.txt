@@ -25,3 +25,12 @@ piconet_target_options(raw_round_baseline)
 add_executable(ontology_bench ontology_bench.cpp)
 target_link_libraries(ontology_bench PRIVATE bench_allocation_count piconet::acl benchmark::benchmark)
 piconet_target_options(ontology_bench)
+
+# simulate_bench: simulate() of the seven-follower, three-level formation
+# (scenarios/integration/deep_links.json for 60 s) under each link model, with
+# and without writing the traces; robot-steps per second as a counter.
+add_executable(simulate_bench simulate_bench.cpp)
+target_link_libraries(simulate_bench PRIVATE piconet::common benchmark::benchmark)
+target_compile_definitions(simulate_bench PRIVATE
+  PICONET_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+piconet_target_options(simulate_bench)

@@ -1,27 +1,51 @@
 #include "common/trace.hpp"
 
 #include <array>
-#include <charconv>
 #include <cstdio>
 #include <fstream>
 #include <stdexcept>
 #include <system_error>
 
 #include "common/scenario_json.hpp"
+#include "common/shortest_double.hpp"
 
 namespace piconet {
 namespace {
 
-void append(std::string& line, double value) {
-  std::array<char, 32> buffer{};
-  const auto [end, ec] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
-  line.append(buffer.data(), end);
-  (void)ec;  // 32 characters always suffice for a double
+/// Longest line of a row but for stale_action: k, 17 numbers and data_age
+/// with their commas, the comma before stale_action.
+constexpr std::size_t kMaxRowChars = 20 + 18 * (1 + kShortestDoubleMaxChars) + 1;
+
+char* put(char* out, const std::optional<double>& value) {
+  *out++ = ',';
+  return value ? write_shortest(out, *value) : out;
 }
 
-void append(std::string& line, const std::optional<double>& value) {
-  line += ',';
-  if (value) append(line, *value);
+/// The row's line up to stale_action at `out`, which has kMaxRowChars free;
+/// returns its end.
+char* put_row(char* out, const TraceRow& row) {
+  out = write_integer(out, row.k);
+  for (const double v :
+       {row.t, row.pose.x, row.pose.y, row.pose.theta, row.twist.v, row.twist.omega}) {
+    *out++ = ',';
+    out = write_shortest(out, v);
+  }
+  out = put(out, row.xi);
+  out = put(out, row.ref ? std::optional<double>(row.ref->x) : std::nullopt);
+  out = put(out, row.ref ? std::optional<double>(row.ref->y) : std::nullopt);
+  out = put(out, row.position_error);
+  out = put(out, row.formation_error);
+  out = put(out, row.sep_1);
+  out = put(out, row.bearing_1);
+  out = put(out, row.sep_2);
+  out = put(out, row.bearing_2);
+  out = put(out, row.commanded ? std::optional<double>(row.commanded->v) : std::nullopt);
+  out = put(out, row.commanded ? std::optional<double>(row.commanded->omega) : std::nullopt);
+  if (!row.stale_action.empty()) {
+    out = put(out, row.data_age);
+    *out++ = ',';  // append_trace_line() adds stale_action itself
+  }
+  return out;
 }
 
 nlohmann::json stats_json(const ErrorSummary& s) {
@@ -56,9 +80,8 @@ long CollisionLog::steps() const {
 }
 
 std::string format_number(double value) {
-  std::string out;
-  append(out, value);
-  return out;
+  char buffer[kShortestDoubleMaxChars];
+  return std::string(buffer, write_shortest(buffer, value));
 }
 
 const std::string& trace_header() {
@@ -74,34 +97,33 @@ const std::string& trace_header_with_link() {
 }
 
 std::string format_trace_row(const TraceRow& row) {
-  std::string line = std::to_string(row.k);
-  for (const double v :
-       {row.t, row.pose.x, row.pose.y, row.pose.theta, row.twist.v, row.twist.omega}) {
-    line += ',';
-    append(line, v);
-  }
-  append(line, row.xi);
-  append(line, row.ref ? std::optional<double>(row.ref->x) : std::nullopt);
-  append(line, row.ref ? std::optional<double>(row.ref->y) : std::nullopt);
-  append(line, row.position_error);
-  append(line, row.formation_error);
-  append(line, row.sep_1);
-  append(line, row.bearing_1);
-  append(line, row.sep_2);
-  append(line, row.bearing_2);
-  append(line, row.commanded ? std::optional<double>(row.commanded->v) : std::nullopt);
-  append(line, row.commanded ? std::optional<double>(row.commanded->omega) : std::nullopt);
-  if (!row.stale_action.empty()) {
-    append(line, row.data_age);
-    line += ',' + row.stale_action;
-  }
+  std::string line;
+  append_trace_line(line, row);
+  line.pop_back();
   return line;
+}
+
+void append_trace_line(std::string& out, const TraceRow& row) {
+  char buffer[kMaxRowChars];
+  out.append(buffer, put_row(buffer, row));
+  out += row.stale_action;
+  out += '\n';
 }
 
 void write_trace(std::ostream& out, std::span<const TraceRow> rows) {
   const bool link = !rows.empty() && !rows.front().stale_action.empty();
-  out << (link ? trace_header_with_link() : trace_header()) << '\n';
-  for (const auto& row : rows) out << format_trace_row(row) << '\n';
+  std::string chunk = link ? trace_header_with_link() : trace_header();
+  chunk += '\n';
+  constexpr std::size_t kChunk = 256 * 1024;
+  chunk.reserve(kChunk + 2 * kMaxRowChars);
+  for (const auto& row : rows) {
+    append_trace_line(chunk, row);
+    if (chunk.size() >= kChunk) {
+      out.write(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+      chunk.clear();
+    }
+  }
+  out.write(chunk.data(), static_cast<std::streamsize>(chunk.size()));
 }
 
 RobotSummary summarize_robot(const std::string& name, const std::string& controller,

@@ -61,7 +61,10 @@ const std::string& trace_header_with_link();
 /// One CSV line (without the newline); with data_age and stale_action at the
 /// end when stale_action is set.
 std::string format_trace_row(const TraceRow& row);
-/// Shortest round-trip text of a double (std::to_chars).
+/// Appends format_trace_row(row) and '\n' to `out` (no temporary string).
+void append_trace_line(std::string& out, const TraceRow& row);
+/// Shortest round-trip text of a double, as std::to_chars writes it
+/// (common/shortest_double.hpp).
 std::string format_number(double value);
 
 /// Writes the header and every row, each line ending in '\n'.

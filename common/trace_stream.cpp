@@ -51,8 +51,7 @@ TraceStream::~TraceStream() {
 }
 
 void TraceStream::append(const TraceRow& row) {
-  buffer_ += format_trace_row(row);
-  buffer_ += '\n';
+  append_trace_line(buffer_, row);
   if (buffer_.size() >= kFlushBytes) flush();
 }
 
