@@ -16,6 +16,7 @@ Recorder::Recorder(const Scenario& scenario)
   const std::size_t count = 1 + scenario.followers.size();
   runs_.resize(count);
   limits_.resize(count);
+  stats_.resize(count);
   ideal_.resize(count);
   runs_[0] = {scenario.leader.name, controller_name(scenario.leader), {}};
   limits_[0] = scenario.leader.limits;
@@ -42,6 +43,7 @@ Recorder::Recorder(const Scenario& scenario)
 
 void Recorder::record_leader(const LeaderModel& leader) {
   runs_[0].rows.push_back(leader.row());
+  stats_[0].add(runs_[0].rows.back());
   if (sink_) sink_->row(0, runs_[0].rows.back());
   leader_ideal_.push_back(leader.desired_pose());
   ideal_[0] = leader.desired_pose();
@@ -63,15 +65,18 @@ void Recorder::record_follower(std::size_t i, const FollowerModel& follower,
   given_ideal_.clear();
   for (const std::size_t j : inputs) given_ideal_.push_back(ideal_of(j, k));
   RobotRun& run = runs_[1 + i];
-  run.rows.push_back(follower.row(given_ideal_));
-  run.rows.back().data_age = link.data_age;
-  run.rows.back().stale_action = link.stale_action;
-  if (sink_) sink_->row(1 + i, run.rows.back());
-  ideal_[1 + i] = follower.ideal_pose(given_ideal_);
+  FollowerModel::Record record = follower.record(given_ideal_);
+  run.rows.push_back(std::move(record.row));
+  TraceRow& row = run.rows.back();
+  row.data_age = link.data_age;
+  row.stale_action = link.stale_action;
+  stats_[1 + i].add(row);
+  if (sink_) sink_->row(1 + i, row);
+  ideal_[1 + i] = record.ideal_pose;
   const double t = static_cast<double>(k) * dt_;
   for (std::size_t n = 0; n < inputs.size(); ++n) {
-    const auto v = formation::check_collision(runs_[inputs[n]].name, given[n].pose, run.name,
-                                              follower.pose(), follower.d());
+    const auto v = formation::check_collision_at(runs_[inputs[n]].name, given[n].pose, run.name,
+                                                 record.castor, follower.d());
     if (v && v->by > kCollisionTolerance) {
       collisions_.add(k, t, v->robot_a, v->robot_b, v->l, v->limit);
     }
@@ -86,8 +91,7 @@ RunSummary Recorder::summary(const std::string& clock) const {
   s.steps = steps_;
   s.clock = clock;
   for (std::size_t r = 0; r < runs_.size(); ++r) {
-    s.robots.push_back(
-        summarize_robot(runs_[r].name, runs_[r].controller, runs_[r].rows, limits_[r]));
+    s.robots.push_back(stats_[r].summary(runs_[r].name, runs_[r].controller, limits_[r]));
   }
   s.collisions = collisions_.records();
   return s;

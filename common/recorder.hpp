@@ -104,6 +104,7 @@ class Recorder {
   long steps_ = 0;
   std::vector<InputLimits> limits_;
   std::vector<RobotRun> runs_;
+  std::vector<RunningRobotSummary> stats_;  ///< per robot, of its rows so far
   std::vector<std::vector<std::size_t>> inputs_;
   std::vector<Pose> leader_ideal_;  ///< desired pose per step
   std::vector<Pose> ideal_;         ///< newest ideal pose per robot

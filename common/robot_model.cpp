@@ -193,6 +193,10 @@ void FollowerModel::observe(long k, const Pose& pose, const Twist& twist,
 }
 
 Point FollowerModel::formation_point(std::span<const Pose> leaders) const {
+  return formation_point(leaders, formation::castor_point(pose_, d()));
+}
+
+Point FollowerModel::formation_point(std::span<const Pose> leaders, Point castor) const {
   assert(leaders.size() == leaders_.size());
   const double t = static_cast<double>(k_) * dt_;
   if (std::holds_alternative<SbcLaw>(spec_.law)) {
@@ -200,8 +204,8 @@ Point FollowerModel::formation_point(std::span<const Pose> leaders) const {
     return formation::desired_castor_point(leaders[0], target.l_d, target.phi_d);
   }
   const auto& ssc = std::get<SscLaw>(spec_.law);
-  const auto target = ssc_target_at(t);
-  Point hint = formation::castor_point(pose_, target.d);
+  const auto target = ssc_target_at(t);  // a schedule changes l_1d, l_2d, never d
+  Point hint = castor;
   if (!ssc.phi_1d && ssc.phi_2d) {
     hint = formation::desired_castor_point(leaders[1], target.l_2d, *ssc.phi_2d);
   }
@@ -216,27 +220,38 @@ Pose FollowerModel::ideal_pose(std::span<const Pose> leaders_ideal) const {
 }
 
 TraceRow FollowerModel::row(std::span<const Pose> leaders_ideal) const {
+  return record(leaders_ideal).row;
+}
+
+FollowerModel::Record FollowerModel::record(std::span<const Pose> leaders_ideal) const {
   assert(computed_ && "row() after compute()");
-  TraceRow r;
+  // castor_point(pose_, d) and ideal_pose()'s offset, from one cosine and sine.
+  const double d = this->d();
+  const double c = std::cos(pose_.theta);
+  const double s = std::sin(pose_.theta);
+  const Point castor{pose_.x + d * c, pose_.y + d * s};
+  Record out{{}, {}, castor};
+  TraceRow& r = out.row;
   r.k = k_;
   r.t = static_cast<double>(k_) * dt_;
   r.pose = pose_;
   r.twist = twist_;
   if (spec_.limits.any()) r.commanded = commanded_;
-  const Point castor = formation::castor_point(pose_, d());
-  const Point ref = formation_point(leader_poses_);
+  const Point ref = formation_point(leader_poses_, castor);
   r.ref = ref;
   r.formation_error = formation::distance(castor, ref);
-  r.position_error = formation::distance(castor, formation_point(leaders_ideal));
-  const auto sb1 = formation::separation_bearing(leader_poses_[0], pose_, d());
+  const Point ideal = formation_point(leaders_ideal, castor);
+  r.position_error = formation::distance(castor, ideal);
+  const auto sb1 = formation::separation_bearing_to(leader_poses_[0], castor);
   r.sep_1 = sb1.l;
   r.bearing_1 = sb1.phi;
   if (leader_poses_.size() > 1) {
-    const auto sb2 = formation::separation_bearing(leader_poses_[1], pose_, d());
+    const auto sb2 = formation::separation_bearing_to(leader_poses_[1], castor);
     r.sep_2 = sb2.l;
     r.bearing_2 = sb2.phi;
   }
-  return r;
+  out.ideal_pose = Pose{ideal.x - d * c, ideal.y - d * s, pose_.theta};
+  return out;
 }
 
 }  // namespace piconet

@@ -138,7 +138,20 @@ class FollowerModel {
   /// and bearings to robot 1 (and 2).
   TraceRow row(std::span<const Pose> leaders_ideal) const;
 
+  /// row(), ideal_pose() and the castor point of the last compute() at once,
+  /// each sine, cosine and formation point computed once (the Recorder's
+  /// per-step call); the same doubles as the three separately.
+  struct Record {
+    TraceRow row;
+    Pose ideal_pose;
+    Point castor;
+  };
+  Record record(std::span<const Pose> leaders_ideal) const;
+
  private:
+  /// formation_point() with this follower's castor point given.
+  Point formation_point(std::span<const Pose> leaders, Point castor) const;
+
   FollowerSpec spec_;
   double dt_;
   long k_ = 0;

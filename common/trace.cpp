@@ -126,20 +126,25 @@ void write_trace(std::ostream& out, std::span<const TraceRow> rows) {
   out.write(chunk.data(), static_cast<std::streamsize>(chunk.size()));
 }
 
+void RunningRobotSummary::add(const TraceRow& row) {
+  if (row.position_error) position_.add(*row.position_error);
+  if (row.formation_error) formation_.add(*row.formation_error);
+  if (row.at_limit()) ++at_limit_;
+}
+
+RobotSummary RunningRobotSummary::summary(const std::string& name, const std::string& controller,
+                                          const InputLimits& limits) const {
+  RobotSummary s{name, controller, position_.summary(), std::nullopt, std::nullopt, limits};
+  if (formation_.count() > 0) s.formation_error = formation_.summary();
+  if (limits.any()) s.steps_at_limit = at_limit_;
+  return s;
+}
+
 RobotSummary summarize_robot(const std::string& name, const std::string& controller,
                              std::span<const TraceRow> rows, const InputLimits& limits) {
-  RunningErrorStats position;
-  RunningErrorStats formation;
-  long at_limit = 0;
-  for (const auto& row : rows) {
-    if (row.position_error) position.add(*row.position_error);
-    if (row.formation_error) formation.add(*row.formation_error);
-    if (row.at_limit()) ++at_limit;
-  }
-  RobotSummary s{name, controller, position.summary(), std::nullopt, std::nullopt, limits};
-  if (formation.count() > 0) s.formation_error = formation.summary();
-  if (limits.any()) s.steps_at_limit = at_limit;
-  return s;
+  RunningRobotSummary s;
+  for (const auto& row : rows) s.add(row);
+  return s.summary(name, controller, limits);
 }
 
 nlohmann::json summary_to_json(const RunSummary& summary) {

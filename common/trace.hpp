@@ -123,6 +123,20 @@ struct RunSummary {
   nlohmann::json extra = nlohmann::json::object();  ///< further keys (network runs)
 };
 
+/// summarize_robot() row by row, as rows are recorded (the Recorder's, so a
+/// summary needs no second pass over every row).
+class RunningRobotSummary {
+ public:
+  void add(const TraceRow& row);
+  RobotSummary summary(const std::string& name, const std::string& controller,
+                       const InputLimits& limits) const;
+
+ private:
+  RunningErrorStats position_;
+  RunningErrorStats formation_;
+  long at_limit_ = 0;
+};
+
 /// Error statistics of one robot's rows: position_error and, where the rows
 /// have it, formation_error. A row without the value is skipped.
 RobotSummary summarize_robot(const std::string& name, const std::string& controller,

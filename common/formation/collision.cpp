@@ -10,7 +10,14 @@ std::optional<CollisionViolation> check_collision(const std::string& leader_name
                                                   const Pose& leader,
                                                   const std::string& follower_name,
                                                   const Pose& follower, double d) {
-  const double l = distance(Point{leader.x, leader.y}, castor_point(follower, d));
+  return check_collision_at(leader_name, leader, follower_name, castor_point(follower, d), d);
+}
+
+std::optional<CollisionViolation> check_collision_at(const std::string& leader_name,
+                                                     const Pose& leader,
+                                                     const std::string& follower_name, Point castor,
+                                                     double d) {
+  const double l = distance(Point{leader.x, leader.y}, castor);
   const double limit = 2.0 * d;
   if (!(l < limit)) return std::nullopt;
   return CollisionViolation{leader_name, follower_name, l, limit, limit - l};

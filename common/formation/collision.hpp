@@ -40,6 +40,11 @@ std::optional<CollisionViolation> check_collision(const std::string& leader_name
                                                   const Pose& leader,
                                                   const std::string& follower_name,
                                                   const Pose& follower, double d);
+/// The same from the follower's castor point (castor_point(follower, d)).
+std::optional<CollisionViolation> check_collision_at(const std::string& leader_name,
+                                                     const Pose& leader,
+                                                     const std::string& follower_name, Point castor,
+                                                     double d);
 
 /// A robot at one step: its name, pose and castor offset d [m] (used when it
 /// is the follower of a link).

@@ -10,7 +10,10 @@ Point castor_point(const Pose& follower, double d) {
 }
 
 SeparationBearing separation_bearing(const Pose& leader, const Pose& follower, double d) {
-  const Point p = castor_point(follower, d);
+  return separation_bearing_to(leader, castor_point(follower, d));
+}
+
+SeparationBearing separation_bearing_to(const Pose& leader, Point p) {
   const double dx = p.x - leader.x;
   const double dy = p.y - leader.y;
   return {std::hypot(dx, dy), wrap_angle(std::atan2(dy, dx) - leader.theta)};

@@ -49,6 +49,9 @@ struct SeparationBearing {
 /// Eq. (6). At l = 0 the bearing is undefined; atan2(0, 0) = 0 gives
 /// phi = wrap(-theta_l), which no law divides by.
 SeparationBearing separation_bearing(const Pose& leader, const Pose& follower, double d);
+/// The same from the follower's castor point (castor_point(follower, d)),
+/// for a caller that has it already: the same doubles.
+SeparationBearing separation_bearing_to(const Pose& leader, Point castor);
 
 /// gamma = wrap(theta_l + phi - theta_f) [rad], the relative heading of
 /// Eq. (7) (SBC) and of Eq. (9) (SSC, gamma_i with robot i as the leader).
