@@ -127,14 +127,14 @@ char* write_shortest(char* out, double value) {
     if (n + e > 0) {
       const int whole = n + e;
       write_digits(out + 1, digits, n);  // then move the integer part left over the point
-      std::memmove(out, out + 1, static_cast<std::size_t>(whole));
+      for (int i = 0; i < whole; ++i) out[i] = out[i + 1];  // mostly 1 or 2 digits
       out[whole] = '.';
       return out + n + 1;
     }
     out[0] = '0';
     out[1] = '.';
     const int zeros = -(n + e);
-    std::memset(out + 2, '0', static_cast<std::size_t>(zeros));
+    for (int i = 0; i < zeros; ++i) out[2 + i] = '0';  // mostly a few
     write_digits(out + 2 + zeros, digits, n);
     return out + 2 + zeros + n;
   }

@@ -89,7 +89,8 @@ void LinkSchedule::advance_to(double t) {
     const double next_pending = pending_.empty() ? t + 1.0 : pending_.top().arrival;
     const double next_turn = piconet_ ? piconet_->next_event_time() : t + 1.0;
     if (next_pending > t && next_turn > t) return;
-    std::vector<std::pair<std::uint64_t, double>> arrived;
+    std::vector<std::pair<std::uint64_t, double>>& arrived = arrived_;
+    arrived.clear();
     if (next_pending <= next_turn) {
       arrived.emplace_back(pending_.top().id, next_pending);
       pending_.pop();

@@ -25,6 +25,7 @@
 #include <memory>
 #include <optional>
 #include <queue>
+#include <utility>
 #include <vector>
 
 #include "common/formation/sbc.hpp"
@@ -107,6 +108,7 @@ class LinkSchedule {
   std::vector<LinkStats> stats_;
   std::vector<Message> messages_;  ///< by id
   std::priority_queue<Pending, std::vector<Pending>, std::greater<>> pending_;
+  std::vector<std::pair<std::uint64_t, double>> arrived_;  ///< advance_to()'s scratch
 };
 
 }  // namespace piconet::link
