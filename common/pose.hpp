@@ -30,8 +30,16 @@ struct Point {
 };
 
 /// Wraps an angle to (-pi, pi]. The only angle-wrapping helper: use it
-/// everywhere an angle difference enters a control law.
-double wrap_angle(double angle);
+/// everywhere an angle difference enters a control law. (Inline: every
+/// step of every robot calls it several times.)
+inline double wrap_angle(double angle) {
+  constexpr double kPi = std::numbers::pi;
+  constexpr double kTwoPi = 2.0 * std::numbers::pi;
+  if (angle > -kPi && angle <= kPi) return angle;
+  double wrapped = std::fmod(angle + kPi, kTwoPi);
+  if (wrapped <= 0.0) wrapped += kTwoPi;
+  return wrapped - kPi;
+}
 
 /// `pose` expressed in the frame of `frame`: position R(frame.theta)^T
 /// (pose - frame) [m] and heading wrap(pose.theta - frame.theta) [rad]. The

@@ -5,10 +5,6 @@
 
 namespace piconet::formation {
 
-Point castor_point(const Pose& follower, double d) {
-  return {follower.x + d * std::cos(follower.theta), follower.y + d * std::sin(follower.theta)};
-}
-
 SeparationBearing separation_bearing(const Pose& leader, const Pose& follower, double d) {
   return separation_bearing_to(leader, castor_point(follower, d));
 }
@@ -23,11 +19,6 @@ double relative_heading(const Pose& leader, const Pose& follower, double phi) {
   return wrap_angle(leader.theta + phi - follower.theta);
 }
 
-Point desired_castor_point(const Pose& leader, double l_d, double phi_d) {
-  const double a = leader.theta + phi_d;
-  return {leader.x + l_d * std::cos(a), leader.y + l_d * std::sin(a)};
-}
-
 SscRelative ssc_relative(const Pose& robot_1, const Pose& robot_2, const Pose& follower, double d) {
   const SeparationBearing s1 = separation_bearing(robot_1, follower, d);
   const SeparationBearing s2 = separation_bearing(robot_2, follower, d);
@@ -38,8 +29,6 @@ SscRelative ssc_relative(const Pose& robot_1, const Pose& robot_2, const Pose& f
           relative_heading(robot_1, follower, s1.phi),
           relative_heading(robot_2, follower, s2.phi)};
 }
-
-double distance(Point a, Point b) { return std::hypot(a.x - b.x, a.y - b.y); }
 
 namespace {
 

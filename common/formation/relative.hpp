@@ -27,6 +27,7 @@
 // derived from it (Eq. 7, 9, 42, 43) need the relation the other way round,
 // x = x_f + d cos theta_f, y = y_f + d sin theta_f, which we use.
 
+#include <cmath>
 #include <optional>
 
 #include "common/pose.hpp"
@@ -36,7 +37,9 @@ namespace piconet::formation {
 /// The follower's reference point P (the paper's "front castor"), d [m] ahead
 /// of the rear-axle midpoint along the heading. (Paper Eq. (5) writes the
 /// relation the wrong way round; Eq. (6) uses this one.)
-Point castor_point(const Pose& follower, double d);
+inline Point castor_point(const Pose& follower, double d) {
+  return {follower.x + d * std::cos(follower.theta), follower.y + d * std::sin(follower.theta)};
+}
 
 /// Separation l [m] and bearing phi [rad] of the follower's castor point seen
 /// from the leader's rear-axle midpoint, phi measured in the leader's frame
@@ -59,7 +62,10 @@ double relative_heading(const Pose& leader, const Pose& follower, double phi);
 
 /// Where the castor point of a follower must be to hold (l_d, phi_d) behind
 /// `leader`: p_l + l_d (cos(theta_l + phi_d), sin(theta_l + phi_d)).
-Point desired_castor_point(const Pose& leader, double l_d, double phi_d);
+inline Point desired_castor_point(const Pose& leader, double l_d, double phi_d) {
+  const double a = leader.theta + phi_d;
+  return {leader.x + l_d * std::cos(a), leader.y + l_d * std::sin(a)};
+}
 
 /// Relative state of an SSC follower with respect to robots 1 and 2,
 /// Eq. (8)-(9): separations l_i [m], bearings phi_i [rad] (in robot i's frame,
@@ -94,6 +100,6 @@ Point ssc_formation_point(const Pose& r1, const Pose& r2, double l_1d, double l_
                           Point current_castor, std::optional<double> phi_1d);
 
 /// Euclidean distance between two points [m].
-double distance(Point a, Point b);
+inline double distance(Point a, Point b) { return std::hypot(a.x - b.x, a.y - b.y); }
 
 }  // namespace piconet::formation
