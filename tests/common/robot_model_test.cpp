@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -183,6 +184,45 @@ TEST(FollowerModel, SscFormationPointIsAtBothSeparations) {
   EXPECT_TRUE(row.sep_2.has_value());
   EXPECT_TRUE(row.bearing_2.has_value());
   EXPECT_NEAR(*row.position_error, *row.formation_error, 0.0);  // leaders on their ideal
+}
+
+TEST(FollowerModel, RecordIsRowIdealPoseAndCastorPointAtOnce) {
+  // The Recorder's one call per step gives what row(), ideal_pose() and
+  // castor_point() give, bit for bit: SBC, and SSC both with phi_1d and with
+  // the nearest intersection (the castor point as the hint).
+  FollowerSpec ssc_phi;
+  ssc_phi.name = "f2";
+  ssc_phi.initial_pose = {-3.0, 0.5, 0.3};
+  ssc_phi.law = SscLaw{"leader", "f1", {2.0, 2.5, 1.0, 1e-3}, {}, 4 * kPi / 3, std::nullopt};
+  FollowerSpec ssc_nearest = ssc_phi;
+  std::get<SscLaw>(ssc_nearest.law).phi_1d = std::nullopt;
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> jitter(-0.3, 0.3);
+  for (const FollowerSpec& spec : {sbc_follower({-2.5, 0.7, 0.2}, 2.5), ssc_phi, ssc_nearest}) {
+    FollowerModel f(spec, 0.01);
+    for (long k = 0; k < 20; ++k) {
+      const Pose r1{0.1 * static_cast<double>(k), jitter(rng), jitter(rng)};
+      const Pose r2{jitter(rng), 1.732 + jitter(rng), jitter(rng)};
+      std::vector<formation::RobotState> given = {{r1, {1, 0.1}}};
+      std::vector<Pose> ideal = {Pose{r1.x + jitter(rng), r1.y, r1.theta}};
+      if (f.leaders().size() > 1) {
+        given.push_back({r2, {0.9, -0.1}});
+        ideal.push_back(Pose{r2.x, r2.y + jitter(rng), r2.theta});
+      }
+      f.compute(k, given);
+      const FollowerModel::Record r = f.record(ideal);
+      EXPECT_EQ(r.row, f.row(ideal)) << spec.name << " k = " << k;
+      EXPECT_EQ(r.ideal_pose, f.ideal_pose(ideal)) << spec.name << " k = " << k;
+      const Point castor = formation::castor_point(f.pose(), f.d());
+      EXPECT_EQ(r.castor, castor);
+      // The row's own values against the public pieces they are made of.
+      EXPECT_EQ(*r.row.position_error, formation::distance(castor, f.formation_point(ideal)));
+      const auto sb1 = formation::separation_bearing(given[0].pose, f.pose(), f.d());
+      EXPECT_EQ(*r.row.sep_1, sb1.l);
+      EXPECT_EQ(*r.row.bearing_1, sb1.phi);
+      f.advance();
+    }
+  }
 }
 
 TEST(FollowerModel, ObserveReproducesTheRowOfAComputedStep) {

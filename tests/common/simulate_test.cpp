@@ -44,6 +44,32 @@ TEST(Simulate, IsDeterministicBitForBit) {
   }
 }
 
+TEST(Simulate, SummaryKeptWhileRecordingIsThatOfTheRows) {
+  // The Recorder keeps the statistics as it records; they are those of a
+  // pass over the finished rows, bit for bit (input limits included).
+  json j = formation(8.0);
+  j["followers"][1]["limits"] = {{"v_max", 0.8}, {"omega_max", 0.6}};
+  const Scenario s = scenario_from_json(j);
+  const SimulationResult r = simulate(s);
+  ASSERT_EQ(r.summary.robots.size(), r.robots.size());
+  for (std::size_t i = 0; i < r.robots.size(); ++i) {
+    const InputLimits limits = i == 0 ? s.leader.limits : s.followers[i - 1].limits;
+    const RobotSummary again =
+        summarize_robot(r.robots[i].name, r.robots[i].controller, r.robots[i].rows, limits);
+    const RobotSummary& kept = r.summary.robots[i];
+    RunSummary one;
+    RunSummary other;
+    one.robots = {kept};
+    other.robots = {again};
+    EXPECT_EQ(summary_to_json(one).dump(), summary_to_json(other).dump()) << r.robots[i].name;
+    EXPECT_EQ(kept.position_error.mean, again.position_error.mean);
+    EXPECT_EQ(kept.position_error.var, again.position_error.var);
+    EXPECT_EQ(kept.position_error.count, r.robots[i].rows.size());
+  }
+  ASSERT_TRUE(r.summary.robots[2].steps_at_limit.has_value());
+  EXPECT_GT(*r.summary.robots[2].steps_at_limit, 0);
+}
+
 TEST(Simulate, RecordsEveryStepAtTk) {
   const Scenario s = scenario_from_json(formation(1.0));
   const SimulationResult r = simulate(s);
