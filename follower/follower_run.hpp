@@ -137,6 +137,7 @@ class FollowerRun {
   bool braking_ = false;
   bool finished_ = false;
   int exit_code_ = kExitOk;
+  double cpu_at_agree_ = 0.0;  ///< process CPU seconds when the agree was taken
 };
 
 /// Runs the follower to its end on one io_context thread (with SIGINT and

@@ -1,6 +1,7 @@
 #include "leader/leader_run.hpp"
 
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
 
 #include <boost/asio/post.hpp>
 #include <chrono>
@@ -17,6 +18,20 @@
 #include "net/timestamp.hpp"
 
 namespace piconet::leader {
+
+namespace {
+
+/// User + system CPU seconds of this process so far.
+double process_cpu_seconds() {
+  rusage usage{};
+  if (getrusage(RUSAGE_SELF, &usage) != 0) return 0.0;
+  const auto seconds = [](const timeval& t) {
+    return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec);
+  };
+  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
+
+}  // namespace
 
 namespace ont = acl::ontology;
 
@@ -133,6 +148,8 @@ void LeaderRun::on_disconnect(const net::Peer& peer, const net::SessionEnd& why)
 void LeaderRun::start_run() {
   if (running_ || finished_) return;
   running_ = true;
+  run_started_ = std::chrono::steady_clock::now();
+  run_cpu_started_ = process_cpu_seconds();
   join_timer_.cancel();
   roster_.close_joining();
   if (const auto& links = options_.realtime_links) {
@@ -182,7 +199,15 @@ void LeaderRun::end(int code, ont::CancelReason reason, std::string why) {
   }
   exit_code_ = code;
   if (code == kExitOk) {
-    spdlog::info("leader: {}: {} steps", why, recorder_.leader_rows());
+    // scripts/bench reads the rate and the CPU from this line: timed from
+    // the moment every follower has joined to the last reply.
+    const double seconds =
+        running_
+            ? std::chrono::duration<double>(std::chrono::steady_clock::now() - run_started_).count()
+            : 0.0;
+    const double cpu = running_ ? process_cpu_seconds() - run_cpu_started_ : 0.0;
+    spdlog::info("leader: {}: {} steps in {:.6f} s, CPU {:.6f} s", why, recorder_.leader_rows(),
+                 seconds, cpu);
   } else {
     spdlog::error("leader: {}", why);
     error_ = why;

@@ -15,6 +15,7 @@
 
 #include <boost/asio/any_io_executor.hpp>
 #include <boost/asio/steady_timer.hpp>
+#include <chrono>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -129,6 +130,8 @@ class LeaderRun {
   std::string write_error_;                  ///< the first failed write of a trace
   TerminalProgress terminal_;
   bool running_ = false;
+  std::chrono::steady_clock::time_point run_started_;  ///< every follower joined
+  double run_cpu_started_ = 0.0;                       ///< process CPU seconds then
   bool finished_ = false;
   bool shut_ = false;
   int exit_code_ = kExitOk;

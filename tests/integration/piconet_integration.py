@@ -373,7 +373,16 @@ def test_deep_formation():
     scenario = scenario_file("integration", "deep_formation.json")
     work = work_dir("deep_formation_short")
     short = shortened(scenario, ARGS.steps, work)
-    lockstep_equals_local(short, "deep_formation")
+    run, _ = lockstep_equals_local(short, "deep_formation")
+    # scripts/bench reads the run's time and CPU from these log lines.
+    logs = run / "network" / "logs"
+    leader_log = (logs / "leader.log").read_text(errors="replace")
+    check(re.search(r"run complete: \d+ steps in [0-9.]+ s, CPU [0-9.]+ s", leader_log),
+          f"the leader's log has no 'run complete: K steps in S s, CPU C s' line:\n{leader_log[-2000:]}")
+    for name in follower_names(short):
+        text = (logs / f"{name}.log").read_text(errors="replace")
+        check(re.search(r"the leader ended the run \(run-complete.* steps, CPU [0-9.]+ s", text),
+              f"{name}'s log has no CPU line at the run's end:\n{text[-2000:]}")
 
 
 # The link of each model's test of scenarios/integration/deep_links.json
@@ -573,7 +582,10 @@ def test_realtime_link(model, keyed=None):
             check(link["busy_time"] > 0, f"{name}: no busy time: {link}")
         rows = read_csv(work / "run" / f"trace_{name}.csv")
         check(len(rows) > 100, f"{name}: only {len(rows)} rows")
-        check("stale_action" not in rows[0], f"{name}: a realtime trace has the lockstep columns")
+        # Realtime traces carry data_age and stale_action (what a step said
+        # while a robot the follower follows was away for a rejoin); the link
+        # model itself acts on the frames, so no step here says so.
+        check("stale_action" in rows[0], f"{name}: a realtime trace lacks the link columns")
         worst = max(float(r["formation_error"]) for r in rows)
         check(worst < 1.0, f"{name}: formation error reached {worst} m (bound 1 m)")
     # The end-to-end one-way latency the leader measures includes the model's.
