@@ -79,6 +79,16 @@ std::string check_step(const Step& step, std::int64_t steps, double dt) {
       }
     }
   }
+  if (!step.seen.empty() && !step.link) {
+    return "step.seen: only under a link model (step.link), where step.robots may be old";
+  }
+  for (std::size_t n = 0; n < step.seen.size(); ++n) {
+    const std::string path = "step.seen[" + std::to_string(n) + "]";
+    const Pose& p = step.seen[n];
+    if (auto t = bound(p.x, kMaxCoordinate, path + ".x", "m"); !t.empty()) return t;
+    if (auto t = bound(p.y, kMaxCoordinate, path + ".y", "m"); !t.empty()) return t;
+    if (auto t = bound(p.theta, kMaxHeading, path + ".theta", "rad"); !t.empty()) return t;
+  }
   return "";
 }
 

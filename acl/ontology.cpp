@@ -25,6 +25,8 @@ constexpr std::array<std::string_view, 5> kNotUnderstoodWords = {
     "bad-message", "bad-ontology", "bad-protocol", "bad-content", "unexpected"};
 constexpr std::array<std::string_view, 2> kStatusWords = {"tracking", "braking"};
 constexpr std::array<std::string_view, 2> kClockWords = {"lockstep", "realtime"};
+/// In SensingMode's order.
+constexpr std::array<std::string_view, 3> kSensingWords = {"communicated", "observed", "fused"};
 // In the order of StaleAction.
 constexpr std::array<std::string_view, 5> kActionWords = {"hold", "brake", "extrapolate", "fresh",
                                                           "waiting"};
@@ -192,6 +194,16 @@ struct WriteContent {
     if (!a.follower.via.empty()) w.string("via", a.follower.via);
     w.optional_number("v-max", a.follower.limits.v_max);
     w.optional_number("omega-max", a.follower.limits.omega_max);
+    if (a.follower.sensing) {
+      const estimation::SensingSpec& sn = *a.follower.sensing;
+      w.key("sensing").open("sensing");
+      w.word("mode", kSensingWords[static_cast<std::size_t>(sn.mode)]);
+      w.optional_number("rate-hz", sn.rate_hz).number("range-sigma", sn.range_sigma);
+      w.number("bearing-sigma", sn.bearing_sigma)
+          .optional_number("heading-sigma", sn.heading_sigma);
+      w.integer("seed", static_cast<std::int64_t>(sn.seed)).number("accel-sigma", sn.accel_sigma);
+      w.number("angular-accel-sigma", sn.angular_accel_sigma).close();
+    }
     w.close();
   }
   void operator()(const Refusal& r) const { reason("refusal", to_string(r.reason), r.text); }
@@ -212,6 +224,15 @@ struct WriteContent {
         w.integer_value(s.link->held[i]);
       }
       w.raw(')').close();
+    }
+    if (!s.seen.empty()) {
+      w.key("seen").raw('(');
+      for (std::size_t i = 0; i < s.seen.size(); ++i) {
+        if (i > 0) w.space();
+        w.open("pose").number("x", s.seen[i].x).number("y", s.seen[i].y);
+        w.number("theta", s.seen[i].theta).close();
+      }
+      w.raw(')');
     }
     w.close();
   }
@@ -495,6 +516,19 @@ Assignment read_assignment(const Fields& f) {
   a.follower.via = f.text("via");
   a.follower.limits.v_max = f.optional_number("v-max");
   a.follower.limits.omega_max = f.optional_number("omega-max");
+  if (const Expression* sensing = f.find("sensing")) {
+    const Fields sf(*sensing, "sensing", f.path("sensing"));
+    estimation::SensingSpec sn;
+    sn.mode = static_cast<estimation::SensingMode>(sf.choice("mode", kSensingWords));
+    sn.rate_hz = sf.optional_number("rate-hz");
+    sn.range_sigma = sf.number("range-sigma");
+    sn.bearing_sigma = sf.number("bearing-sigma");
+    sn.heading_sigma = sf.optional_number("heading-sigma");
+    sn.seed = static_cast<std::uint64_t>(sf.integer("seed", 0));
+    sn.accel_sigma = sf.number("accel-sigma");
+    sn.angular_accel_sigma = sf.number("angular-accel-sigma");
+    a.follower.sensing = sn;
+  }
   return a;
 }
 
@@ -519,6 +553,13 @@ Step read_step(const Fields& f) {
       out.held.push_back(read_integer(held[i], held_path.element(i), 0));
     }
     s.link = std::move(out);
+  }
+  if (f.find("seen")) {
+    const auto& poses = f.list("seen");
+    const Path seen_path = f.path("seen");
+    for (std::size_t i = 0; i < poses.size(); ++i) {
+      s.seen.push_back(read_pose(poses[i], seen_path.element(i)));
+    }
   }
   return s;
 }

@@ -14,11 +14,15 @@
 //                         | (ssc :leader-1 NAME :leader-2 NAME :l-1d L1 :l-2d L2 :d D
 //                              :min-sin M :k-1 K1 :k-2 K2 [:phi-1d P1] [:phi-2d P2])
 //                      :schedule ((change :t T [:l-d L] [:phi-d P] [:l-1d L1] [:l-2d L2]) ...)
-//                      [:via ADAPTER])
+//                      [:via ADAPTER] [:v-max V] [:omega-max W]
+//                      [:sensing (sensing :mode MODE [:rate-hz R] :range-sigma S_R
+//                         :bearing-sigma S_B [:heading-sigma S_H] :seed N
+//                         :accel-sigma S_A :angular-accel-sigma S_W)])
 //   refuse          (refusal :reason REASON :text "why")
 //   inform (step)   (step :k K :t T :sent WALL
 //                      :robots ((robot :name NAME :x X :y Y :theta TH :v V :omega W) ...)
-//                      [:link (link :action ACTION :held (K ...))])
+//                      [:link (link :action ACTION :held (K ...))]
+//                      [:seen ((pose :x X :y Y :theta TH) ...)])
 //   inform (reply)  (state :k K :t T :sent WALL :status tracking|braking
 //                      :robot (robot :name NAME :x X :y Y :theta TH :v V :omega W)
 //                      [:commanded (twist :v V :omega W)])
@@ -115,6 +119,11 @@ struct Step {
   double sent = 0.0;  ///< sender's wall clock at sending: seconds since 1970-01-01T00:00:00Z
   std::vector<RobotReport> robots;
   std::optional<StepLink> link;  ///< lockstep under a link model only
+  /// To a sensing follower under a link model (PROTOCOL.md section 14): the
+  /// true poses at t_k of the robots it follows, in its law's order, which
+  /// its sensor measures (`robots` are then what the link delivered, maybe
+  /// older). Empty otherwise.
+  std::vector<Pose> seen;
   friend bool operator==(const Step&, const Step&) = default;
 };
 

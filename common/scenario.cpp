@@ -103,4 +103,8 @@ ScenarioError ScenarioError::of_field(const std::string& parent, const std::stri
   return ScenarioError(parent, ": " + message);
 }
 
+bool senses(const FollowerSpec& follower) {
+  return follower.sensing && follower.sensing->mode != estimation::SensingMode::kCommunicated;
+}
+
 }  // namespace piconet

@@ -11,6 +11,7 @@
 #include <variant>
 #include <vector>
 
+#include "common/estimation/sensing_spec.hpp"
 #include "common/feedforward.hpp"
 #include "common/formation/sbc.hpp"
 #include "common/formation/ssc.hpp"
@@ -117,7 +118,14 @@ struct FollowerSpec {
   std::optional<LinkSpec> link;
   std::optional<StalePolicy> stale_policy;
   std::optional<double> stale_after;  ///< [s]
+  /// Whether its law takes the followed robots' states from the link or from
+  /// its own sensor and observer (common/estimation/; scenarios/README.md,
+  /// "Sensing"). Absent: communicated, as in the paper.
+  std::optional<estimation::SensingSpec> sensing;
 };
+
+/// Whether the follower senses (a sensing spec whose mode is not communicated).
+bool senses(const FollowerSpec& follower);
 
 struct Scenario {
   std::string name;
@@ -155,7 +163,9 @@ std::vector<std::size_t> formation_order(const Scenario& scenario);
 /// the agree's): name, initial pose finite, the law's leaders (SSC: two
 /// different robots), targets (d > 0, separations >= 2 d, min_sin in (0, 1),
 /// finite bearings), gains (> 0), schedule (t >= 0 and increasing, only the
-/// law's fields, at least one change, separations >= 2 d), limits (> 0).
+/// law's fields, at least one change, separations >= 2 d), limits (> 0),
+/// sensing (its noise and rate > 0; the rate's whole steps are checked where dt
+/// is known: SensingSpec::check_rate).
 /// `path` prefixes the field paths, which are the scenario file's
 /// ("followers[1]" gives "followers[1].controller.gains.k_1 = -2: must be > 0").
 /// Throws ScenarioError.

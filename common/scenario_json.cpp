@@ -614,6 +614,49 @@ StalePolicy read_stale_policy(const json& value, const std::string& path) {
 /// At most 7 followers on bluetooth-br links: a piconet's active slaves.
 void check_piconet(const Scenario& s);
 
+/// A sensing follower's rate in whole steps of dt; sensing in lockstep only.
+void check_sensing(const Scenario& s) {
+  for (std::size_t i = 0; i < s.followers.size(); ++i) {
+    const auto& sensing = s.followers[i].sensing;
+    if (!sensing) continue;
+    const std::string path = index_path("followers", i) + ".sensing";
+    try {
+      sensing->check_rate(s.dt);
+    } catch (const std::invalid_argument& e) {
+      throw ScenarioError::of_field(path, e.what());
+    }
+    if (senses(s.followers[i]) && s.clock.mode == ClockSpec::Mode::kRealtime) {
+      fail(path + ".mode", estimation::sensing_mode_name(sensing->mode),
+           "a realtime run does not sense yet (lockstep only)");
+    }
+  }
+}
+
+/// "sensing": {"mode": .., "rate_hz": .., "range_sigma": .., "bearing_sigma": ..,
+/// "heading_sigma": .., "seed": .., "accel_sigma": .., "angular_accel_sigma": ..}
+/// (common/estimation/sensing_spec.hpp); the rules are validate()'s.
+estimation::SensingSpec read_sensing(const json& j, const std::string& path) {
+  Object o(j, path);
+  estimation::SensingSpec s;
+  if (const json* v = o.find("mode")) {
+    const std::string mode = choice(*v, o.path("mode"), {"communicated", "observed", "fused"});
+    s.mode = mode == "observed" ? estimation::SensingMode::kObserved
+             : mode == "fused"  ? estimation::SensingMode::kFused
+                                : estimation::SensingMode::kCommunicated;
+  }
+  if (const json* v = o.find("rate_hz")) s.rate_hz = real_value(*v, o.path("rate_hz"));
+  s.range_sigma = o.real("range_sigma", s.range_sigma);
+  s.bearing_sigma = o.real("bearing_sigma", s.bearing_sigma);
+  if (const json* v = o.find("heading_sigma")) {
+    s.heading_sigma = real_value(*v, o.path("heading_sigma"));
+  }
+  if (const json* v = o.find("seed")) s.seed = read_seed(*v, o.path("seed"));
+  s.accel_sigma = o.real("accel_sigma", s.accel_sigma);
+  s.angular_accel_sigma = o.real("angular_accel_sigma", s.angular_accel_sigma);
+  o.finish();
+  return s;
+}
+
 FollowerSpec read_follower(const json& j, const std::string& path) {
   Object o(j, path);
   FollowerSpec f;
@@ -644,6 +687,7 @@ FollowerSpec read_follower(const json& j, const std::string& path) {
     f.stale_policy = read_stale_policy(*v, o.path("stale_policy"));
   }
   if (const json* v = o.find("stale_after")) f.stale_after = positive(*v, o.path("stale_after"));
+  if (const json* v = o.find("sensing")) f.sensing = read_sensing(*v, o.path("sensing"));
   o.finish();
   validate(f, path);
   return f;
@@ -853,6 +897,7 @@ Scenario scenario_from_json(const json& j) {
   o.finish();
   check_graph(s);
   check_piconet(s);
+  check_sensing(s);
   return s;
 }
 

@@ -138,6 +138,7 @@ void validate(const FollowerSpec& follower, const std::string& path) {
   }
   validate_schedule(follower, join(path, "schedule"));
   validate_fields(follower.limits, join(path, "limits"));
+  if (follower.sensing) validate_fields(*follower.sensing, join(path, "sensing"));
 }
 
 }  // namespace piconet

@@ -2,6 +2,7 @@
 
 #include <cstddef>
 
+#include "common/estimation/sensing_step.hpp"
 #include "common/robot_model.hpp"
 #include "common/unicycle.hpp"
 
@@ -23,6 +24,7 @@ SimulationResult simulate_links(const Scenario& scenario, link::LockstepLinks& l
   std::vector<FollowerModel> followers;
   for (const auto& f : scenario.followers) followers.emplace_back(f, dt);
   Recorder recorder(scenario);
+  auto observers = estimation::make_observers(scenario);
 
   std::vector<formation::RobotState> state(1 + count);
   std::vector<formation::RobotState> used;
@@ -37,7 +39,9 @@ SimulationResult simulate_links(const Scenario& scenario, link::LockstepLinks& l
       truth.clear();
       for (const std::size_t j : from) truth.push_back(state[j]);
       FollowerModel& f = followers[i];
-      if (use.action == StaleAction::kFresh || use.action == StaleAction::kExtrapolate) {
+      if (observers[i] && estimation::compute_sensing(k, f, *observers[i], truth, use.action)) {
+        // Its law took its observer's estimates.
+      } else if (use.action == StaleAction::kFresh || use.action == StaleAction::kExtrapolate) {
         used.clear();
         for (std::size_t m = 0; m < from.size(); ++m) {
           const formation::RobotState& held = links.held_state(i, m);
@@ -80,6 +84,7 @@ SimulationResult simulate(const Scenario& scenario, const link::MessageSizer& si
   std::vector<FollowerModel> followers;
   for (const auto& f : scenario.followers) followers.emplace_back(f, dt);
   Recorder recorder(scenario);
+  auto observers = estimation::make_observers(scenario);
   const std::vector<std::size_t> order = formation_order(scenario);
 
   // state[0] = the leader's, state[1 + i] = followers[i]'s, at t_k.
@@ -93,7 +98,10 @@ SimulationResult simulate(const Scenario& scenario, const link::MessageSizer& si
       given.clear();
       for (const std::size_t j : recorder.leaders_of(i)) given.push_back(state[j]);
       FollowerModel& f = followers[i];
-      f.compute(k, given);
+      if (!(observers[i] &&
+            estimation::compute_sensing(k, f, *observers[i], given, std::nullopt))) {
+        f.compute(k, given);
+      }
       state[1 + i] = f.state();
       recorder.record_follower(i, f, given);
     }

@@ -26,6 +26,11 @@
 // it to the robot's followers. Rows record the true states at t_k (errors,
 // collisions), data_age and stale_action; the summary adds "links".
 // With every link ideal the run is today's, bit for bit (no new columns).
+//
+// A follower that senses (its `sensing`, common/estimation/sensing_step.hpp)
+// steps its observer at every step on the true states at t_k, and its law
+// takes the estimates when its mode says so (observed: always; fused: when
+// the link's states are not fresh); its row is then of the true states.
 
 #include <string>
 #include <vector>

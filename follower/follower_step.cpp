@@ -21,6 +21,19 @@ const ont::Assignment& checked(const std::string& name, const ont::Assignment& a
   }
   validate(a.follower, "agree");
   if (const std::string bad = ont::check_timing(a); !bad.empty()) throw std::invalid_argument(bad);
+  if (a.follower.sensing) {
+    try {
+      a.follower.sensing->check_rate(a.dt);
+    } catch (const std::invalid_argument& e) {
+      throw ScenarioError::of_field("agree.sensing", e.what());
+    }
+    if (senses(a.follower) && a.clock.mode == ClockSpec::Mode::kRealtime) {
+      throw std::invalid_argument(
+          "agree.sensing.mode = " +
+          std::string(estimation::sensing_mode_name(a.follower.sensing->mode)) +
+          ": a realtime run does not sense (lockstep only)");
+    }
+  }
   return a;
 }
 
@@ -29,7 +42,12 @@ const ont::Assignment& checked(const std::string& name, const ont::Assignment& a
 FollowerStep::FollowerStep(const std::string& name, const ont::Assignment& assignment)
     : name_(name),
       assignment_(checked(name, assignment)),
-      model_(assignment_.follower, assignment_.dt) {}
+      model_(assignment_.follower, assignment_.dt) {
+  if (senses(assignment_.follower)) {
+    observer_.emplace(*assignment_.follower.sensing, name_, model_.leaders().size(),
+                      assignment_.dt);
+  }
+}
 
 void FollowerStep::check(const ont::Step& step) const {
   if (const std::string bad = ont::check_step(step, assignment_.steps, assignment_.dt);
@@ -121,12 +139,47 @@ ont::StepReply FollowerStep::act_without_law(const ont::Step& step) {
   return reply;
 }
 
+bool FollowerStep::sense(const ont::Step& step) {
+  if (!observer_) {
+    if (!step.seen.empty()) {
+      throw StepError("the leader sent step.seen in step " + std::to_string(step.k) +
+                      ": this follower does not sense");
+    }
+    return false;
+  }
+  seen_.clear();
+  if (step.link) {
+    // Under a link model :robots may be old: the sensor sees :seen.
+    if (step.seen.size() != model_.leaders().size()) {
+      throw StepError("step " + std::to_string(step.k) + ": step.seen has " +
+                      std::to_string(step.seen.size()) +
+                      " poses, expected one per followed robot (" +
+                      std::to_string(model_.leaders().size()) + ")");
+    }
+    seen_ = step.seen;
+  } else {
+    if (!step.seen.empty()) {
+      throw StepError("the leader sent step.seen in step " + std::to_string(step.k) +
+                      " without step.link: step.robots are the true states then");
+    }
+    gather(step);
+    for (const auto& l : leaders_) seen_.push_back(l.pose);
+  }
+  observer_->step(static_cast<long>(step.k), model_.pose(), std::span<const Pose>(seen_));
+  return observer_->uses_estimate(step.link ? std::optional(step.link->action) : std::nullopt);
+}
+
 ont::StepReply FollowerStep::act(const ont::Step& step) {
-  if (step.link && step.link->action != StaleAction::kFresh &&
+  const bool estimated = sense(step);
+  if (!estimated && step.link && step.link->action != StaleAction::kFresh &&
       step.link->action != StaleAction::kExtrapolate) {
     return act_without_law(step);
   }
-  gather(step);
+  if (estimated) {
+    leaders_ = observer_->estimates();
+  } else {
+    gather(step);
+  }
   const Pose pose = model_.pose();
   const Twist input = model_.compute(static_cast<long>(step.k), leaders_);
   // The law's result must be a value the robot can apply and the leader

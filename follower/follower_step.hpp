@@ -14,6 +14,11 @@
 //   robot moved with its held input (or (0, 0) after braking), integrated
 //   one step of dt at a time (at most kMaxCatchUp steps); a step older than
 //   the last one acted on is dropped.
+// A follower that senses (its agree's `sensing`, PROTOCOL.md section 14;
+// lockstep only) steps its observer at every step on the true poses at t_k
+// (the step's `seen` under a link model, else its `robots`), and its law takes
+// the estimates when its mode says so, the calls simulate() makes
+// (common/estimation/sensing_step.hpp).
 
 #include <cstdint>
 #include <optional>
@@ -22,6 +27,7 @@
 #include <vector>
 
 #include "acl/ontology.hpp"
+#include "common/estimation/follower_observer.hpp"
 #include "common/robot_model.hpp"
 #include "common/trace.hpp"
 
@@ -81,12 +87,17 @@ class FollowerStep {
   /// (extrapolated to t_k when its link action says so).
   void gather(const acl::ontology::Step& step);
   void check(const acl::ontology::Step& step) const;
+  /// A sensing follower: steps the observer on the step's true poses;
+  /// whether the law takes the estimates. False without sensing.
+  bool sense(const acl::ontology::Step& step);
 
   std::string name_;
   acl::ontology::Assignment assignment_;
   FollowerModel model_;
-  std::vector<formation::RobotState> leaders_;  ///< scratch
-  std::vector<Pose> poses_;                     ///< scratch
+  std::optional<estimation::FollowerObserver> observer_;  ///< when it senses
+  std::vector<Pose> seen_;                                ///< scratch
+  std::vector<formation::RobotState> leaders_;            ///< scratch
+  std::vector<Pose> poses_;                               ///< scratch
   std::vector<TraceRow> rows_;
   std::int64_t next_k_ = 0;
   Twist held_;           ///< the input of the last step acted on

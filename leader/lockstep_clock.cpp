@@ -73,6 +73,10 @@ void LockstepClock::encode_linked_step(std::size_t i) {
     }
   }
   step.link = std::move(link);
+  if (senses(context_.scenario.followers[i])) {
+    // What its sensor sees: the true poses at t_k (PROTOCOL.md section 14).
+    for (const std::size_t r : context_.plan.leader_robots[i]) step.seen.push_back(state_[r].pose);
+  }
   step.sent = net::wall_clock_seconds();
   step_text_.clear();
   ont::encode_content(ont::Content{std::move(step)}, step_text_);

@@ -30,6 +30,12 @@ void FollowerObserver::step(long k, const Pose& own, std::span<const Pose> truth
   }
 }
 
+void FollowerObserver::step(long k, const Pose& own, std::span<const formation::RobotState> truth) {
+  poses_.clear();
+  for (const auto& s : truth) poses_.push_back(s.pose);
+  step(k, own, std::span<const Pose>(poses_));
+}
+
 bool FollowerObserver::uses_estimate(std::optional<StaleAction> link_action) const {
   switch (spec_.mode) {
     case SensingMode::kCommunicated:

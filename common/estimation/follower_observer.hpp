@@ -36,6 +36,8 @@ class FollowerObserver {
   /// Step k (steps in order from 0): predicts, measures `truth` (the
   /// followed robots' true poses at t_k, law order) from `own`, updates.
   void step(long k, const Pose& own, std::span<const Pose> truth);
+  /// The same with the followed robots' true states (their poses are measured).
+  void step(long k, const Pose& own, std::span<const formation::RobotState> truth);
 
   SensingMode mode() const { return spec_.mode; }
   /// Whether the law takes the estimates at this step, given the link's
@@ -51,6 +53,7 @@ class FollowerObserver {
   double dt_;
   std::vector<UnicycleEkf> filters_;
   std::vector<formation::RobotState> estimates_;
+  std::vector<Pose> poses_;  ///< scratch
 };
 
 }  // namespace piconet::estimation

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -32,9 +34,21 @@ void require_positive(const char* field, double value) {
 
 }  // namespace
 
-void SensingSpec::validate(double dt) const {
+void SensingSpec::validate() const {
+  if (rate_hz) require_positive("rate_hz", *rate_hz);
+  require_positive("range_sigma", range_sigma);
+  require_positive("bearing_sigma", bearing_sigma);
+  if (heading_sigma) require_positive("heading_sigma", *heading_sigma);
+  require_positive("accel_sigma", accel_sigma);
+  require_positive("angular_accel_sigma", angular_accel_sigma);
+  if (seed > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())) {
+    throw std::invalid_argument("seed = " + std::to_string(seed) +
+                                ": must be < 2^63 (the agree carries it as an integer)");
+  }
+}
+
+void SensingSpec::check_rate(double dt) const {
   if (rate_hz) {
-    require_positive("rate_hz", *rate_hz);
     const double steps = 1.0 / (*rate_hz * dt);
     if (!(steps >= 1.0 - 1e-9) || std::abs(steps - std::round(steps)) > 1e-9 * steps) {
       throw std::invalid_argument("rate_hz = " + format_number(*rate_hz) +
@@ -42,11 +56,6 @@ void SensingSpec::validate(double dt) const {
                                   format_number(dt) + " s)");
     }
   }
-  require_positive("range_sigma", range_sigma);
-  require_positive("bearing_sigma", bearing_sigma);
-  if (heading_sigma) require_positive("heading_sigma", *heading_sigma);
-  require_positive("accel_sigma", accel_sigma);
-  require_positive("angular_accel_sigma", angular_accel_sigma);
 }
 
 long SensingSpec::period(double dt) const {

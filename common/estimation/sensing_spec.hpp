@@ -32,15 +32,19 @@ struct SensingSpec {
   double bearing_sigma = 0.01;  ///< bearing noise [rad], > 0
   /// Relative heading noise [rad], > 0; absent: no heading is measured.
   std::optional<double> heading_sigma;
-  std::uint64_t seed = 1;  ///< the noise's seed (mixed with the follower's name)
+  /// The noise's seed (mixed with the follower's name), < 2^63.
+  std::uint64_t seed = 1;
   /// The observer's process noise: white acceleration [m/s^2] and angular
   /// acceleration [rad/s^2] of the followed robot, > 0.
-  double accel_sigma = 0.5;
-  double angular_accel_sigma = 0.5;
+  double accel_sigma = 0.1;
+  double angular_accel_sigma = 0.1;
 
   /// Throws std::invalid_argument "range_sigma = -1: must be > 0" (the
-  /// first field that breaks its rule). `dt` [s] checks rate_hz.
-  void validate(double dt) const;
+  /// first field that breaks its rule; every value finite and > 0).
+  void validate() const;
+  /// Throws std::invalid_argument "rate_hz = 30: ..." unless 1 / (rate_hz dt)
+  /// is a whole number of steps >= 1 (`dt` [s], the run's step).
+  void check_rate(double dt) const;
   /// Steps between measurements: round(1 / (rate_hz dt)), 1 without a rate.
   long period(double dt) const;
   friend bool operator==(const SensingSpec&, const SensingSpec&) = default;

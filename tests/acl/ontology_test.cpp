@@ -324,7 +324,7 @@ TEST(Ontology, PerformativeFollowsTheContent) {
 
 TEST(Ontology, StepTextFollowsTheGrammar) {
   // Written by hand from the grammar in ontology.hpp.
-  Step s{12, 0.12, 1.5, {RobotReport{"leader", Pose{1.0, 2.0, 0.5}, Twist{0.25, -0.125}}}, {}};
+  Step s{12, 0.12, 1.5, {RobotReport{"leader", Pose{1.0, 2.0, 0.5}, Twist{0.25, -0.125}}}, {}, {}};
   EXPECT_EQ(encode_content(s),
             "(step :k 12 :t 0.12 :sent 1.5 :robots ((robot :name leader :x 1 :y 2 :theta 0.5 "
             ":v 0.25 :omega -0.125)))");
@@ -339,7 +339,7 @@ TEST(Ontology, MessageCarriesTheConversationParameters) {
   env.receivers = {AgentIdentifier{"f3", {}, {}, {}}};
   env.conversation_id = "c 1";  // not a word: travels as a string
   env.reply_with = step_reply_with(4);
-  const Message m = make_message(env, Step{4, 0.04, 0.0, {}, {}});
+  const Message m = make_message(env, Step{4, 0.04, 0.0, {}, {}, {}});
   EXPECT_EQ(m.performative, Performative::kInform);
   EXPECT_EQ(m.ontology, Expression::word("piconet-formation"));
   EXPECT_EQ(m.protocol, Expression::word("fipa-subscribe"));
@@ -354,7 +354,7 @@ TEST(Ontology, MessageCarriesTheConversationParameters) {
 }
 
 TEST(Ontology, RefusesNanAndInfinity) {
-  Step s{1, 0.01, 0.0, {RobotReport{"leader", Pose{}, Twist{}}}, {}};
+  Step s{1, 0.01, 0.0, {RobotReport{"leader", Pose{}, Twist{}}}, {}, {}};
   s.robots[0].pose.x = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW((void)encode_content(s), NumberError);
   StepReply r;
@@ -559,7 +559,7 @@ Message good_message() {
   env.sender = AgentIdentifier{"leader", {}, {}, {}};
   env.receivers = {AgentIdentifier{"f1", {}, {}, {}}};
   env.conversation_id = "c1";
-  return make_message(env, Step{0, 0.0, 0.0, {}, {}});
+  return make_message(env, Step{0, 0.0, 0.0, {}, {}, {}});
 }
 
 void expect_message_error(const Message& m, OntologyError::Kind kind, const std::string& what) {

@@ -107,13 +107,13 @@ TEST(RangeBearingSensor, RateMeasuresEveryPeriod) {
   EXPECT_FALSE(s.measures_at(4));
   EXPECT_TRUE(s.measures_at(5));
   spec.rate_hz = 30.0;
-  EXPECT_THROW(spec.validate(0.01), std::invalid_argument);
+  EXPECT_THROW(spec.check_rate(0.01), std::invalid_argument);
   spec.rate_hz = 200.0;
-  EXPECT_THROW(spec.validate(0.01), std::invalid_argument);
+  EXPECT_THROW(spec.check_rate(0.01), std::invalid_argument);
   spec.rate_hz.reset();
   spec.range_sigma = -1;
   try {
-    spec.validate(0.01);
+    spec.validate();
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "range_sigma = -1: must be > 0");

@@ -53,6 +53,7 @@ endforeach()
 piconet_integration_test(deep_formation deep_formation)                    # 2.
 foreach(model ideal faults bluetooth-br)                                   # 2b.
   piconet_integration_test(link_lockstep.${model} link_lockstep ${model})
+  piconet_integration_test(sensing_lockstep.${model} sensing_lockstep ${model})
 endforeach()
 piconet_integration_test(bit_efficient bit_efficient)
 piconet_integration_test(collisions collisions)

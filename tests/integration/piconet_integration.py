@@ -422,6 +422,61 @@ def test_link_lockstep(model):
     return 0
 
 
+# The sensing of each follower of deep_links.json in test_sensing_lockstep:
+# every mode, a sensor at every step and one at 20 Hz with the heading measured.
+SENSING = [
+    {"mode": "observed"},
+    {"mode": "fused", "rate_hz": 20, "heading_sigma": 0.05, "seed": 5},
+    {"mode": "observed", "seed": 9},
+    {"mode": "communicated"},
+    {"mode": "fused"},
+    {"mode": "observed", "rate_hz": 50, "range_sigma": 0.05},
+    {"mode": "fused", "seed": 2},
+]
+
+
+def test_sensing_lockstep(model):
+    """Followers that sense (observed, fused, communicated; SBC and SSC, at
+    every level) in the seven-follower formation under a link model, a piconet
+    of processes in lockstep: every trace and summary.json of the leader equal
+    leader --local's byte for byte, and each follower's own trace equals it on
+    the pose and inputs. The sensor's noise is drawn by each follower process
+    from its agree's seed, the same numbers simulate() draws."""
+    scenario = load_json(scenario_file("integration", "deep_links.json"))
+    if LINK_MODELS[model] is not None:
+        scenario["link"] = LINK_MODELS[model]
+    for follower, sensing in zip(scenario["followers"], SENSING):
+        follower["sensing"] = sensing
+    scenario["name"] = f"sensing_{model}"
+    work = work_dir(f"sensing_{model}_scenario")
+    source = work / "sensing.json"
+    source.write_text(json.dumps(scenario, indent=1))
+    short = shortened(source, ARGS.steps, work)
+    lockstep_equals_local(short, f"sensing_{model}", own_columns=OWN_LINK_COLUMNS)
+    # The run differs from the communicated one: the estimates were used.
+    plain = load_json(source)
+    for follower in plain["followers"]:
+        del follower["sensing"]
+    plain["name"] = f"sensing_{model}"
+    plain_source = work / "plain.json"
+    plain_source.write_text(json.dumps(plain, indent=1))
+    (work / "plain").mkdir(parents=True, exist_ok=True)
+    plain_short = shortened(plain_source, ARGS.steps, work / "plain")
+    sensed, communicated = work / "local_sensed", work / "local_plain"
+    run_local(short, sensed)
+    run_local(plain_short, communicated)
+
+    def trace(run, name):
+        return (run / f"trace_{name}.csv").read_bytes()
+
+    changed = [name for name in follower_names(short)
+               if trace(sensed, name) != trace(communicated, name)]
+    check(set(changed) >= {"f1", "f2", "f3"} and "f4" not in changed,
+          f"followers whose traces sensing changed: {changed}")
+    log(f"{model}: sensing changed the traces of {', '.join(changed)}")
+    return 0
+
+
 def test_bit_efficient():
     """The deep formation (7 followers, SBC and SSC, three levels) with every
     follower asking for the bit-efficient representation at join
