@@ -471,7 +471,9 @@ def test_sensing_lockstep(model):
 
     changed = [name for name in follower_names(short)
                if trace(sensed, name) != trace(communicated, name)]
-    check(set(changed) >= {"f1", "f2", "f3"} and "f4" not in changed,
+    # The observed followers' traces change; under the ideal link the fused f2
+    # (which follows the leader) is always fresh, so it acts as communicated.
+    check(set(changed) >= {"f1", "f3", "f6"} and (model != "ideal" or "f2" not in changed),
           f"followers whose traces sensing changed: {changed}")
     log(f"{model}: sensing changed the traces of {', '.join(changed)}")
     return 0
