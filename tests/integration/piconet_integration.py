@@ -1105,6 +1105,61 @@ def test_rejoin_link_lost_realtime():
     check_rejoined(work, victim, "subscribe")
 
 
+def test_rejoin_disconnect_realtime():
+    """Rejoin under a link model: f1's `faults` link is down over [2, 4) s of
+    the run (both ways, in the leader, on the wall clock). The leader hears
+    nothing from f1 for its reply timeout (1 s here), closes f1's session and
+    keeps its place; f1 drives on under its stale policy, connects again and
+    is taken back from the pose it sends (its new agree goes unmodelled, as
+    the first join did; the rest of the run over the link's model again,
+    which loses everything until 4 s, so f1 may be away more than once). The
+    run completes with f1 back; f3 (which follows f1) braked while f1 was
+    away."""
+    work = work_dir("rejoin_disconnect_realtime")
+    scenario = rejoin_scenario(work)
+    data = load_json(scenario)
+    data["name"] = "rejoin_disconnect_realtime"
+    f1 = next(f for f in data["followers"] if f["name"] == "f1")
+    f1["link"] = {"model": "faults", "seed": 5, "disconnects": [{"from": 2.0, "to": 4.0}]}
+    scenario.write_text(json.dumps(data, indent=2))
+    names = follower_names(scenario)
+    leader = Leader(scenario, work / "network", "--progress", "--reply-timeout", "1")
+    procs = {}
+    try:
+        procs = {n: start_follower(n, leader.uri, work / "network" / "followers")
+                 for n in names}
+        code = leader.wait(120)
+        check(code == 0, f"leader exited {code}\n{leader.text()[-3000:]}")
+        for n in names:
+            check(procs[n].wait(60) == 0, f"follower {n} exited {procs[n].returncode}")
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+        leader.kill()
+    summary = load_json(work / "network" / "summary.json")
+    network = summary["network"]
+    check(network["lost"] == [] and network["released"] == [],
+          f"lost {network['lost']}, released {network['released']}")
+    gaps = [g for g in network["rejoins"] if g["robot"] == "f1"]
+    check(gaps and all(g["rejoined_at"] is not None for g in gaps),
+          f"summary.json network.rejoins = {network['rejoins']}")
+    first_lost = gaps[0]["lost_at"]["t"]
+    last_back = gaps[-1]["rejoined_at"]["t"]
+    check(2.0 < first_lost < 4.0 + 1.0, f"f1 first lost at t = {first_lost} s")
+    check(last_back > 2.0, f"f1 last back at t = {last_back} s")
+    link = summary["links"]["f1"]
+    check(link["down"]["lost"] > 0 and link["up"]["lost"] >= 0, f"f1's link lost nothing: {link}")
+    own_log = (work / "network" / "followers" / "f1.log").read_text(errors="replace")
+    check("joined again" in own_log, f"f1's log does not say it joined again:\n{own_log[-2000:]}")
+    f3 = read_csv(work / "network" / "trace_f3.csv")
+    check(any(r["stale_action"] == "brake" for r in f3), "f3 never braked while f1 was away")
+    check(f3[-1]["stale_action"] == "fresh", f"f3 at the end: {f3[-1]['stale_action']}")
+    log(f"f1 away {len(gaps)} time(s): " + ", ".join(
+        f"t {g['lost_at']['t']:.2f} -> {g['rejoined_at']['t']:.2f} s" for g in gaps)
+        + f"; f1 down {link['down']['lost']} frames lost, up {link['up']['lost']}")
+
+
 def test_leader_killed():
     """6c. A leader killed mid-run (lockstep and realtime): every follower
     stops within stale_after and exits non-zero with a clear message (in
