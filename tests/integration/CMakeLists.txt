@@ -168,6 +168,21 @@ set_tests_properties(integration.live_view PROPERTIES
 # layout (the leader on one controller) when the patched btvirt builds, else
 # the per-follower fallback, and says which.
 if(CMAKE_BUILD_TYPE STREQUAL "Release")
+  # The patched btvirt, built once from BlueZ's source package (minutes from
+  # nothing), as a test of its own that holds no lock: it builds while the
+  # host's realtime tests run, and the guest's test, which needs it, runs
+  # after. It never fails the suite: when the build fails, the guest's test
+  # runs the per-follower layout and says why (scripts/test-bluetooth).
+  add_test(NAME integration.bluetooth_btvirt
+           COMMAND sh -c "nice -n 10 \"$0\" \"$1\" \"$2\" >/dev/null || echo 'btvirt not built: integration.bluetooth falls back to the per-follower layout'"
+                   ${PROJECT_SOURCE_DIR}/scripts/bluetooth/build-btvirt
+                   ${PROJECT_SOURCE_DIR}/build/bluetooth/btvirt
+                   ${PROJECT_SOURCE_DIR}/scripts/bluetooth/btvirt-acl-handle.patch)
+  set_tests_properties(integration.bluetooth_btvirt PROPERTIES
+                       LABELS "integration;bluetooth;slow"
+                       TIMEOUT 900
+                       COST 20000
+                       FIXTURES_SETUP bluetooth_btvirt)
   add_test(NAME integration.bluetooth
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/test-bluetooth
                    --bin ${PROJECT_BINARY_DIR})
@@ -175,12 +190,13 @@ if(CMAKE_BUILD_TYPE STREQUAL "Release")
                        LABELS "integration;bluetooth;slow"
                        TIMEOUT 900
                        # The longest test (the guest boots in software
-                       # emulation, btvirt may be built first): CTest starts
-                       # it first so that the lockstep tests run beside
-                       # it (scripts/bluetooth/run-guest raises the
-                       # emulator's priority for its timed phases); no
-                       # realtime test of the host runs with it.
+                       # emulation): CTest starts it as early as it can, so
+                       # that the lockstep tests run beside it
+                       # (scripts/bluetooth/run-guest raises the emulator's
+                       # priority for its timed phases); no realtime test
+                       # of the host runs with it.
                        COST 10000
+                       FIXTURES_REQUIRED bluetooth_btvirt
                        RESOURCE_LOCK piconet_realtime)
 endif()
 # --- end of scripts/test-bluetooth ----------------------------------------------
