@@ -3,6 +3,7 @@
 // them (mean, standard deviation, variance), plus max and final.
 
 #include <cstddef>
+#include <vector>
 
 namespace piconet {
 
@@ -35,5 +36,9 @@ class RunningErrorStats {
   double max_ = 0.0;
   double last_ = 0.0;
 };
+
+/// p-th percentile (0..100) of samples by the nearest-rank method; 0 when
+/// empty (the realtime clock's latencies and the link layer's).
+double percentile(std::vector<double> samples, double p);
 
 }  // namespace piconet

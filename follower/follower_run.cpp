@@ -1,7 +1,6 @@
 #include "follower/follower_run.hpp"
 
 #include <spdlog/spdlog.h>
-#include <sys/resource.h>
 
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/post.hpp>
@@ -13,26 +12,13 @@
 
 #include "common/scenario.hpp"
 #include "common/trace.hpp"
+#include "net/process_cpu.hpp"
 #include "net/timestamp.hpp"
 
 namespace piconet::follower {
 
 namespace ont = acl::ontology;
 using Clock = std::chrono::steady_clock;
-
-namespace {
-
-/// User + system CPU seconds of this process so far.
-double process_cpu_seconds() {
-  rusage usage{};
-  if (getrusage(RUSAGE_SELF, &usage) != 0) return 0.0;
-  const auto seconds = [](const timeval& t) {
-    return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec);
-  };
-  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
-}
-
-}  // namespace
 
 FollowerRun::FollowerRun(const boost::asio::any_io_executor& executor, Options options,
                          LeaderLink& link, std::function<void()> on_finished)
@@ -126,7 +112,7 @@ void FollowerRun::on_received(ont::Received received) {
     if (c->reason == ont::CancelReason::kRunComplete) {
       // scripts/bench adds this CPU (from the agree to the cancel) to the leader's.
       spdlog::info("{}: the leader ended the run ({}) after {} steps, CPU {:.6f} s", options_.name,
-                   why, rows, process_cpu_seconds() - cpu_at_agree_);
+                   why, rows, net::process_cpu_seconds() - cpu_at_agree_);
     } else {
       spdlog::warn("{}: the leader ended the run early ({}) after {} steps", options_.name, why,
                    rows);
@@ -189,7 +175,7 @@ void FollowerRun::on_assignment(const ont::Received& received, const ont::Assign
     do_flush();
   }
   link_.set_leader(received.envelope.sender);
-  cpu_at_agree_ = process_cpu_seconds();
+  cpu_at_agree_ = net::process_cpu_seconds();
   spdlog::info("{}: joined: {} law following {}, dt {} s, {} steps, {} clock", options_.name,
                controller_name(a.follower), leaders_of(a.follower).front(), a.dt, a.steps,
                step_->realtime() ? "realtime" : "lockstep");

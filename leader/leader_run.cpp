@@ -1,7 +1,6 @@
 #include "leader/leader_run.hpp"
 
 #include <spdlog/spdlog.h>
-#include <sys/resource.h>
 
 #include <boost/asio/post.hpp>
 #include <chrono>
@@ -15,23 +14,10 @@
 #include "leader/lockstep_clock.hpp"
 #include "leader/realtime_clock.hpp"
 #include "leader/view_feed.hpp"
+#include "net/process_cpu.hpp"
 #include "net/timestamp.hpp"
 
 namespace piconet::leader {
-
-namespace {
-
-/// User + system CPU seconds of this process so far.
-double process_cpu_seconds() {
-  rusage usage{};
-  if (getrusage(RUSAGE_SELF, &usage) != 0) return 0.0;
-  const auto seconds = [](const timeval& t) {
-    return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec);
-  };
-  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
-}
-
-}  // namespace
 
 namespace ont = acl::ontology;
 
@@ -149,7 +135,7 @@ void LeaderRun::start_run() {
   if (running_ || finished_) return;
   running_ = true;
   run_started_ = std::chrono::steady_clock::now();
-  run_cpu_started_ = process_cpu_seconds();
+  run_cpu_started_ = net::process_cpu_seconds();
   join_timer_.cancel();
   roster_.close_joining();
   if (const auto& links = options_.realtime_links) {
@@ -205,7 +191,7 @@ void LeaderRun::end(int code, ont::CancelReason reason, std::string why) {
         running_
             ? std::chrono::duration<double>(std::chrono::steady_clock::now() - run_started_).count()
             : 0.0;
-    const double cpu = running_ ? process_cpu_seconds() - run_cpu_started_ : 0.0;
+    const double cpu = running_ ? net::process_cpu_seconds() - run_cpu_started_ : 0.0;
     spdlog::info("leader: {}: {} steps in {:.6f} s, CPU {:.6f} s", why, recorder_.leader_rows(),
                  seconds, cpu);
   } else {

@@ -8,6 +8,7 @@
 #include <iterator>
 #include <utility>
 
+#include "common/error_stats.hpp"
 #include "common/trace.hpp"
 #include "common/unicycle.hpp"
 #include "net/timestamp.hpp"
@@ -16,16 +17,6 @@ namespace piconet::leader {
 namespace {
 
 namespace ont = acl::ontology;
-
-/// p-th percentile (0..100) of samples by the nearest-rank method; 0 when empty.
-double percentile(std::vector<double> samples, double p) {
-  if (samples.empty()) return 0.0;
-  std::sort(samples.begin(), samples.end());
-  const auto n = samples.size();
-  auto rank = static_cast<std::size_t>(std::ceil(p / 100.0 * static_cast<double>(n)));
-  rank = std::clamp<std::size_t>(rank, 1, n);
-  return samples[rank - 1];
-}
 
 nlohmann::json percentiles(const char* what, const std::vector<double>& samples) {
   return {{"what", what},

@@ -1,5 +1,7 @@
 #include "net/realtime_link.hpp"
 
+#include "common/error_stats.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -37,16 +39,6 @@ class RealtimeLinks::Port final : public LinkLayer {
 };
 
 namespace {
-
-/// p-th percentile (0..100) by the nearest-rank method; 0 when empty.
-double percentile(std::vector<double> samples, double p) {
-  if (samples.empty()) return 0.0;
-  std::sort(samples.begin(), samples.end());
-  const auto n = samples.size();
-  auto rank = static_cast<std::size_t>(std::ceil(p / 100.0 * static_cast<double>(n)));
-  rank = std::clamp<std::size_t>(rank, 1, n);
-  return samples[rank - 1];
-}
 
 nlohmann::json latency(const RealtimeWayStats& w, double LatencySample::*which, double sum,
                        double max) {

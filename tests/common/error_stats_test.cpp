@@ -96,5 +96,18 @@ TEST(RunningErrorStats, IsThePopulationVariance) {
   EXPECT_NEAR(s.final, 1.0, 1e-15);
 }
 
+TEST(Percentile, NearestRankOfTheSortedSamples) {
+  EXPECT_EQ(percentile({}, 50), 0.0);
+  EXPECT_EQ(percentile({3.0}, 0), 3.0);
+  EXPECT_EQ(percentile({3.0}, 100), 3.0);
+  // 1..10 shuffled: the p-th percentile is the ceil(p n / 100)-th smallest.
+  const std::vector<double> s = {7, 2, 9, 1, 10, 4, 3, 8, 6, 5};
+  EXPECT_EQ(percentile(s, 50), 5.0);
+  EXPECT_EQ(percentile(s, 51), 6.0);
+  EXPECT_EQ(percentile(s, 99), 10.0);
+  EXPECT_EQ(percentile(s, 100), 10.0);
+  EXPECT_EQ(percentile(s, 0), 1.0);  // rank clamped to the first
+}
+
 }  // namespace
 }  // namespace piconet
