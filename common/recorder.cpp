@@ -8,11 +8,14 @@
 
 namespace piconet {
 
-Recorder::Recorder(const Scenario& scenario)
+Recorder::Recorder(const Scenario& scenario) : Recorder(scenario, 0) {}
+
+Recorder::Recorder(const Scenario& scenario, long first_step)
     : scenario_(scenario.name),
       dt_(scenario.dt),
       duration_(scenario.duration),
-      steps_(scenario.steps()) {
+      steps_(scenario.steps()),
+      first_step_(first_step) {
   const std::size_t count = 1 + scenario.followers.size();
   runs_.resize(count);
   limits_.resize(count);
@@ -36,7 +39,7 @@ Recorder::Recorder(const Scenario& scenario)
       inputs_[i].push_back(index.at(name));
     }
   }
-  const auto rows = static_cast<std::size_t>(std::max(steps_, 0L)) + 1;
+  const auto rows = static_cast<std::size_t>(std::max(steps_ - first_step_, 0L)) + 1;
   for (auto& r : runs_) r.rows.reserve(rows);
   leader_ideal_.reserve(rows);
 }
@@ -53,7 +56,7 @@ Pose Recorder::ideal_of(std::size_t robot, long k) const {
   if (robot != 0) return ideal_[robot];
   assert(!leader_ideal_.empty());
   const auto last = static_cast<long>(leader_ideal_.size()) - 1;
-  return leader_ideal_[static_cast<std::size_t>(std::clamp(k, 0L, last))];
+  return leader_ideal_[static_cast<std::size_t>(std::clamp(k - first_step_, 0L, last))];
 }
 
 void Recorder::record_follower(std::size_t i, const FollowerModel& follower,

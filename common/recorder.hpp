@@ -63,6 +63,9 @@ class Recorder {
   /// Keeps the scenario's structure (names, links, limits); `scenario` need
   /// not outlive the recorder.
   explicit Recorder(const Scenario& scenario);
+  /// The same for a run that starts at step `first_step` (the formation a
+  /// handover makes, common/leadership/): rows from that step on.
+  Recorder(const Scenario& scenario, long first_step);
 
   /// Streams every row from now on to `sink` too (nullptr: none); `sink`
   /// outlives its use here.
@@ -102,6 +105,7 @@ class Recorder {
   double dt_ = 0.0;
   double duration_ = 0.0;
   long steps_ = 0;
+  long first_step_ = 0;
   std::vector<InputLimits> limits_;
   std::vector<RobotRun> runs_;
   std::vector<RunningRobotSummary> stats_;  ///< per robot, of its rows so far

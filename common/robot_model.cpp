@@ -17,12 +17,19 @@ namespace piconet {
 // ---------------------------------------------------------------------------
 // Leader
 
-LeaderModel::LeaderModel(const LeaderSpec& spec, double dt)
-    : spec_(spec), dt_(dt), pose_(spec.initial_pose), previous_theta_d_(spec.initial_pose.theta) {
+LeaderModel::LeaderModel(const LeaderSpec& spec, double dt) : LeaderModel(spec, dt, 0) {}
+
+LeaderModel::LeaderModel(const LeaderSpec& spec, double dt, long first_step)
+    : spec_(spec),
+      dt_(dt),
+      k_(first_step),
+      pose_(spec.initial_pose),
+      previous_theta_d_(spec.initial_pose.theta) {
   if (const auto* task = std::get_if<TrackingTask>(&spec_.task)) {
     if (std::holds_alternative<tracking::DynamicFeedbackGains>(task->controller)) {
+      const double t_0 = static_cast<double>(first_step) * dt;
       const double v_d0 =
-          feedforward(0.0, task->trajectory, task->direction, previous_theta_d_).v_d;
+          feedforward(t_0, task->trajectory, task->direction, previous_theta_d_).v_d;
       xi_ = tracking::DynamicFeedbackState{task->xi_0.value_or(v_d0)};
     }
   } else {
@@ -82,6 +89,7 @@ Twist LeaderModel::compute(long k) {
   }
   commanded_ = twist_;
   twist_ = saturate(commanded_, spec_.limits);
+  if (halted_) twist_ = commanded_ = Twist{};
   computed_ = true;
   return twist_;
 }
@@ -89,8 +97,10 @@ Twist LeaderModel::compute(long k) {
 void LeaderModel::advance() {
   assert(computed_ && "advance() after compute()");
   pose_ = integrate(pose_, twist_, dt_);
-  if (xi_) *xi_ = tracking::step(*xi_, xi_output_, dt_);
-  if (x_d_) *x_d_ = posture::step(*x_d_, x_d_output_, dt_);
+  if (!halted_) {
+    if (xi_) *xi_ = tracking::step(*xi_, xi_output_, dt_);
+    if (x_d_) *x_d_ = posture::step(*x_d_, x_d_output_, dt_);
+  }
   computed_ = false;
   ++k_;
 }

@@ -35,12 +35,21 @@ class LeaderModel {
   /// with posture::initial_state(); smooth time-varying with x_d(0) of
   /// posture::initial_state().
   LeaderModel(const LeaderSpec& spec, double dt);
+  /// The same from step `first_step` (a robot that takes over as master at
+  /// t = first_step dt, common/leadership/): its first compute() is that
+  /// step's, and xi(0) defaults to v_d at that time.
+  LeaderModel(const LeaderSpec& spec, double dt, long first_step);
 
   /// The input for step k (must be the next step: 0, 1, 2, ...) from the
   /// state at t_k, saturated to the spec's limits (common/input_limits.hpp).
   Twist compute(long k);
   /// Integrates the pose and the compensator over one step with the input held.
   void advance();
+  /// From the next compute() on, the robot stands still: its input is
+  /// (0, 0) and its compensator is frozen, while its reference (and the row's
+  /// ref and position error) goes on (a master that is lost, common/leadership/).
+  void halt() { halted_ = true; }
+  bool halted() const { return halted_; }
 
   const std::string& name() const { return spec_.name; }
   long step() const { return k_; }
@@ -64,6 +73,7 @@ class LeaderModel {
   double dt_;
   long k_ = 0;
   bool computed_ = false;
+  bool halted_ = false;
   Pose pose_;
   Twist twist_;
   Twist commanded_;

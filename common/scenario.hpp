@@ -131,6 +131,58 @@ struct FollowerSpec {
 /// Whether the follower senses (a sensing spec whose mode is not communicated).
 bool senses(const FollowerSpec& follower);
 
+/// A robot that can take over as master (scenarios/README.md, "Leadership").
+struct SuccessorSpec {
+  std::string robot;  ///< a follower's name (or the leader's, to take the role back)
+  /// The laws of named robots once `robot` is master, instead of the default
+  /// re-mapping (common/leadership/handover.hpp).
+  struct Remap {
+    std::string robot;
+    std::variant<SbcLaw, SscLaw> law;
+  };
+  std::vector<Remap> remap;
+  /// Every link's model of the piconet `robot` masters; absent: each
+  /// follower's own (else the scenario's).
+  std::optional<LinkSpec> link;
+};
+
+/// A scheduled change of master at t.
+struct LeadershipChange {
+  double t = 0.0;  ///< [s]: applies from the first step with t_k >= t
+  /// The new master; empty: the next in the line of succession.
+  std::string to;
+};
+
+/// Leadership that moves (README "Leadership that moves"): a line of
+/// succession, scheduled changes, losses of the master, and when a master
+/// whose messages stopped counts as lost.
+struct LeadershipSpec {
+  std::vector<SuccessorSpec> succession;  ///< in order, non-empty
+  std::vector<LeadershipChange> changes;  ///< by t, increasing
+  /// Times [s] at which whoever is master then is lost (its process killed):
+  /// it sends nothing more and stands still. Increasing.
+  std::vector<double> losses;
+  /// A master counts as lost when no follower has received anything from it
+  /// for longer than this [s] (the link supervision timeout).
+  double lost_after = 0.5;
+  /// After a scheduled change the old master follows the new one (SBC at
+  /// its separation and bearing of the handover), or stops.
+  enum class OldMaster { kFollow, kStop };
+  OldMaster old_master = OldMaster::kFollow;
+  /// The old master's followers (not remapped) follow the new one at their
+  /// separations and bearings of the handover (kGeometry, the default: the
+  /// formation keeps its shape), or at their own targets (kTargets).
+  enum class Keep { kGeometry, kTargets };
+  Keep keep = Keep::kGeometry;
+  /// The new master's reference: the mission's, shifted by the successor's
+  /// offset from the old master at the handover (kShifted), or the same.
+  enum class Reference { kShifted, kSame };
+  Reference reference = Reference::kShifted;
+  /// summary.json's formation error before and after a handover is taken
+  /// over this window on each side [s].
+  double report_window = 5.0;
+};
+
 struct Scenario {
   std::string name;
   std::string description;
@@ -146,6 +198,8 @@ struct Scenario {
   /// (default: brake, as a realtime follower does after clock.stale_after).
   StalePolicy stale_policy = StalePolicy::kBrake;
   std::optional<double> stale_after;  ///< [s]; default clock.stale_after
+  /// Leadership that moves; absent: the leader leads the whole run.
+  std::optional<LeadershipSpec> leadership;
 
   /// Number of steps: round(duration / dt).
   long steps() const;

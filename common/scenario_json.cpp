@@ -1,4 +1,5 @@
 #include "common/scenario_json.hpp"
+#include "common/validation.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -873,6 +874,180 @@ double parse_real_expression(std::string_view text) {
 }
 
 // ---------------------------------------------------------------------------
+// Leadership (scenarios/README.md, "Leadership")
+
+namespace {
+
+/// The robot names of the scenario, and whether each is its leader.
+std::set<std::string> robot_names(const Scenario& s) {
+  std::set<std::string> names{s.leader.name};
+  for (const auto& f : s.followers) names.insert(f.name);
+  return names;
+}
+
+/// A remapped robot's law: {"controller": {...}} read as a follower's, and
+/// held to validate()'s rules with the robot's own name and pose.
+std::variant<SbcLaw, SscLaw> read_remap_law(const json& j, const std::string& path,
+                                            const std::string& robot) {
+  Object o(j, path);
+  FollowerSpec f;
+  f.name = robot;
+  {
+    Object c(o.required("controller"), o.path("controller"));
+    const std::string type = choice(c.required("type"), c.path("type"), {"sbc", "ssc"});
+    if (type == "sbc") {
+      f.law = read_sbc(c);
+    } else {
+      f.law = read_ssc(c);
+    }
+    c.finish();
+  }
+  o.finish();
+  validate(f, path);
+  return f.law;
+}
+
+SuccessorSpec read_successor(const json& j, const std::string& path,
+                             const std::set<std::string>& names) {
+  SuccessorSpec s;
+  if (j.is_string()) {
+    s.robot = j.get<std::string>();
+    if (names.count(s.robot) == 0) fail(path, j, "no such robot");
+    return s;
+  }
+  Object o(j, path);
+  const json& robot = o.required("robot");
+  s.robot = string_value(robot, o.path("robot"));
+  if (names.count(s.robot) == 0) fail(o.path("robot"), robot, "no such robot");
+  if (const json* remap = o.find("remap")) {
+    const std::string rpath = o.path("remap");
+    if (!remap->is_object()) fail(rpath, *remap, "must be an object of robot name -> {controller}");
+    for (const auto& [name, law] : remap->items()) {
+      const std::string lpath = join_path(rpath, name);
+      if (names.count(name) == 0) fail(lpath, json(name), "no such robot");
+      if (name == s.robot) {
+        fail(lpath, json(name), "the new master follows no one (it takes the leader's task)");
+      }
+      SuccessorSpec::Remap r{name, read_remap_law(law, lpath, name)};
+      const bool sbc = std::holds_alternative<SbcLaw>(r.law);
+      const auto leaders = sbc ? std::vector<std::string>{std::get<SbcLaw>(r.law).leader}
+                               : std::vector<std::string>{std::get<SscLaw>(r.law).leader_1,
+                                                          std::get<SscLaw>(r.law).leader_2};
+      for (std::size_t n = 0; n < leaders.size(); ++n) {
+        const std::string field =
+            lpath + ".controller." + (sbc ? "leader" : (n == 0 ? "leader_1" : "leader_2"));
+        if (names.count(leaders[n]) == 0) fail(field, json(leaders[n]), "no such robot");
+        if (leaders[n] == name) fail(field, json(leaders[n]), "a robot cannot follow itself");
+      }
+      s.remap.push_back(std::move(r));
+    }
+  }
+  if (const json* link = o.find("link")) s.link = read_link(*link, o.path("link"));
+  o.finish();
+  return s;
+}
+
+/// An event time: >= 0, <= duration, after the previous one.
+double event_time(const json& value, const std::string& path, double previous, double duration) {
+  const double t = non_negative(value, path);
+  if (t > duration) fail(path, value, "must be <= duration (" + format_double(duration) + " s)");
+  if (t <= previous) {
+    fail(path, value, "must be after the previous entry's t (" + format_double(previous) + " s)");
+  }
+  return t;
+}
+
+LeadershipSpec read_leadership(const json& j, const Scenario& scenario) {
+  const std::string path = "leadership";
+  Object o(j, path);
+  LeadershipSpec l;
+  const std::set<std::string> names = robot_names(scenario);
+  {
+    const json& line = o.required("succession");
+    const std::string lpath = o.path("succession");
+    if (!line.is_array() || line.empty()) {
+      fail(lpath, line, "must be a non-empty array of robot names (the line of succession)");
+    }
+    std::map<std::string, std::string> seen;
+    for (std::size_t i = 0; i < line.size(); ++i) {
+      const std::string epath = index_path(lpath, i);
+      SuccessorSpec s = read_successor(line[i], epath, names);
+      const auto [it, inserted] = seen.emplace(s.robot, epath);
+      if (!inserted) fail(epath, json(s.robot), "already in the line (" + it->second + ")");
+      l.succession.push_back(std::move(s));
+    }
+  }
+  std::set<std::string> in_line;
+  for (const auto& s : l.succession) in_line.insert(s.robot);
+  if (const json* changes = o.find("changes")) {
+    const std::string cpath = o.path("changes");
+    if (!changes->is_array()) fail(cpath, *changes, "must be an array");
+    double previous = -1.0;
+    for (std::size_t i = 0; i < changes->size(); ++i) {
+      Object c((*changes)[i], index_path(cpath, i));
+      LeadershipChange change;
+      change.t = event_time(c.required("t"), c.path("t"), previous, scenario.duration);
+      previous = change.t;
+      if (const json* to = c.find("to")) {
+        change.to = string_value(*to, c.path("to"));
+        if (in_line.count(change.to) == 0) {
+          fail(c.path("to"), *to,
+               "not in leadership.succession (only a robot in the line can take over)");
+        }
+      }
+      c.finish();
+      l.changes.push_back(change);
+    }
+  }
+  if (const json* losses = o.find("losses")) {
+    const std::string lpath = o.path("losses");
+    if (!losses->is_array()) fail(lpath, *losses, "must be an array");
+    double previous = -1.0;
+    for (std::size_t i = 0; i < losses->size(); ++i) {
+      Object c((*losses)[i], index_path(lpath, i));
+      const double t = event_time(c.required("t"), c.path("t"), previous, scenario.duration);
+      previous = t;
+      c.finish();
+      l.losses.push_back(t);
+    }
+  }
+  if (const json* v = o.find("lost_after")) {
+    l.lost_after = checked(
+        *v, o.path("lost_after"), [](double x) { return x > 0.0 && x <= 86400.0; },
+        "must be > 0 and <= 86400 (s)");
+  }
+  if (const json* v = o.find("old_master")) {
+    l.old_master = choice(*v, o.path("old_master"), {"follow", "stop"}) == "follow"
+                       ? LeadershipSpec::OldMaster::kFollow
+                       : LeadershipSpec::OldMaster::kStop;
+  }
+  if (const json* v = o.find("keep")) {
+    l.keep = choice(*v, o.path("keep"), {"geometry", "targets"}) == "geometry"
+                 ? LeadershipSpec::Keep::kGeometry
+                 : LeadershipSpec::Keep::kTargets;
+  }
+  if (const json* v = o.find("reference")) {
+    l.reference = choice(*v, o.path("reference"), {"shifted", "same"}) == "shifted"
+                      ? LeadershipSpec::Reference::kShifted
+                      : LeadershipSpec::Reference::kSame;
+  }
+  if (const json* v = o.find("report_window")) {
+    l.report_window = positive(*v, o.path("report_window"));
+  }
+  o.finish();
+  for (std::size_t i = 0; i < scenario.followers.size(); ++i) {
+    if (senses(scenario.followers[i])) {
+      fail(index_path("followers", i) + ".sensing.mode",
+           json(estimation::sensing_mode_name(scenario.followers[i].sensing->mode)),
+           "a run with leadership does not sense yet (communicated only)");
+    }
+  }
+  return l;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
 // Public entry points
 
 Scenario scenario_from_json(const json& j) {
@@ -899,10 +1074,12 @@ Scenario scenario_from_json(const json& j) {
   if (const json* v = o.find("stale_policy"))
     s.stale_policy = read_stale_policy(*v, "stale_policy");
   if (const json* v = o.find("stale_after")) s.stale_after = positive(*v, "stale_after");
+  const json* leadership = o.find("leadership");
   o.finish();
   check_graph(s);
   check_piconet(s);
   check_sensing(s);
+  if (leadership != nullptr) s.leadership = read_leadership(*leadership, s);
   return s;
 }
 

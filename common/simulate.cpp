@@ -3,6 +3,7 @@
 #include <cstddef>
 
 #include "common/estimation/sensing_step.hpp"
+#include "common/leadership/leadership_run.hpp"
 #include "common/robot_model.hpp"
 #include "common/unicycle.hpp"
 
@@ -75,6 +76,7 @@ SimulationResult simulate_links(const Scenario& scenario, link::LockstepLinks& l
 }  // namespace
 
 SimulationResult simulate(const Scenario& scenario, const link::MessageSizer& sizer) {
+  if (scenario.leadership) return leadership::simulate_leadership(scenario, sizer);
   link::LockstepLinks links(scenario, sizer);
   if (!links.all_ideal()) return simulate_links(scenario, links);
   const long n = scenario.steps();

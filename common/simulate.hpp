@@ -31,6 +31,10 @@
 // steps its observer at every step on the true states at t_k, and its law
 // takes the estimates when its mode says so (observed: always; fused: when
 // the link's states are not fresh); its row is then of the true states.
+//
+// A scenario with `leadership` (leadership that moves) runs as
+// common/leadership/leadership_run.hpp says: a sequence of formations, one
+// per master, each through the lockstep link sequence above.
 
 #include <string>
 #include <vector>

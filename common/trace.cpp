@@ -41,7 +41,7 @@ char* put_row(char* out, const TraceRow& row) {
   out = put(out, row.bearing_2);
   out = put(out, row.commanded ? std::optional<double>(row.commanded->v) : std::nullopt);
   out = put(out, row.commanded ? std::optional<double>(row.commanded->omega) : std::nullopt);
-  if (!row.stale_action.empty()) {
+  if (!row.stale_action.empty() || !row.master.empty()) {
     out = put(out, row.data_age);
     *out++ = ',';  // append_trace_line() adds stale_action itself
   }
@@ -96,6 +96,11 @@ const std::string& trace_header_with_link() {
   return header;
 }
 
+const std::string& trace_header_with_master() {
+  static const std::string header = trace_header_with_link() + ",master";
+  return header;
+}
+
 std::string format_trace_row(const TraceRow& row) {
   std::string line;
   append_trace_line(line, row);
@@ -107,12 +112,19 @@ void append_trace_line(std::string& out, const TraceRow& row) {
   char buffer[kMaxRowChars];
   out.append(buffer, put_row(buffer, row));
   out += row.stale_action;
+  if (!row.master.empty()) {
+    out += ',';
+    out += row.master;
+  }
   out += '\n';
 }
 
 void write_trace(std::ostream& out, std::span<const TraceRow> rows) {
+  const bool master = !rows.empty() && !rows.front().master.empty();
   const bool link = !rows.empty() && !rows.front().stale_action.empty();
-  std::string chunk = link ? trace_header_with_link() : trace_header();
+  std::string chunk = master ? trace_header_with_master()
+                      : link ? trace_header_with_link()
+                             : trace_header();
   chunk += '\n';
   constexpr std::size_t kChunk = 256 * 1024;
   chunk.reserve(kChunk + 2 * kMaxRowChars);

@@ -48,6 +48,10 @@ struct TraceRow {
   /// stale_action: no link model; the row then has the 18 columns only.
   std::optional<double> data_age;
   std::string stale_action;
+  /// Runs with leadership that moves (scenarios/README.md, "Leadership"):
+  /// the master at t_k ("-" while there is none). Set, the row has the link
+  /// columns and then this one (empty link fields on a master's rows).
+  std::string master;
   /// True when the limits changed the law's input on this step.
   bool at_limit() const { return commanded && *commanded != twist; }
   friend bool operator==(const TraceRow&, const TraceRow&) = default;
@@ -58,8 +62,11 @@ const std::string& trace_header();
 /// The header of a follower's trace under a link model: trace_header()
 /// then ",data_age,stale_action" (appended, so readers by name keep working).
 const std::string& trace_header_with_link();
+/// The header of every trace of a run with leadership:
+/// trace_header_with_link() then ",master".
+const std::string& trace_header_with_master();
 /// One CSV line (without the newline); with data_age and stale_action at the
-/// end when stale_action is set.
+/// end when stale_action is set, and master after them when that is.
 std::string format_trace_row(const TraceRow& row);
 /// Appends format_trace_row(row) and '\n' to `out` (no temporary string).
 void append_trace_line(std::string& out, const TraceRow& row);

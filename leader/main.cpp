@@ -148,6 +148,13 @@ int main(int argc, char** argv) {
       if (view && view_hold > 0)
         std::this_thread::sleep_for(std::chrono::duration<double>(view_hold));
     };
+    if (!local && scenario.leadership) {
+      std::fprintf(stderr,
+                   "leader: bad scenario %s: leadership: a piconet of processes does not hand "
+                   "over yet (leader --local simulates the handovers)\n",
+                   scenario_file.c_str());
+      return 2;
+    }
     if (!local) {
       try {
         if (!key_file.empty()) {

@@ -75,6 +75,14 @@ void LockstepLinks::step(long k, const formation::RobotState& leader, const Act&
   }
 }
 
+void LockstepLinks::starve(long k, const Act& act) {
+  const double t = static_cast<double>(k) * dt_;
+  for (const std::size_t i : order_) {
+    decide(i, t);
+    act(i, uses_[i]);
+  }
+}
+
 nlohmann::json LockstepLinks::summary() const {
   nlohmann::json per_link = nlohmann::json::object();
   for (std::size_t i = 0; i < names_.size(); ++i) {

@@ -65,6 +65,10 @@ class LockstepLinks {
   /// Runs step k's messages (the order above); act is called once per
   /// follower, in formation_order(). Steps in order from 0.
   void step(long k, const formation::RobotState& leader, const Act& act);
+  /// Step k with the master gone (lost, common/leadership/): nothing is
+  /// sent or delivered any more; each follower, in formation_order(), acts on
+  /// what it holds (decide() as in step()).
+  void starve(long k, const Act& act);
 
   /// Inside act(i, ...): the state follower i holds of its n-th followed
   /// robot (the one of step use.held[n]).

@@ -32,6 +32,9 @@ COLUMNS_BEFORE_LIMITS = COLUMNS[:-2]
 # age of the oldest state its input used [s] and what it did (fresh, hold,
 # brake, extrapolate, waiting). stale_action is text and is not kept.
 COLUMNS_WITH_LINK = COLUMNS + ("data_age", "stale_action")
+# A run with leadership that moves: every trace has the link columns and the
+# master at t_k ("-": none), text, not kept.
+COLUMNS_WITH_MASTER = COLUMNS_WITH_LINK + ("master",)
 # Columns that must hold a number on every row.
 REQUIRED = ("k", "t", "x", "y", "theta")
 
@@ -126,6 +129,9 @@ def read_trace(path):
         elif tuple(header) == COLUMNS_WITH_LINK:
             schema = COLUMNS_WITH_LINK
             values["data_age"] = []
+        elif tuple(header) == COLUMNS_WITH_MASTER:
+            schema = COLUMNS_WITH_MASTER
+            values["data_age"] = []
         else:
             raise RunError(f"{base}:1: header '{','.join(header)}' "
                            f"must be '{','.join(COLUMNS)}'")
@@ -139,7 +145,7 @@ def read_trace(path):
                 raise RunError(f"{base}:{line}: {len(row)} fields: "
                                f"must be {len(schema)} ({','.join(schema)})")
             for column, text in zip(schema, row):
-                if column != "stale_action":
+                if column not in ("stale_action", "master"):
                     values[column].append(_number(base, line, column, text))
             for column in COLUMNS[min(len(schema), len(COLUMNS)):]:
                 values[column].append(math.nan)

@@ -1,0 +1,305 @@
+#include "common/leadership/leadership_run.hpp"
+
+#include <algorithm>
+#include <cstddef>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "common/leadership/handover.hpp"
+#include "common/link/lockstep_links.hpp"
+#include "common/recorder.hpp"
+#include "common/robot_model.hpp"
+
+namespace piconet::leadership {
+namespace {
+
+using nlohmann::json;
+
+/// "-" in the master column: no robot is master.
+const std::string kNoMaster = "-";
+/// No successor.
+constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+
+struct HandoverRecord {
+  double t = 0.0;  ///< the new master's first step's time
+  long k = 0;
+  std::string from;
+  std::string to;                    ///< empty: no one was left to take over
+  std::string why;                   ///< "scheduled", "lost" or "silent"
+  std::optional<double> lost_at;     ///< a scheduled loss's time
+  std::optional<double> last_heard;  ///< the newest time a follower held of the master
+};
+
+/// Mean and max of the formation errors of every row with t in [from, to).
+json window_stats(const std::vector<std::vector<TraceRow>>& rows, double from, double to) {
+  double sum = 0.0;
+  double max = 0.0;
+  long count = 0;
+  for (const auto& robot : rows) {
+    for (const auto& r : robot) {
+      if (r.t < from || r.t >= to || !r.formation_error) continue;
+      sum += *r.formation_error;
+      max = std::max(max, *r.formation_error);
+      ++count;
+    }
+  }
+  if (count == 0) return json{{"rows", 0}};
+  return json{{"rows", count}, {"mean", sum / static_cast<double>(count)}, {"max", max}};
+}
+
+}  // namespace
+
+SimulationResult simulate_leadership(const Scenario& scenario, const link::MessageSizer& sizer) {
+  const LeadershipSpec& spec = *scenario.leadership;
+  const long n = scenario.steps();
+  const double dt = scenario.dt;
+
+  // Robots in the scenario's order: the leader, then the followers.
+  std::vector<std::string> names{scenario.leader.name};
+  std::vector<std::string> controllers{controller_name(scenario.leader)};
+  std::vector<InputLimits> limits{scenario.leader.limits};
+  for (const auto& f : scenario.followers) {
+    names.push_back(f.name);
+    controllers.push_back(controller_name(f));
+    limits.push_back(f.limits);
+  }
+  std::map<std::string, std::size_t> index;
+  for (std::size_t r = 0; r < names.size(); ++r) index[names[r]] = r;
+  std::map<std::string, Pose> poses;
+  poses[scenario.leader.name] = scenario.leader.initial_pose;
+  for (const auto& f : scenario.followers) poses[f.name] = f.initial_pose;
+
+  std::vector<std::vector<TraceRow>> rows(names.size());
+  for (auto& r : rows) r.reserve(static_cast<std::size_t>(std::max(n, 0L)) + 1);
+  std::set<std::string> out;
+  std::vector<CollisionRecord> collisions;
+  std::vector<HandoverRecord> handovers;
+  json masters = json::array();
+  json skipped = json::array();
+  std::size_t next_change = 0;
+  std::size_t next_loss = 0;
+
+  Scenario current = scenario;
+  long k = 0;
+  while (k <= n) {
+    const long first = k;
+    const std::string master = current.leader.name;
+    LeaderModel leader(current.leader, dt, first);
+    const std::size_t count = current.followers.size();
+    std::vector<FollowerModel> followers;
+    for (const auto& f : current.followers) {
+      followers.emplace_back(f, dt);
+      followers.back().restart(first, f.initial_pose);
+    }
+    Recorder recorder(current, first);
+    link::LockstepLinks links(current, sizer);
+    std::set<std::string> formation{master};
+    for (const auto& f : current.followers) formation.insert(f.name);
+
+    std::optional<long> lost_from;  // the step the master was lost (scheduled)
+    bool orphaned = false;          // lost with no one to take over
+    std::vector<double> heard(count, scenario.time(first));
+    std::optional<Handover> due;
+    HandoverRecord record;
+    std::vector<formation::RobotState> state(1 + count);
+    std::vector<formation::RobotState> used;
+    std::vector<formation::RobotState> truth;
+    long end = first;  // one past the last step recorded
+    for (long kk = first; kk <= n; ++kk) {
+      const double t = scenario.time(kk);
+      for (; next_loss < spec.losses.size() && spec.losses[next_loss] <= t; ++next_loss) {
+        if (!lost_from) {
+          lost_from = kk;
+          leader.halt();
+        }
+      }
+      for (; next_change < spec.changes.size() && spec.changes[next_change].t <= t; ++next_change) {
+        const LeadershipChange& change = spec.changes[next_change];
+        const std::size_t j =
+            lost_from ? kNone : next_in_line(spec, master, change.to, formation).value_or(kNone);
+        if (j == kNone) {
+          skipped.push_back({{"t", change.t},
+                             {"to", change.to.empty() ? json(nullptr) : json(change.to)},
+                             {"why", lost_from ? "the master is lost" : "no one left in line"}});
+          continue;
+        }
+        due = Handover{j, spec.old_master == LeadershipSpec::OldMaster::kFollow, out, kk};
+        if (!due->old_master_follows) due->out.insert(master);
+        record = {t, kk, master, spec.succession[j].robot, "scheduled", {}, {}};
+        ++next_change;
+        break;
+      }
+      if (due) break;
+
+      leader.compute(kk);
+      state[0] = leader.state();
+      recorder.record_leader(leader);
+      const auto act = [&](std::size_t i, const link::LinkUse& use) {
+        const auto& from = recorder.leaders_of(i);
+        truth.clear();
+        for (const std::size_t j : from) truth.push_back(state[j]);
+        FollowerModel& f = followers[i];
+        if (use.action == StaleAction::kFresh || use.action == StaleAction::kExtrapolate) {
+          used.clear();
+          for (std::size_t m = 0; m < from.size(); ++m) {
+            const formation::RobotState& held = links.held_state(i, m);
+            used.push_back(use.action == StaleAction::kFresh
+                               ? held
+                               : link::extrapolated(held, t - scenario.time(use.held[m])));
+          }
+          f.compute(kk, used);
+          f.observe(kk, f.pose(), f.twist(), truth, f.commanded());
+        } else {
+          f.observe(kk, f.pose(), use.action == StaleAction::kHold ? f.twist() : Twist{}, truth);
+        }
+        recorder.record_follower(i, f, truth, LinkColumns{use.age, stale_action_name(use.action)});
+        state[1 + i] = f.state();
+        return state[1 + i];
+      };
+      if (lost_from) {
+        links.starve(kk, act);
+      } else {
+        links.step(kk, state[0], act);
+      }
+      end = kk + 1;
+
+      // The silence check: every follower has held nothing newer of the
+      // master for longer than lost_after.
+      bool silent = count > 0 && !orphaned;
+      double last_heard = scenario.time(first);
+      for (std::size_t i = 0; i < count; ++i) {
+        for (const long held : links.use(i).held) {
+          if (held >= 0) heard[i] = std::max(heard[i], scenario.time(held));
+        }
+        last_heard = std::max(last_heard, heard[i]);
+        if (!(t - heard[i] > spec.lost_after)) silent = false;
+      }
+      if (silent) {
+        const std::string why = lost_from ? "lost" : "silent";
+        std::set<std::string> remaining = formation;
+        remaining.erase(master);
+        const std::size_t j =
+            kk < n ? next_in_line(spec, master, "", remaining).value_or(kNone) : kNone;
+        HandoverRecord lost{
+            scenario.time(kk + 1),
+            kk + 1,
+            master,
+            "",
+            why,
+            lost_from ? std::optional<double>(spec.losses[next_loss - 1]) : std::nullopt,
+            last_heard};
+        if (j != kNone) {
+          due = Handover{j, false, out, kk + 1};
+          due->out.insert(master);
+          lost.to = spec.succession[j].robot;
+          record = lost;
+        } else {
+          // No one left to take over (or the run ends): the formation goes
+          // on without a master.
+          orphaned = true;
+          if (!lost_from) {
+            lost_from = kk + 1;
+            leader.halt();
+          }
+          handovers.push_back(lost);
+        }
+      }
+      if (kk < n) {
+        leader.advance();
+        for (auto& f : followers) f.advance();
+      }
+      if (due) break;
+    }
+
+    // This formation's rows, with the master column; the rows of the robots
+    // that are out, standing still.
+    std::vector<RobotRun> runs = recorder.take_runs();
+    for (auto& run : runs) {
+      auto& to = rows[index.at(run.name)];
+      for (auto& row : run.rows) {
+        row.master = lost_from && row.k >= *lost_from ? kNoMaster : master;
+        to.push_back(std::move(row));
+      }
+    }
+    for (const auto& name : out) {
+      for (long kk = first; kk < end; ++kk) {
+        TraceRow row;
+        row.k = kk;
+        row.t = scenario.time(kk);
+        row.pose = poses.at(name);
+        row.master = lost_from && kk >= *lost_from ? kNoMaster : master;
+        rows[index.at(name)].push_back(std::move(row));
+      }
+    }
+    {
+      const RunSummary s = recorder.summary("lockstep");
+      collisions.insert(collisions.end(), s.collisions.begin(), s.collisions.end());
+    }
+    json period = {{"robot", master},
+                   {"from", scenario.time(first)},
+                   {"to", scenario.time(std::max(first, end - 1))},
+                   {"steps", end - first}};
+    if (link::has_link_model(current)) period["links"] = links.summary();
+    masters.push_back(std::move(period));
+
+    poses[master] = leader.pose();
+    for (const auto& f : followers) poses[f.name()] = f.pose();
+    if (!due) break;
+    handovers.push_back(record);
+    current = handover_formation(scenario, current, *due, poses);
+    out = due->out;
+    k = due->k;
+  }
+
+  SimulationResult result;
+  RunSummary& s = result.summary;
+  s.scenario = scenario.name;
+  s.dt = dt;
+  s.duration = scenario.duration;
+  s.steps = n;
+  s.clock = "lockstep";
+  for (std::size_t r = 0; r < names.size(); ++r) {
+    RunningRobotSummary stats;
+    for (const auto& row : rows[r]) stats.add(row);
+    s.robots.push_back(stats.summary(names[r], controllers[r], limits[r]));
+  }
+  std::sort(collisions.begin(), collisions.end(),
+            [](const CollisionRecord& a, const CollisionRecord& b) { return a.k < b.k; });
+  s.collisions = collisions;
+
+  json line = json::array();
+  for (const auto& e : spec.succession) line.push_back(e.robot);
+  json list = json::array();
+  for (const auto& h : handovers) {
+    json j = {{"t", h.t},
+              {"k", h.k},
+              {"from", h.from},
+              {"to", h.to.empty() ? json(nullptr) : json(h.to)},
+              {"why", h.why}};
+    if (h.lost_at) j["lost_at"] = *h.lost_at;
+    if (h.last_heard) j["last_heard"] = *h.last_heard;
+    j["gap"] = h.why == "scheduled" ? 0.0 : h.t - h.last_heard.value_or(h.t);
+    const double w = spec.report_window;
+    j["formation_error"] = {{"window", w},
+                            {"before", window_stats(rows, h.t - w, h.t)},
+                            {"after", window_stats(rows, h.t, h.t + w)}};
+    list.push_back(std::move(j));
+  }
+  s.extra["leadership"] = {{"succession", line},
+                           {"lost_after", spec.lost_after},
+                           {"masters", masters},
+                           {"handovers", list},
+                           {"skipped_changes", skipped}};
+
+  for (std::size_t r = 0; r < names.size(); ++r) {
+    result.robots.push_back({names[r], controllers[r], std::move(rows[r])});
+  }
+  return result;
+}
+
+}  // namespace piconet::leadership
