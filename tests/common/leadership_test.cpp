@@ -341,6 +341,53 @@ TEST(Leadership, ChangesAndLossesFallOnTheFirstStepAtOrAfterTheirTime) {
   EXPECT_EQ(rows_of(r, "leader")[8001].master, "f1");
 }
 
+TEST(Leadership, TheLeaderInTheLineTakesTheRoleBack) {
+  json j = change_only(150.0);
+  j["leadership"]["succession"] = {"f1", "leader"};
+  j["leadership"]["changes"] = {{{"t", 40}, {"to", "f1"}}, {{"t", 80}}};
+  const SimulationResult r = simulate(scenario_from_json(j));
+  const json& h = r.summary.extra["leadership"]["handovers"];
+  ASSERT_EQ(h.size(), 2u);
+  EXPECT_EQ(h[1]["from"], "f1");
+  EXPECT_EQ(h[1]["to"], "leader");  // the next in line after f1
+  const auto& leader = rows_of(r, "leader");
+  EXPECT_EQ(leader.back().master, "leader");
+  EXPECT_LT(*leader.back().position_error, 1e-3);
+  EXPECT_LT(*rows_of(r, "f1").back().formation_error, 1e-3);  // f1 follows it again
+}
+
+TEST(Leadership, AChangeAtTheStartOrWhileTheMasterIsLostIsHandledAtItsStep) {
+  json j = change_only(20.0);
+  j["leadership"]["changes"] = {{{"t", 0}, {"to", "f1"}}, {{"t", 10.2}, {"to", "f2"}}};
+  j["leadership"]["losses"] = {{{"t", 10}}};
+  const SimulationResult r = simulate(scenario_from_json(j));
+  const json& l = r.summary.extra["leadership"];
+  EXPECT_EQ(l["masters"][0]["steps"], 0);  // the leader never leads a step
+  EXPECT_EQ(rows_of(r, "leader")[0].master, "f1");
+  // f1 is lost at 10 s; the change at 10.2 s falls in the gap and is skipped;
+  // f2 takes over as the next in line after the silence.
+  ASSERT_EQ(l["skipped_changes"].size(), 1u);
+  EXPECT_EQ(l["skipped_changes"][0]["why"], "the master is lost");
+  ASSERT_EQ(l["handovers"].size(), 2u);
+  EXPECT_EQ(l["handovers"][1]["to"], "f2");
+  EXPECT_EQ(l["handovers"][1]["why"], "lost");
+}
+
+TEST(Leadership, APostureTaskIsTakenOverWithItsGoalShifted) {
+  std::ifstream in(std::string(PICONET_SCENARIO_DIR) + "/paper/fig20_sbc_posture.json");
+  json j = json::parse(in);
+  j["leadership"] = {{"succession", {"f1"}}, {"changes", {{{"t", 5}}}}};
+  const SimulationResult r = simulate(scenario_from_json(j));
+  const auto& f1 = rows_of(r, "f1");
+  const auto& leader = rows_of(r, "leader");
+  // The goal (0, 0) moved by f1's offset from the leader at 5 s.
+  ASSERT_TRUE(f1.back().ref.has_value());
+  EXPECT_NEAR(f1.back().ref->x, f1[500].pose.x - leader[500].pose.x, 1e-12);
+  EXPECT_NEAR(f1.back().ref->y, f1[500].pose.y - leader[500].pose.y, 1e-12);
+  EXPECT_LT(*f1.back().position_error, 0.01);
+  EXPECT_LT(*leader.back().formation_error, 0.05);
+}
+
 TEST(Leadership, EveryRuleNamesItsPath) {
   const json base = example();
   struct Case {

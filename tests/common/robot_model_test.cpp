@@ -54,6 +54,51 @@ TEST(LeaderModel, StaysOnAReferenceItStartsOn) {
   }
 }
 
+TEST(LeaderModel, FromALaterStepItStartsThereWithXiAtThatTimesVd) {
+  LeaderSpec spec;
+  spec.initial_pose = {0.5, -0.2, 0.1};
+  spec.task = TrackingTask{eight_trajectory(), Direction::kForward,
+                           tracking::DynamicFeedbackGains{}, std::nullopt};
+  // From step 0 it is the ordinary model, to the bit.
+  LeaderModel a(spec, 0.005);
+  LeaderModel b(spec, 0.005, 0);
+  for (long k = 0; k < 50; ++k) {
+    a.compute(k);
+    b.compute(k);
+    ASSERT_EQ(a.row(), b.row()) << k;
+    a.advance();
+    b.advance();
+  }
+  LeaderModel later(spec, 0.005, 2000);
+  later.compute(2000);
+  EXPECT_EQ(later.row().k, 2000);
+  EXPECT_EQ(later.row().t, 10.0);
+  double theta_d = spec.initial_pose.theta;
+  EXPECT_EQ(*later.xi(), feedforward(10.0, eight_trajectory(), Direction::kForward, theta_d).v_d);
+  EXPECT_EQ(later.desired_pose().x, eight_trajectory().at(10.0).p.x);
+}
+
+TEST(LeaderModel, HaltedItStandsStillWhileItsReferenceGoesOn) {
+  LeaderModel leader(line_leader(tracking::DynamicFeedbackGains{}), 0.01);
+  for (long k = 0; k < 10; ++k) {
+    leader.compute(k);
+    leader.advance();
+  }
+  const Pose at = leader.pose();
+  const double xi = *leader.xi();
+  leader.halt();
+  for (long k = 10; k < 110; ++k) {
+    leader.compute(k);
+    EXPECT_EQ(leader.twist(), Twist{});
+    leader.advance();
+  }
+  leader.compute(110);
+  EXPECT_EQ(leader.pose(), at);
+  EXPECT_EQ(*leader.xi(), xi);
+  EXPECT_NEAR(leader.desired_pose().x, 1.1, 1e-12);  // the line at 1 m/s, at t = 1.1 s
+  EXPECT_NEAR(leader.position_error(), 1.1 - at.x, 1e-12);
+}
+
 TEST(LeaderModel, RowHoldsTheReferenceAndTheRecomputedError) {
   LeaderSpec spec;
   spec.initial_pose = {0.5, -0.2, 0.1};

@@ -94,6 +94,35 @@ TEST(Trace, RowFieldsRoundTripAndEmptyWhereAbsent) {
                            format_trace_row(follower) + "\n");
 }
 
+TEST(Trace, ARowWithAMasterHasTheLinkColumnsThenTheMaster) {
+  TraceRow master;
+  master.k = 3;
+  master.t = 0.03;
+  master.ref = Point{1.0, 2.0};
+  master.position_error = 0.5;
+  master.master = "f1";
+  const auto f = split(format_trace_row(master));
+  ASSERT_EQ(f.size(), 21u);
+  EXPECT_EQ(f[18], "");  // data_age: a master's row has none
+  EXPECT_EQ(f[19], "");  // stale_action
+  EXPECT_EQ(f[20], "f1");
+  TraceRow follower = master;
+  follower.data_age = 0.25;
+  follower.stale_action = "brake";
+  follower.master = "-";
+  const auto g = split(format_trace_row(follower));
+  ASSERT_EQ(g.size(), 21u);
+  EXPECT_EQ(parse(g[18]), 0.25);
+  EXPECT_EQ(g[19], "brake");
+  EXPECT_EQ(g[20], "-");
+  std::ostringstream out;
+  const std::vector<TraceRow> rows = {master, follower};
+  write_trace(out, rows);
+  EXPECT_EQ(out.str(), trace_header_with_master() + "\n" + format_trace_row(master) + "\n" +
+                           format_trace_row(follower) + "\n");
+  EXPECT_EQ(trace_header_with_master(), trace_header_with_link() + ",master");
+}
+
 TEST(Trace, SummaryStatisticsAndJson) {
   std::vector<TraceRow> rows(4);
   const double errors[] = {1.0, 2.0, 3.0, 6.0};
