@@ -120,12 +120,16 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
       }
       for (; next_change < spec.changes.size() && spec.changes[next_change].t <= t; ++next_change) {
         const LeadershipChange& change = spec.changes[next_change];
+        const bool already = change.to == master;
         const std::size_t j =
-            lost_from ? kNone : next_in_line(spec, master, change.to, formation).value_or(kNone);
+            lost_from || already ? kNone
+                                 : next_in_line(spec, master, change.to, formation).value_or(kNone);
         if (j == kNone) {
           skipped.push_back({{"t", change.t},
                              {"to", change.to.empty() ? json(nullptr) : json(change.to)},
-                             {"why", lost_from ? "the master is lost" : "no one left in line"}});
+                             {"why", lost_from ? "the master is lost"
+                                     : already ? "already the master"
+                                               : "no one left in line"}});
           continue;
         }
         due = Handover{j, spec.old_master == LeadershipSpec::OldMaster::kFollow, out, kk};

@@ -373,6 +373,17 @@ TEST(Leadership, AChangeAtTheStartOrWhileTheMasterIsLostIsHandledAtItsStep) {
   EXPECT_EQ(l["handovers"][1]["why"], "lost");
 }
 
+TEST(Leadership, AChangeToTheMasterItselfIsSkipped) {
+  json j = change_only(50.0);
+  j["leadership"]["changes"] = {{{"t", 10}, {"to", "f1"}}, {{"t", 20}, {"to", "f1"}}};
+  const SimulationResult r = simulate(scenario_from_json(j));
+  const json& l = r.summary.extra["leadership"];
+  EXPECT_EQ(l["handovers"].size(), 1u);
+  ASSERT_EQ(l["skipped_changes"].size(), 1u);
+  EXPECT_EQ(l["skipped_changes"][0]["why"], "already the master");
+  EXPECT_EQ(rows_of(r, "f2").back().master, "f1");
+}
+
 TEST(Leadership, APostureTaskIsTakenOverWithItsGoalShifted) {
   std::ifstream in(std::string(PICONET_SCENARIO_DIR) + "/paper/fig20_sbc_posture.json");
   json j = json::parse(in);
