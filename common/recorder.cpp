@@ -8,13 +8,15 @@
 
 namespace piconet {
 
-Recorder::Recorder(const Scenario& scenario)
+Recorder::Recorder(const Scenario& scenario, RowRetention retention)
     : scenario_(scenario.name),
       dt_(scenario.dt),
       duration_(scenario.duration),
-      steps_(scenario.steps()) {
+      steps_(scenario.steps()),
+      retention_(retention) {
   const std::size_t count = 1 + scenario.followers.size();
   runs_.resize(count);
+  recorded_.resize(count, 0);
   limits_.resize(count);
   stats_.resize(count);
   ideal_.resize(count);
@@ -37,12 +39,16 @@ Recorder::Recorder(const Scenario& scenario)
     }
   }
   const auto rows = static_cast<std::size_t>(std::max(steps_, 0L)) + 1;
-  for (auto& r : runs_) r.rows.reserve(rows);
+  if (retention_ == RowRetention::kAll) {
+    for (auto& r : runs_) r.rows.reserve(rows);
+  }
   leader_ideal_.reserve(rows);
 }
 
 void Recorder::record_leader(const LeaderModel& leader) {
+  if (retention_ == RowRetention::kNewest) runs_[0].rows.clear();
   runs_[0].rows.push_back(leader.row());
+  ++recorded_[0];
   stats_[0].add(runs_[0].rows.back());
   if (sink_) sink_->row(0, runs_[0].rows.back());
   leader_ideal_.push_back(leader.desired_pose());
@@ -66,7 +72,9 @@ void Recorder::record_follower(std::size_t i, const FollowerModel& follower,
   for (const std::size_t j : inputs) given_ideal_.push_back(ideal_of(j, k));
   RobotRun& run = runs_[1 + i];
   FollowerModel::Record record = follower.record(given_ideal_);
+  if (retention_ == RowRetention::kNewest) run.rows.clear();
   run.rows.push_back(std::move(record.row));
+  ++recorded_[1 + i];
   TraceRow& row = run.rows.back();
   row.data_age = link.data_age;
   row.stale_action = link.stale_action;

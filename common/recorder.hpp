@@ -55,14 +55,21 @@ struct LinkColumns {
 struct RobotRun {
   std::string name;
   std::string controller;
-  std::vector<TraceRow> rows;  ///< k = 0..N
+  std::vector<TraceRow> rows;  ///< k = 0..N (RowRetention::kAll), else the newest row only
 };
+
+/// What a Recorder keeps of the rows it records. simulate() keeps them all
+/// (its result holds the traces); a process that streams its rows to a
+/// TraceSink keeps only each robot's newest one, so its memory does not grow
+/// with the run's length (the summary's statistics are kept as rows are
+/// recorded, RunningRobotSummary).
+enum class RowRetention { kAll, kNewest };
 
 class Recorder {
  public:
   /// Keeps the scenario's structure (names, links, limits); `scenario` need
   /// not outlive the recorder.
-  explicit Recorder(const Scenario& scenario);
+  explicit Recorder(const Scenario& scenario, RowRetention retention = RowRetention::kAll);
 
   /// Streams every row from now on to `sink` too (nullptr: none); `sink`
   /// outlives its use here.
@@ -78,16 +85,21 @@ class Recorder {
                        std::span<const formation::RobotState> given, const LinkColumns& link = {});
 
   std::size_t robot_count() const { return runs_.size(); }
+  /// Robot `robot`'s run: every row so far, or only the newest one under
+  /// RowRetention::kNewest.
   const RobotRun& run(std::size_t robot) const { return runs_[robot]; }
+  /// Rows recorded of robot `robot` so far (kept or not).
+  std::size_t recorded(std::size_t robot) const { return recorded_[robot]; }
   /// Rows of the leader so far (the steps completed).
-  std::size_t leader_rows() const { return runs_[0].rows.size(); }
+  std::size_t leader_rows() const { return recorded_[0]; }
   /// Robot indices follower i follows, in its law's order.
   const std::vector<std::size_t>& leaders_of(std::size_t i) const { return inputs_[i]; }
 
   /// summary.json's content (without a network run's sections): every
   /// robot's error statistics over its rows, and the collision episodes.
   RunSummary summary(const std::string& clock) const;
-  /// The traces as write_run_directory() takes them (views into this recorder).
+  /// The traces as write_run_directory() takes them (views into this
+  /// recorder; RowRetention::kAll).
   std::vector<RobotTrace> traces() const;
   /// Moves the runs out (the recorder is empty afterwards).
   std::vector<RobotRun> take_runs();
@@ -103,7 +115,9 @@ class Recorder {
   double duration_ = 0.0;
   long steps_ = 0;
   std::vector<InputLimits> limits_;
+  RowRetention retention_;
   std::vector<RobotRun> runs_;
+  std::vector<std::size_t> recorded_;       ///< rows recorded per robot
   std::vector<RunningRobotSummary> stats_;  ///< per robot, of its rows so far
   std::vector<std::vector<std::size_t>> inputs_;
   std::vector<Pose> leader_ideal_;  ///< desired pose per step

@@ -108,7 +108,7 @@ void FollowerRun::on_received(ont::Received received) {
   } else if (const auto* c = std::get_if<ont::Cancellation>(&received.content)) {
     const std::string why =
         std::string(ont::to_string(c->reason)) + (c->text.empty() ? "" : ": " + c->text);
-    const std::size_t rows = step_ ? step_->rows().size() : 0;
+    const std::size_t rows = step_ ? step_->rows_recorded() : 0;
     if (c->reason == ont::CancelReason::kRunComplete) {
       // scripts/bench adds this CPU (from the agree to the cancel) to the leader's.
       spdlog::info("{}: the leader ended the run ({}) after {} steps, CPU {:.6f} s", options_.name,
@@ -292,9 +292,12 @@ void FollowerRun::finish(int code, const std::string& why, std::optional<ont::Ca
 }
 
 void FollowerRun::stream_rows() {
-  if (!trace_) return;
-  const auto& rows = step_->rows();
-  for (; streamed_ < rows.size(); ++streamed_) trace_->append(rows[streamed_]);
+  if (!step_) return;
+  if (trace_) {
+    for (const TraceRow& row : step_->rows()) trace_->append(row);
+    streamed_ += step_->rows().size();
+  }
+  step_->forget_rows();  // streamed (or no trace asked for): not kept
 }
 
 void FollowerRun::do_flush() {

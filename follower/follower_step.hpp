@@ -83,7 +83,16 @@ class FollowerStep {
   const Pose& pose() const { return model_.pose(); }
   /// This follower's own trace: simulate()'s rows of this robot, but for the
   /// position error, which needs the mission reference only the leader has.
+  /// The rows since the last forget_rows().
   const std::vector<TraceRow>& rows() const { return rows_; }
+  /// Drops the rows held (a process that has streamed them to its trace):
+  /// its memory does not grow with the run.
+  void forget_rows() {
+    forgotten_ += rows_.size();
+    rows_.clear();
+  }
+  /// Rows recorded so far, forgotten or not.
+  std::size_t rows_recorded() const { return forgotten_ + rows_.size(); }
 
  private:
   acl::ontology::StepReply act(const acl::ontology::Step& step);
@@ -104,6 +113,7 @@ class FollowerStep {
   std::vector<formation::RobotState> leaders_;            ///< scratch
   std::vector<Pose> poses_;                               ///< scratch
   std::vector<TraceRow> rows_;
+  std::size_t forgotten_ = 0;  ///< rows dropped by forget_rows()
   std::int64_t next_k_ = 0;
   Twist held_;           ///< the input of the last step acted on
   bool braked_ = false;  ///< the held input is (0, 0) until the next step

@@ -38,7 +38,7 @@ LeaderRun::LeaderRun(const boost::asio::any_io_executor& executor, const Scenari
       bound_(std::move(bound)),
       shut_down_(std::move(shut_down)),
       plan_(scenario),
-      recorder_(scenario),
+      recorder_(scenario, options.rows),
       roster_(
           executor, scenario, plan_, network,
           RosterOptions{options.handshake_timeout, scenario.clock.mode == ClockSpec::Mode::kRealtime

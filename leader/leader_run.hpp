@@ -67,6 +67,11 @@ struct NetworkOptions {
   net::KeyRing keys;
   /// Without keys: listen on a non-loopback endpoint anyway (warned once).
   bool insecure_listen = false;
+  /// What the recorder keeps of the rows it streams to the traces: the newest
+  /// per robot, so the leader's memory does not grow with the run (its
+  /// summary's statistics are kept as it records); the tests keep them all
+  /// to compare them with simulate()'s.
+  RowRetention rows = RowRetention::kNewest;
 };
 
 class LeaderRun {

@@ -333,13 +333,19 @@ TEST_F(FollowerRunTest, JoinsAnswersEveryStepAndEndsOnCancelWithItsTrace) {
   link_.deliver(ont::Cancellation{ont::CancelReason::kRunComplete, "run complete"});
   EXPECT_TRUE(run.finished());
   EXPECT_EQ(run.exit_code(), kExitOk);
+  // Its trace is simulate()'s rows of f1 but for the position error (which
+  // needs the mission reference only the leader has); streamed, the rows are
+  // not kept in memory.
+  auto rows = sim.robots[1].rows;
+  for (auto& row : rows) row.position_error.reset();
   std::ifstream trace(options_.out / "trace_f1.csv");
   std::stringstream expected;
-  write_trace(expected, run.step()->rows());
+  write_trace(expected, rows);
   std::stringstream got;
   got << trace.rdbuf();
   EXPECT_EQ(got.str(), expected.str());
-  EXPECT_EQ(run.step()->rows().size(), static_cast<std::size_t>(s.steps()) + 1);
+  EXPECT_EQ(run.step()->rows_recorded(), static_cast<std::size_t>(s.steps()) + 1);
+  EXPECT_TRUE(run.step()->rows().empty());
 }
 
 TEST_F(FollowerRunTest, ABadAgreeIsNotFollowed) {
@@ -385,7 +391,7 @@ TEST_F(FollowerRunTest, ARefusalAStepBeforeTheAgreeAndAStepOutOfOrder) {
     link.deliver(step_of(sim, 5), "step-5");
     EXPECT_TRUE(run.finished());
     EXPECT_EQ(run.exit_code(), kExitLeaderLost);
-    EXPECT_EQ(run.step()->rows().size(), 1u);
+    EXPECT_EQ(run.step()->rows_recorded(), 1u);
     EXPECT_TRUE(std::filesystem::exists(options_.out / "trace_f1.csv"));
   }
 }
@@ -434,13 +440,14 @@ TEST_F(FollowerRunTest, AStepOutOfBoundsEndsTheRunWithExit4ACancelAndACompleteTr
   const auto& cancel = std::get<ont::Cancellation>(link_.sent.back().content);
   EXPECT_EQ(cancel.reason, ont::CancelReason::kError);
   EXPECT_THAT(cancel.text, HasSubstr("step.robots[0].v = 1.7e+308: must be finite"));
+  // The trace holds the one step acted on, a whole line after the header.
   std::ifstream trace(options_.out / "trace_f1.csv");
-  std::stringstream got;
-  got << trace.rdbuf();
-  std::stringstream expected;
-  write_trace(expected, run.step()->rows());
-  EXPECT_EQ(got.str(), expected.str());
-  EXPECT_EQ(run.step()->rows().size(), 1u);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(trace, line);) lines.push_back(line);
+  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_EQ(lines[0], trace_header());
+  EXPECT_EQ(lines[1].rfind("0,0,", 0), 0u) << lines[1];
+  EXPECT_EQ(run.step()->rows_recorded(), 1u);
 }
 
 TEST_F(FollowerRunTest, RealtimeALawThatOverflowsBrakesSaysSoAndLeaves) {
@@ -528,7 +535,7 @@ TEST_F(FollowerRunTest, RealtimeConnectsAgainWhenItsLinkDropsAndJoinsAtItsPose) 
   const auto& reply = std::get<ont::StepReply>(link_.sent.back().content);
   EXPECT_EQ(reply.k, 30);
   EXPECT_EQ(reply.robot.pose, stopped);  // at rest since it braked
-  EXPECT_EQ(run.step()->rows().back().k, 30);
+  EXPECT_EQ(run.step()->next_k(), 31);
   EXPECT_FALSE(run.finished());
 }
 

@@ -52,6 +52,9 @@ nlohmann::json three_levels(double duration = 1.0) {
 
 class LeaderRunTest : public ::testing::Test {
  protected:
+  // The rows are kept to compare them with simulate()'s (a process keeps the
+  // newest only: NewestRowsOnlyKeepTheSameRunInBoundedMemory).
+  LeaderRunTest() { options_.rows = RowRetention::kAll; }
   void make(const nlohmann::json& j, std::size_t limit = 7) {
     scenario_ = scenario_from_json(j);
     network_ = std::make_unique<FakeNetwork>(io_, limit);
@@ -139,6 +142,27 @@ TEST_F(LeaderRunTest, LockstepThroughAThreeLevelFormationEqualsSimulate) {
     ASSERT_EQ(f->contents<ont::Cancellation>().size(), 1u);
     EXPECT_EQ(f->contents<ont::Cancellation>()[0].reason, ont::CancelReason::kRunComplete);
   }
+}
+
+TEST_F(LeaderRunTest, NewestRowsOnlyKeepTheSameRunInBoundedMemory) {
+  // What a leader process keeps: one row per robot, whatever the run's
+  // length; the rows it streams and its summary are the same.
+  options_.rows = RowRetention::kNewest;
+  make(three_levels());
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitOk);
+  const SimulationResult sim = simulate(scenario_);
+  const Recorder& rec = run_->recorder();
+  for (std::size_t r = 0; r < sim.robots.size(); ++r) {
+    SCOPED_TRACE(sim.robots[r].name);
+    ASSERT_EQ(rec.run(r).rows.size(), 1u);
+    EXPECT_EQ(rec.run(r).rows.back(), sim.robots[r].rows.back());
+    EXPECT_EQ(rec.recorded(r), sim.robots[r].rows.size());
+    EXPECT_LE(rec.run(r).rows.capacity(), 2u);  // nothing reserved for the run
+  }
+  EXPECT_EQ(rec.leader_rows(), 101u);
+  EXPECT_EQ(without_network(run_->summary()), summary_to_json(sim.summary));
 }
 
 /// three_levels() under a link model: f2 extrapolates, f3 holds.
