@@ -1860,25 +1860,38 @@ def rows_equal_local_prefix(work, names, what, local=None):
     return counts[names[0]]
 
 
-def test_hostile_padded_replies():
-    """A peer relaying f3's states padded to 64 KiB (a user parameter the
-    leader ignores: valid states, 100 times what a state needs) from step 50
-    on. The leader refuses the first padded frame unread (over f3's reply
-    budget, PROTOCOL.md section 9), answers not-understood naming the budget
-    and drops f3; the lockstep run ends (peer-lost) with summary.json naming
-    f3 in network.dropped, every robot's trace complete up to step 49 and
-    equal to `leader --local`'s, and the other followers exit 0."""
-    work = work_dir("hostile_padded_replies")
+def out_of_bounds_from(k0):
+    """A MemberProxy rewrite: states from step k0 on report x = v = 1.7e308
+    (finite: a number the codec reads, out of the bounds of every state)."""
+    def rewrite(k, body):
+        if k < k0:
+            return None
+        body = re.sub(rb"(\(robot :name \S+ :x )\S+", rb"\g<1>1.7e308", body)
+        return re.sub(rb"( :v )[^ )]+", rb"\g<1>1.7e308", body, count=1)
+    return rewrite
+
+
+def member_attack(name, attack_from, reason, victim_told, **proxy):
+    """A hostile member: f3 of the four-robot formation reaches the leader
+    through a MemberProxy(**proxy) that attacks from step `attack_from` on.
+    The leader must drop f3 with summary.json's network.dropped reason
+    starting with `reason` (formatted with the step), end the lockstep run
+    (peer-lost, exit 1) with every robot's trace complete up to the step
+    before the attack and equal to `leader --local`'s, and cancel the other
+    followers (exit 0); f3 exits 4, its log containing `victim_told` (what
+    the leader said) unless None. Returns (proxy, rows, reason, ms from the
+    first attack to the leader's end)."""
+    work = work_dir(name)
     short = shortened(scenario_file("examples", "formation_four_robots.json"), ARGS.steps, work,
                       transport={"join_timeout": 60.0})
     run_local(short, work / "local")
     names = follower_names(short)
-    victim, pad_from = "f3", 50
+    victim = "f3"
     leader = Leader(short, work / "network")
-    proxy = MemberProxy(leader.address, rewrite=padding_from(pad_from))
+    attacker = MemberProxy(leader.address, **proxy)
     procs = {}
     try:
-        procs = {n: start_follower(n, proxy.uri if n == victim else leader.uri,
+        procs = {n: start_follower(n, attacker.uri if n == victim else leader.uri,
                                    work / "network" / "followers") for n in names}
         code = leader.wait(120)
         ended_at = time.monotonic()
@@ -1895,24 +1908,65 @@ def test_hostile_padded_replies():
             if p.poll() is None:
                 p.kill()
         leader.kill()
-        proxy.close()
-    check(proxy.changed >= 1, "no state was padded")
+        attacker.close()
+    check(attacker.changed >= 1, f"{name}: the attack never started")
     summary = load_json(work / "network" / "summary.json")
     dropped = summary["network"]["dropped"]
+    expected = reason.format(k=attack_from)
     check(len(dropped) == 1 and dropped[0]["robot"] == victim
-          and dropped[0]["reason"].startswith("over budget: reply budget: a frame of 65540 bytes "
-                                              f"after step-{pad_from}"),
-          f"summary.json's network.dropped: {dropped}")
+          and dropped[0]["reason"].startswith(expected),
+          f"summary.json's network.dropped: {dropped}, expected f3 for '{expected}...'")
     check(summary["network"]["lost"] == [victim], f"lost: {summary['network']['lost']}")
-    said = (work / "network" / "followers" / f"{victim}.log").read_text(errors="replace")
-    check("reply budget" in said, f"{victim} was not told of the budget:\n{said[-2000:]}")
-    rows = rows_equal_local_prefix(work, ["leader"] + names, "padded replies")
-    check(rows == pad_from, f"{rows} rows recorded, expected {pad_from} (steps 0..{pad_from - 1})")
-    log(f"{proxy.changed} padded state(s) of 65536 bytes sent; the leader ended "
-        f"{(ended_at - proxy.first_change_at) * 1e3:.0f} ms after the first "
-        f"; dropped: {dropped[0]['reason'][:160]}")
+    if victim_told is not None:
+        said = (work / "network" / "followers" / f"{victim}.log").read_text(errors="replace")
+        check(victim_told in said, f"{victim} was not told '{victim_told}':\n{said[-2000:]}")
+    rows = rows_equal_local_prefix(work, ["leader"] + names, name)
+    check(rows == attack_from,
+          f"{rows} rows recorded, expected {attack_from} (steps 0..{attack_from - 1})")
+    # The bad value reached no other robot: every trace is leader --local's
+    # up to the step before the attack, and nothing was recorded after it.
+    ms = (ended_at - attacker.first_change_at) * 1e3
+    log(f"{attacker.changed} frame(s) changed or flooded; the leader ended {ms:.0f} ms after "
+        f"the first; dropped: {dropped[0]['reason'][:160]}")
     log(f"every trace complete up to step {rows - 1} and equal to leader --local's; "
         "the other followers exited 0")
+    return attacker, rows, dropped[0]["reason"], ms
+
+
+def test_hostile_padded_replies():
+    """A peer relaying f3's states padded to 64 KiB (a user parameter the
+    leader ignores: valid states, 100 times what a state needs) from step 50
+    on. The leader refuses the first padded frame unread (over f3's reply
+    budget, PROTOCOL.md section 9), answers not-understood naming the budget
+    and drops f3; the lockstep run ends (peer-lost) with summary.json naming
+    f3 in network.dropped, every robot's trace complete up to step 49 and
+    equal to `leader --local`'s, and the other followers exit 0."""
+    member_attack("hostile_padded_replies", 50,
+                  "over budget: reply budget: a frame of 65540 bytes after step-{k}",
+                  "reply budget", rewrite=padding_from(50))
+
+
+def test_hostile_bad_values():
+    """A peer between f3 and the leader reports f3 at x = v = 1.7e308 from
+    step 50 on (finite, so the codec reads it; out of the bounds of every
+    state, PROTOCOL.md section 7). The leader refuses the state with
+    not-understood naming the field, drops f3 and relays the value to nobody:
+    f3's dependents never see it, every trace is `leader --local`'s up to
+    step 49, and the other followers exit 0."""
+    member_attack("hostile_bad_values", 50, "bad value: state.robot.x = 1.7e+308: must be finite",
+                  "state.robot.x = 1.7e+308", rewrite=out_of_bounds_from(50))
+
+
+def test_hostile_one_byte_frames():
+    """A joined peer (f3's connection) that from step 50 on sends nothing but
+    1-byte frames as fast as it can and stops reading the leader's: the
+    leader charges every frame to f3's reply budget, drops it once the budget
+    of step 50 is spent (it neither grows nor spins), ends the run with every
+    trace `leader --local`'s up to step 49, and cancels the others (exit 0)."""
+    attacker, _, _, ms = member_attack("hostile_one_byte_frames", 50,
+                                       "over budget: reply budget: a frame of ", None,
+                                       flood_from=50)
+    check(ms < 10_000, f"the leader took {ms:.0f} ms to drop the flooding peer")
 
 
 def test_stalled_follower_lockstep():
