@@ -16,3 +16,4 @@ target_include_directories(leader PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(leader PRIVATE piconet_leader_units piconet::view piconet::net piconet::acl piconet::common
                                      spdlog::spdlog CLI11::CLI11)
 piconet_target_options(leader)
+piconet_compile_lightly(main.cpp)

@@ -4,3 +4,4 @@
 # it knows it exists.
 piconet_add_layer(view DEPS piconet::net piconet::common Boost::headers Threads::Threads
                             spdlog::spdlog nlohmann_json::nlohmann_json)
+piconet_compile_lightly(live_view.cpp)
