@@ -140,9 +140,15 @@ endif()
 # A --local replay, a lockstep and a realtime piconet, each watched by
 # Debian's chromium: the page must have received states and drawn every
 # robot; screenshots are left in the work folder. Skips (77) without chromium.
+# The followers of its piconets come from PICONET_FOLLOWER_TREE (default this
+# tree): the ThreadSanitizer preset builds only the targets that start a
+# thread and takes the release tree's followers, which start none.
+set(PICONET_FOLLOWER_TREE ${PROJECT_BINARY_DIR} CACHE PATH
+    "Build tree whose follower the live view's piconets run")
 add_test(NAME integration.live_view
          COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/live_view_test.py
                  --bin ${PROJECT_BINARY_DIR}
+                 --follower-bin ${PICONET_FOLLOWER_TREE}
                  --source ${PROJECT_SOURCE_DIR}
                  --work ${CMAKE_CURRENT_BINARY_DIR}/live_view)
 # The sanitizer builds watch the realtime piconet only: the replay and the

@@ -210,7 +210,9 @@ def run_piconet(args, browser, work, label, name, **changes):
     with open(log, "wb") as out:
         proc = subprocess.Popen([sys.executable, str(args.source / "scripts" / "piconet"), "run",
                                  str(scenario), "--out", str(work / f"run_{label}"),
-                                 "--bin", str(args.bin), "--view", "0", "--no-progress",
+                                 "--bin", str(args.bin),
+                                 "--follower-bin", str(args.follower_bin or args.bin),
+                                 "--view", "0", "--no-progress",
                                  "--log-level", "info"],
                                 stdout=out, stderr=subprocess.STDOUT)
     try:
@@ -253,6 +255,9 @@ def sanitizer_reports(logs, label):
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--bin", type=Path, required=True, help="build tree (leader/leader)")
+    p.add_argument("--follower-bin", type=Path,
+                   help="build tree of the followers (default --bin): the ThreadSanitizer "
+                        "tree builds only the targets that start a thread")
     p.add_argument("--source", type=Path, required=True)
     p.add_argument("--work", type=Path, required=True)
     args = p.parse_args()
