@@ -1977,7 +1977,10 @@ def test_stalled_follower_lockstep():
     stalled follower, the others exit 0 with their traces complete, and every
     trace of the run equals `leader --local`'s up to the stall."""
     work = work_dir("stalled_follower_lockstep")
-    short = shortened(scenario_file("examples", "formation_four_robots.json"), 5000, work,
+    # Long enough that the run cannot end between the progress line and the
+    # SIGSTOP on an idle machine (lockstep runs thousands of steps a second);
+    # it ends at the stall, so the length costs only leader --local's time.
+    short = shortened(scenario_file("examples", "formation_four_robots.json"), 60000, work,
                       transport={"join_timeout": 60.0})
     run_local(short, work / "local")
     names = follower_names(short)
