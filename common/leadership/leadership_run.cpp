@@ -32,7 +32,7 @@ struct HandoverRecord {
   std::string to;                    ///< empty: no one was left to take over
   std::string why;                   ///< "scheduled", "lost" or "silent"
   std::optional<double> lost_at;     ///< a scheduled loss's time
-  std::optional<double> last_heard;  ///< the newest time a follower held of the master
+  std::optional<double> last_heard;  ///< the last t_k at which a follower received from the master
 };
 
 /// Mean and max of the formation errors of every row with t in [from, to).
@@ -104,6 +104,10 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
     std::optional<long> lost_from;  // the step the master was lost (scheduled)
     bool orphaned = false;          // lost with no one to take over
     std::vector<double> heard(count, scenario.time(first));
+    std::vector<std::vector<long>> held_before(count);  // the held steps after the step before
+    for (std::size_t i = 0; i < count; ++i) {
+      held_before[i].assign(leaders_of(current.followers[i]).size(), -1);
+    }
     std::optional<Handover> due;
     HandoverRecord record;
     std::vector<formation::RobotState> state(1 + count);
@@ -172,14 +176,16 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
       }
       end = kk + 1;
 
-      // The silence check: every follower has held nothing newer of the
-      // master for longer than lost_after.
+      // The silence check: no follower has received anything new from the
+      // master (a newer state of some robot it follows: the master's own or
+      // one it relayed) for longer than lost_after. What counts is when it
+      // arrived (t_k), not how old it is: a slow link is not a silent one.
       bool silent = count > 0 && !orphaned;
       double last_heard = scenario.time(first);
       for (std::size_t i = 0; i < count; ++i) {
-        for (const long held : links.use(i).held) {
-          if (held >= 0) heard[i] = std::max(heard[i], scenario.time(held));
-        }
+        const auto& now = links.use(i).held;
+        if (now != held_before[i]) heard[i] = t;
+        held_before[i] = now;
         last_heard = std::max(last_heard, heard[i]);
         if (!(t - heard[i] > spec.lost_after)) silent = false;
       }

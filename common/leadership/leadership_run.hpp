@@ -16,9 +16,10 @@
 //      (no gap). A change with no one available to take over is skipped;
 //   3. the step of every robot (the master's row, then each follower's in
 //      formation order);
-//   4. the silence check: when every follower has held nothing newer from
-//      the master (no state of step j with t_j later than the newest it
-//      held, the formation's start counting as heard) for longer than
+//   4. the silence check: when no follower has received anything new from
+//      the master (a newer state of a robot it follows, the master's own or
+//      one it relayed; at the step it arrived, the formation's start
+//      counting as heard: a slow link is not a silent one) for longer than
 //      leadership.lost_after, the master counts as lost ("silent": its links
 //      are down; "lost": a scheduled loss), it is out of the formation from
 //      now on, and the next in line takes over from step k + 1;
@@ -30,7 +31,8 @@
 // at t_k, "-" from a loss until the next takes over or to the end when no
 // one is left). summary.json's robots are over all of a robot's rows (its
 // controller: the one it starts with); "leadership" lists the masters, the
-// handovers (t, from, to, why, last_heard, gap, the formation error in the
+// handovers (t, from, to, why, last_heard: the last t_k at which a follower
+// received from the old master, gap, the formation error in the
 // report window before and after) and the skipped changes.
 
 #include "common/link/link_schedule.hpp"

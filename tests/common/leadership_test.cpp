@@ -253,6 +253,20 @@ TEST(Leadership, UnderTheSameDisconnectTheSuccessorIsSilentTooAndTheLineRunsOut)
   EXPECT_LT(*rows_of(r2, "f2").back().position_error, 0.05);
 }
 
+TEST(Leadership, ASlowLinkIsNotASilentOne) {
+  // bluetooth-br cannot carry a 420-byte step every 5 ms to two slaves: the
+  // states arrive older and older (data age beyond lost_after), but they
+  // arrive, so the leader is not lost.
+  json j = example();
+  j["link"] = {{"model", "bluetooth-br"}, {"seed", 3}, {"packet_error_rate", 0.05}};
+  const SimulationResult r = simulate(scenario_from_json(j));
+  const json& l = r.summary.extra["leadership"];
+  ASSERT_EQ(l["handovers"].size(), 2u);
+  EXPECT_EQ(l["handovers"][0]["why"], "scheduled");
+  EXPECT_EQ(l["handovers"][1]["why"], "lost");
+  EXPECT_GT(l["masters"][0]["links"]["f1"]["data_age"]["max"].get<double>(), 0.5);
+}
+
 TEST(Leadership, ALineThatNeverActsMovesTheRobotsAsTodayToTheBit) {
   json j = example();
   const Scenario plain = [&] {
