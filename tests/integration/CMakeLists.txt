@@ -56,6 +56,7 @@ foreach(model ideal faults bluetooth-br)                                   # 2b.
   piconet_integration_test(sensing_lockstep.${model} sensing_lockstep ${model})
 endforeach()
 piconet_integration_test(bit_efficient bit_efficient)
+piconet_integration_test(leadership_local leadership_local)  # leadership that moves
 piconet_integration_test(collisions collisions)
 piconet_integration_test(realtime realtime)                                # 3.
 foreach(model faults bluetooth-br)                                         # 3b.

@@ -2032,6 +2032,47 @@ def test_stalled_follower_lockstep():
     log("the other followers exited 0 with their traces complete")
 
 
+def test_leadership_local():
+    """Leadership that moves, the way a user runs it: `leader --local` on the
+    shipped example (a scheduled change to f1 at 40 s, f1 lost at 80 s, f2 the
+    next in line) writes traces that name the master of every step and a
+    summary with both handovers; scripts/handover-study reads them; a piconet
+    of processes refuses the scenario (exit 2) until it can hand over."""
+    scenario = Path(ARGS.source) / "scenarios" / "examples" / "handover_three_robots.json"
+    out = work_dir("leadership_local")
+    r = subprocess.run([leader_bin(), "--scenario", str(scenario), "--out", str(out / "run"),
+                        "--local"], capture_output=True, text=True, timeout=300)
+    check(r.returncode == 0, f"leader --local exited {r.returncode}: {r.stderr[-2000:]}")
+    expected = {}  # k -> master, at the boundaries
+    for k, m in ((0, "leader"), (7999, "leader"), (8000, "f1"), (15999, "f1"), (16000, "-"),
+                 (16100, "-"), (16101, "f2"), (24000, "f2")):
+        expected[k] = m
+    for name in ("leader", "f1", "f2"):
+        with open(out / "run" / f"trace_{name}.csv", newline="") as f:
+            rows = list(csv.DictReader(f))
+        check(len(rows) == 24001, f"trace_{name}.csv has {len(rows)} rows, expected 24001")
+        check("master" in rows[0], f"trace_{name}.csv has no master column")
+        for k, m in expected.items():
+            check(rows[k]["master"] == m,
+                  f"trace_{name}.csv row {k}: master {rows[k]['master']!r}, expected {m!r}")
+    summary = load_json(out / "run" / "summary.json")
+    h = summary["leadership"]["handovers"]
+    got = [(e["from"], e["to"], e["why"]) for e in h]
+    check(got == [("leader", "f1", "scheduled"), ("f1", "f2", "lost")], f"handovers {got}")
+    check(abs(h[1]["gap"] - 0.51) < 1e-9, f"the second gap is {h[1]['gap']}, expected 0.51 s")
+    study = subprocess.run([str(Path(ARGS.source) / "scripts" / "handover-study"), "--bin",
+                            ARGS.bin, "--lost-after", "0.5", "2", "--", str(scenario)],
+                           capture_output=True, text=True, timeout=300)
+    check(study.returncode == 0, f"handover-study exited {study.returncode}: {study.stderr}")
+    check("| 0.5 | f1 -> f2 at 80.505 s | lost | 0.51 |" in study.stdout, study.stdout)
+    check("| 2 | f1 -> f2 at 82.005 s | lost | 2.01 |" in study.stdout, study.stdout)
+    r = subprocess.run([leader_bin(), "--scenario", str(scenario), "--out", str(out / "net")],
+                       capture_output=True, text=True, timeout=60)
+    check(r.returncode == 2 and "leadership" in r.stderr,
+          f"a piconet run of a leadership scenario: exit {r.returncode}: {r.stderr}")
+    log(f"handovers {got}; the piconet run refused: {r.stderr.strip()}")
+
+
 def main():
     global ARGS
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
