@@ -102,6 +102,7 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
     for (const auto& f : current.followers) formation.insert(f.name);
 
     std::optional<long> lost_from;  // the step the master was lost (scheduled)
+    std::optional<double> lost_at;  // that loss's time
     bool orphaned = false;          // lost with no one to take over
     std::vector<double> heard(count, scenario.time(first));
     std::vector<std::vector<long>> held_before(count);  // the held steps after the step before
@@ -117,8 +118,9 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
     for (long kk = first; kk <= n; ++kk) {
       const double t = scenario.time(kk);
       for (; next_loss < spec.losses.size() && spec.losses[next_loss] <= t; ++next_loss) {
-        if (!lost_from) {
+        if (!lost_from) {  // a loss while the master is lost already finds no master
           lost_from = kk;
+          lost_at = spec.losses[next_loss];
           leader.halt();
         }
       }
@@ -195,14 +197,7 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
         remaining.erase(master);
         const std::size_t j =
             kk < n ? next_in_line(spec, master, "", remaining).value_or(kNone) : kNone;
-        HandoverRecord lost{
-            scenario.time(kk + 1),
-            kk + 1,
-            master,
-            "",
-            why,
-            lost_from ? std::optional<double>(spec.losses[next_loss - 1]) : std::nullopt,
-            last_heard};
+        HandoverRecord lost{scenario.time(kk + 1), kk + 1, master, "", why, lost_at, last_heard};
         if (j != kNone) {
           due = Handover{j, false, out, kk + 1};
           due->out.insert(master);
