@@ -178,6 +178,11 @@ struct LeadershipSpec {
   /// offset from the old master at the handover (kShifted), or the same.
   enum class Reference { kShifted, kSame };
   Reference reference = Reference::kShifted;
+  /// The time the new master takes to page each robot of its piconet, one
+  /// after the other, in the new formation's order [s]: the n-th (from 1)
+  /// is connected n page_time after the handover, and until then no message
+  /// of its link is sent. 0: every robot is connected at once.
+  double page_time = 0.0;
   /// summary.json's formation error before and after a handover is taken
   /// over this window on each side [s].
   double report_window = 5.0;

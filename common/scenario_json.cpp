@@ -1031,6 +1031,11 @@ LeadershipSpec read_leadership(const json& j, const Scenario& scenario) {
                       ? LeadershipSpec::Reference::kShifted
                       : LeadershipSpec::Reference::kSame;
   }
+  if (const json* v = o.find("page_time")) {
+    l.page_time = checked(
+        *v, o.path("page_time"), [](double x) { return x >= 0.0 && x <= 86400.0; },
+        "must be >= 0 and <= 86400 (s)");
+  }
   if (const json* v = o.find("report_window")) {
     l.report_window = positive(*v, o.path("report_window"));
   }

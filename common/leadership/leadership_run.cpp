@@ -98,13 +98,21 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
     }
     Recorder recorder(current, first);
     link::LockstepLinks links(current, sizer);
+    // After a handover the new master pages its robots one after the other.
+    std::vector<double> connected(current.followers.size(), scenario.time(first));
+    if (first > 0 || !handovers.empty()) {
+      for (std::size_t i = 0; i < connected.size(); ++i) {
+        connected[i] += static_cast<double>(i + 1) * spec.page_time;
+        if (spec.page_time > 0.0) links.connect_from(i, connected[i]);
+      }
+    }
     std::set<std::string> formation{master};
     for (const auto& f : current.followers) formation.insert(f.name);
 
-    std::optional<long> lost_from;  // the step the master was lost (scheduled)
-    std::optional<double> lost_at;  // that loss's time
-    bool orphaned = false;          // lost with no one to take over
-    std::vector<double> heard(count, scenario.time(first));
+    std::optional<long> lost_from;                      // the step the master was lost (scheduled)
+    std::optional<double> lost_at;                      // that loss's time
+    bool orphaned = false;                              // lost with no one to take over
+    std::vector<double> heard = connected;              // a robot not yet paged has not heard
     std::vector<std::vector<long>> held_before(count);  // the held steps after the step before
     for (std::size_t i = 0; i < count; ++i) {
       held_before[i].assign(leaders_of(current.followers[i]).size(), -1);
@@ -182,15 +190,20 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
       // master (a newer state of some robot it follows: the master's own or
       // one it relayed) for longer than lost_after. What counts is when it
       // arrived (t_k), not how old it is: a slow link is not a silent one.
-      bool silent = count > 0 && !orphaned;
+      // A robot the new master has not paged yet does not count.
+      bool silent = !orphaned;
+      bool anyone = false;
       double last_heard = scenario.time(first);
       for (std::size_t i = 0; i < count; ++i) {
         const auto& now = links.use(i).held;
         if (now != held_before[i]) heard[i] = t;
         held_before[i] = now;
+        if (t < connected[i]) continue;
+        anyone = true;
         last_heard = std::max(last_heard, heard[i]);
         if (!(t - heard[i] > spec.lost_after)) silent = false;
       }
+      silent = silent && anyone;
       if (silent) {
         const std::string why = lost_from ? "lost" : "silent";
         std::set<std::string> remaining = formation;

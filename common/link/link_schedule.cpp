@@ -1,5 +1,6 @@
 #include "common/link/link_schedule.hpp"
 
+#include <limits>
 #include <map>
 #include <string>
 
@@ -29,9 +30,11 @@ LinkSchedule::LinkSchedule(const Scenario& scenario, MessageSizer sizer)
     }
     held_[i].resize(leaders_[i].size());
   }
+  connected_from_.assign(scenario.followers.size(), -std::numeric_limits<double>::infinity());
 }
 
 void LinkSchedule::offer(Message m, double t, std::size_t bytes) {
+  if (t < connected_from_[m.link]) return;  // the link does not exist yet
   const auto id = static_cast<std::uint64_t>(messages_.size());
   messages_.push_back(m);
   models_.offer(m.link, m.way, t, bytes + kFrameHeader, id);

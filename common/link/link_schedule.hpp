@@ -53,6 +53,10 @@ class LinkSchedule {
   void advance_to(double t);
   void send_leader(long k, double t, const formation::RobotState& state);
   void send_follower(std::size_t i, long k, double t, const formation::RobotState& state);
+  /// Follower i's link exists from time t on (a robot the master pages
+  /// after it took over, common/leadership/): a message offered on it
+  /// earlier, either way, is never sent. Default: from the start.
+  void connect_from(std::size_t i, double t) { connected_from_[i] = t; }
 
   struct Held {
     long k = -1;  ///< the step it is of; -1: nothing received yet
@@ -81,7 +85,8 @@ class LinkSchedule {
   std::vector<std::vector<std::size_t>> leaders_;     ///< follower -> robot indices it follows
   std::vector<std::vector<std::size_t>> dependents_;  ///< robot -> followers that follow it
   std::vector<std::vector<Held>> held_;
-  std::vector<Message> messages_;  ///< by id
+  std::vector<double> connected_from_;  ///< per follower link [s]
+  std::vector<Message> messages_;       ///< by id
   std::vector<LinkModels::Arrival> arrived_;
 };
 

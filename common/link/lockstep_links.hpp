@@ -69,6 +69,8 @@ class LockstepLinks {
   /// sent or delivered any more; each follower, in formation_order(), acts on
   /// what it holds (decide() as in step()).
   void starve(long k, const Act& act);
+  /// Follower i's link exists from time t on (LinkSchedule::connect_from).
+  void connect_from(std::size_t i, double t) { schedule_.connect_from(i, t); }
 
   /// Inside act(i, ...): the state follower i holds of its n-th followed
   /// robot (the one of step use.held[n]).

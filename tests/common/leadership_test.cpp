@@ -267,6 +267,31 @@ TEST(Leadership, ASlowLinkIsNotASilentOne) {
   EXPECT_GT(l["masters"][0]["links"]["f1"]["data_age"]["max"].get<double>(), 0.5);
 }
 
+TEST(Leadership, TheNewMasterPagesItsRobotsOneAfterTheOther) {
+  json j = change_only(60.0);
+  j["leadership"]["page_time"] = 0.5;
+  const SimulationResult r = simulate(scenario_from_json(j));
+  const SimulationResult at_once = simulate(scenario_from_json(change_only(60.0)));
+  // The new formation's order: the old master (it follows f1), then f2.
+  const auto& leader = rows_of(r, "leader");
+  const auto& f2 = rows_of(r, "f2");
+  EXPECT_EQ(leader[8099].stale_action, "waiting");  // 40.495 s
+  EXPECT_EQ(leader[8100].stale_action, "fresh");    // paged at 40.5 s
+  EXPECT_EQ(f2[8199].stale_action, "waiting");
+  EXPECT_EQ(f2[8200].stale_action, "fresh");  // at 41 s
+  EXPECT_EQ(f2[8150].twist, Twist{});         // it stands still until then
+  // Robots not yet paged do not make the new master silent.
+  EXPECT_EQ(r.summary.extra["leadership"]["handovers"].size(), 1u);
+  const double paged =
+      r.summary.extra["leadership"]["handovers"][0]["formation_error"]["after"]["max"]
+          .get<double>();
+  const double instant =
+      at_once.summary.extra["leadership"]["handovers"][0]["formation_error"]["after"]["max"]
+          .get<double>();
+  EXPECT_GT(paged, 10.0 * instant);
+  EXPECT_LT(*f2.back().formation_error, 1e-3);
+}
+
 TEST(Leadership, ALineThatNeverActsMovesTheRobotsAsTodayToTheBit) {
   json j = example();
   const Scenario plain = [&] {
@@ -463,6 +488,9 @@ TEST(Leadership, EveryRuleNamesItsPath) {
       {"keep",
        {{"succession", {"f1"}}, {"keep", "all"}},
        "leadership.keep = \"all\": must be one of"},
+      {"page_time",
+       {{"succession", {"f1"}}, {"page_time", -1}},
+       "leadership.page_time = -1: must be >= 0 and <= 86400 (s)"},
       {"report_window",
        {{"succession", {"f1"}}, {"report_window", -2}},
        "leadership.report_window = -2: must be > 0"},
