@@ -3,9 +3,13 @@
 // the silence of a master's links, and the scenario's rules.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <numbers>
+#include <random>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -14,6 +18,7 @@
 #include "common/leadership/handover.hpp"
 #include "common/scenario_json.hpp"
 #include "common/simulate.hpp"
+#include "property_test_support.hpp"
 
 namespace piconet {
 namespace {
@@ -436,6 +441,109 @@ TEST(Leadership, APostureTaskIsTakenOverWithItsGoalShifted) {
   EXPECT_NEAR(f1.back().ref->y, f1[500].pose.y - leader[500].pose.y, 1e-12);
   EXPECT_LT(*f1.back().position_error, 0.01);
   EXPECT_LT(*leader.back().formation_error, 0.05);
+}
+
+TEST(Leadership, RandomLinesChangesAndLossesOnTheDeepFormationKeepTheRunWhole) {
+  // Seeded random cases on the seven-follower, three-level formation (SBC
+  // and SSC on followers of followers): a random line, changes and losses,
+  // options and link. Each run must have every row of every robot, name
+  // a master the handovers explain, keep a lost robot still, and give the
+  // master's rows a reference and the followers' a formation error.
+  std::ifstream in(std::string(PICONET_SCENARIO_DIR) + "/integration/deep_formation.json");
+  const json deep = json::parse(in);
+  std::vector<std::string> robots{"leader"};
+  for (const auto& f : deep["followers"]) robots.push_back(f["name"].get<std::string>());
+  std::mt19937_64 rng(14);
+  const int count = test::cases(12);
+  std::map<std::string, int> whys;  // over all cases: the test reaches every kind
+  for (int c = 0; c < count; ++c) {
+    json j = deep;
+    j["duration"] = 20;
+    std::vector<std::string> line(robots.begin() + 1, robots.end());
+    std::shuffle(line.begin(), line.end(), rng);
+    line.resize(2 + rng() % 4);
+    if (rng() % 3 == 0) line.push_back("leader");
+    json changes = json::array();
+    json losses = json::array();
+    std::uniform_real_distribution<double> when(0.0, 20.0);
+    std::vector<double> tc(rng() % 4), tl(rng() % 3);
+    for (auto& t : tc) t = std::round(when(rng) * 100.0) / 100.0;
+    for (auto& t : tl) t = std::round(when(rng) * 100.0) / 100.0 + 0.005;
+    std::sort(tc.begin(), tc.end());
+    tc.erase(std::unique(tc.begin(), tc.end()), tc.end());
+    std::sort(tl.begin(), tl.end());
+    tl.erase(std::unique(tl.begin(), tl.end()), tl.end());
+    for (const double t : tc) {
+      json e = {{"t", t}};
+      if (rng() % 2 == 0) e["to"] = line[rng() % line.size()];
+      changes.push_back(e);
+    }
+    for (const double t : tl) losses.push_back({{"t", t}});
+    j["leadership"] = {{"succession", line},
+                       {"changes", changes},
+                       {"losses", losses},
+                       {"lost_after", 0.1 + 0.1 * static_cast<double>(rng() % 5)},
+                       {"old_master", rng() % 2 ? "follow" : "stop"},
+                       {"keep", rng() % 2 ? "geometry" : "targets"},
+                       {"reference", rng() % 2 ? "shifted" : "same"},
+                       {"page_time", rng() % 3 == 0 ? 0.05 : 0.0}};
+    const unsigned link = rng() % 3;
+    if (link == 1) {
+      j["link"] = {{"model", "faults"},
+                   {"seed", c},
+                   {"loss_down", 0.05},
+                   {"delay", 0.01},
+                   {"disconnects", {{{"from", 8}, {"to", 9}}}}};
+    } else if (link == 2) {
+      j["link"] = {{"model", "bluetooth-br"}, {"seed", c}, {"packet_error_rate", 0.05}};
+    }
+    SCOPED_TRACE(j["leadership"].dump() + " link " + std::to_string(link));
+    const SimulationResult r = simulate(scenario_from_json(j));
+    const json& l = r.summary.extra["leadership"];
+    ASSERT_EQ(r.robots.size(), robots.size());
+    std::set<std::string> masters_named;
+    for (const auto& run : r.robots) {
+      ASSERT_EQ(run.rows.size(), 2001u) << run.name;
+      for (std::size_t k = 0; k < run.rows.size(); ++k) {
+        const TraceRow& row = run.rows[k];
+        ASSERT_EQ(row.k, static_cast<long>(k));
+        ASSERT_FALSE(row.master.empty());
+        masters_named.insert(row.master);
+        if (row.master == run.name) {
+          ASSERT_TRUE(row.ref && row.position_error) << run.name << " " << k;
+          ASSERT_FALSE(row.formation_error.has_value()) << run.name << " " << k;
+        }
+        ASSERT_TRUE(std::isfinite(row.pose.x) && std::isfinite(row.pose.y)) << run.name << k;
+      }
+    }
+    // Every master named in the rows led a period; every handover with a
+    // successor starts one.
+    std::set<std::string> periods;
+    for (const auto& m : l["masters"]) periods.insert(m["robot"].get<std::string>());
+    for (const auto& m : masters_named) {
+      if (m != "-") {
+        EXPECT_EQ(periods.count(m), 1u) << m;
+      }
+    }
+    std::size_t successors = 0;
+    for (const auto& h : l["handovers"]) {
+      successors += h["to"].is_null() ? 0 : 1;
+      ++whys[h["why"].get<std::string>() + (h["to"].is_null() ? " to none" : "")];
+    }
+    EXPECT_EQ(l["masters"].size(), 1 + successors);
+    // A master that was lost stands still from the handover that replaced it on.
+    for (const auto& h : l["handovers"]) {
+      if (h["why"] == "scheduled" || h["to"].is_null()) continue;
+      const auto& rows = rows_of(r, h["from"].get<std::string>());
+      const auto from = static_cast<std::size_t>(h["k"].get<long>());
+      for (std::size_t k = from; k < rows.size(); ++k) {
+        ASSERT_EQ(rows[k].pose, rows[from].pose) << h.dump() << " " << k;
+      }
+    }
+  }
+  for (const char* why : {"scheduled", "lost", "silent"}) {
+    EXPECT_GT(whys[why], 0) << why;
+  }
 }
 
 TEST(Leadership, EveryRuleNamesItsPath) {
