@@ -49,6 +49,8 @@ class LeaderModel {
   /// (0, 0) and its compensator is frozen, while its reference (and the row's
   /// ref and position error) goes on (a master that is lost, common/leadership/).
   void halt() { halted_ = true; }
+  /// From the next compute() on, the law's input is applied again.
+  void resume() { halted_ = false; }
   bool halted() const { return halted_; }
 
   const std::string& name() const { return spec_.name; }

@@ -183,6 +183,9 @@ struct LeadershipSpec {
   /// is connected n page_time after the handover, and until then no message
   /// of its link is sent. 0: every robot is connected at once.
   double page_time = 0.0;
+  /// The new master stands still until it has paged its last robot, and its
+  /// mission resumes from there: its reference is delayed by that time.
+  bool wait_for_robots = false;
   /// summary.json's formation error before and after a handover is taken
   /// over this window on each side [s].
   double report_window = 5.0;

@@ -1036,6 +1036,10 @@ LeadershipSpec read_leadership(const json& j, const Scenario& scenario) {
         *v, o.path("page_time"), [](double x) { return x >= 0.0 && x <= 86400.0; },
         "must be >= 0 and <= 86400 (s)");
   }
+  if (const json* v = o.find("wait_for_robots")) {
+    if (!v->is_boolean()) fail(o.path("wait_for_robots"), *v, "must be true or false");
+    l.wait_for_robots = v->get<bool>();
+  }
   if (const json* v = o.find("report_window")) {
     l.report_window = positive(*v, o.path("report_window"));
   }

@@ -68,9 +68,13 @@ std::optional<std::size_t> next_in_line(const LeadershipSpec& spec, const std::s
 }
 
 std::variant<TrackingTask, PostureTask> shifted_task(
-    const std::variant<TrackingTask, PostureTask>& task, Point delta) {
+    const std::variant<TrackingTask, PostureTask>& task, Point delta, double delay) {
   auto out = task;
   if (auto* tracking = std::get_if<TrackingTask>(&out)) {
+    for (HarmonicAxis* axis : {&tracking->trajectory.x, &tracking->trajectory.y}) {
+      axis->offset -= axis->rate * delay;
+      axis->phase -= axis->frequency * delay;
+    }
     tracking->trajectory.x.offset += delta.x;
     tracking->trajectory.y.offset += delta.y;
   } else {
@@ -79,6 +83,11 @@ std::variant<TrackingTask, PostureTask> shifted_task(
     posture.goal.y += delta.y;
   }
   return out;
+}
+
+double wait_of(const LeadershipSpec& spec, const Scenario& formation) {
+  if (!spec.wait_for_robots) return 0.0;
+  return spec.page_time * static_cast<double>(formation.followers.size());
 }
 
 Scenario handover_formation(const Scenario& scenario, const Scenario& current,
@@ -194,6 +203,11 @@ Scenario handover_formation(const Scenario& scenario, const Scenario& current,
       }
     }
     next.followers.push_back(std::move(f));
+  }
+
+  if (const double wait = wait_of(spec, next); wait > 0.0) {
+    const Point none{0.0, 0.0};
+    next.leader.task = shifted_task(next.leader.task, none, wait);
   }
 
   // Every robot followed is in the new formation, and no cycle.

@@ -31,6 +31,9 @@
 //     in M's place when M follows S; when M is gone it follows S by SBC at
 //     its separation and bearing of t_h (kTargets: at the separation its law
 //     gave S, l_nd).
+//   - with wait_for_robots the reference is also delayed by the time S takes
+//     to page its robots (wait_of()): S stands still until then and its
+//     mission resumes where it was left;
 //   - robots that are lost (and M when it is lost or stops) are out: they
 //     stand still and follow no one; nobody may follow them.
 // Each follower keeps its own link (SuccessorSpec::link overrides every
@@ -56,9 +59,17 @@ std::optional<std::size_t> next_in_line(const LeadershipSpec& spec, const std::s
                                         const std::string& preferred,
                                         const std::set<std::string>& formation);
 
-/// The task shifted by `delta` [m]: a trajectory's offsets, a goal's position.
+/// The task shifted by `delta` [m] (a trajectory's offsets, a goal's
+/// position) and, a trajectory, delayed by `delay` [s]: x_d'(t) =
+/// x_d(t - delay) + delta, each axis's offset less rate * delay and its
+/// phase less frequency * delay.
 std::variant<TrackingTask, PostureTask> shifted_task(
-    const std::variant<TrackingTask, PostureTask>& task, Point delta);
+    const std::variant<TrackingTask, PostureTask>& task, Point delta, double delay = 0.0);
+
+/// How long the new master of `formation` waits before it moves
+/// (LeadershipSpec::wait_for_robots: until its last robot is paged,
+/// page_time per robot; else 0) [s].
+double wait_of(const LeadershipSpec& spec, const Scenario& formation);
 
 /// What a handover needs to know.
 struct Handover {

@@ -109,10 +109,15 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
     std::set<std::string> formation{master};
     for (const auto& f : current.followers) formation.insert(f.name);
 
-    std::optional<long> lost_from;                      // the step the master was lost (scheduled)
-    std::optional<double> lost_at;                      // that loss's time
-    bool orphaned = false;                              // lost with no one to take over
-    std::vector<double> heard = connected;              // a robot not yet paged has not heard
+    std::optional<long> lost_from;          // the step the master was lost (scheduled)
+    std::optional<double> lost_at;          // that loss's time
+    bool orphaned = false;                  // lost with no one to take over
+    std::vector<double> heard = connected;  // a robot not yet paged has not heard
+    // With wait_for_robots the new master stands still until it has paged
+    // its last robot.
+    const double wait = first > 0 || !handovers.empty() ? wait_of(spec, current) : 0.0;
+    const double moves_from = scenario.time(first) + wait;
+    if (wait > 0.0) leader.halt();
     std::vector<std::vector<long>> held_before(count);  // the held steps after the step before
     for (std::size_t i = 0; i < count; ++i) {
       held_before[i].assign(leaders_of(current.followers[i]).size(), -1);
@@ -154,6 +159,7 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
       }
       if (due) break;
 
+      if (wait > 0.0 && !lost_from && t >= moves_from) leader.resume();
       leader.compute(kk);
       state[0] = leader.state();
       recorder.record_leader(leader);

@@ -297,6 +297,28 @@ TEST(Leadership, TheNewMasterPagesItsRobotsOneAfterTheOther) {
   EXPECT_LT(*f2.back().formation_error, 1e-3);
 }
 
+TEST(Leadership, ANewMasterThatWaitsForItsRobotsKeepsTheFormationTogether) {
+  json j = change_only(60.0);
+  j["leadership"]["page_time"] = 0.64;
+  const SimulationResult off = simulate(scenario_from_json(j));
+  j["leadership"]["wait_for_robots"] = true;
+  const SimulationResult r = simulate(scenario_from_json(j));
+  const auto& f1 = rows_of(r, "f1");
+  // Two robots to page: f1 stands still until 41.28 s, then goes on from
+  // where the mission was at 40 s (its reference delayed by 1.28 s).
+  EXPECT_EQ(f1[8255].twist, Twist{});
+  EXPECT_NE(f1[8256].twist, Twist{});
+  const Point x_d = eight_trajectory().at(40.0).p;
+  EXPECT_NEAR(f1[8256].ref->x - f1[8000].pose.x, x_d.x - rows_of(r, "leader")[8000].pose.x, 1e-9);
+  EXPECT_NEAR(f1[8256].ref->y - f1[8000].pose.y, x_d.y - rows_of(r, "leader")[8000].pose.y, 1e-9);
+  auto after = [](const SimulationResult& run) {
+    return run.summary.extra["leadership"]["handovers"][0]["formation_error"]["after"]["max"]
+        .get<double>();
+  };
+  EXPECT_LT(after(r), 0.01);
+  EXPECT_GT(after(off), 1.0);
+}
+
 TEST(Leadership, ALineThatNeverActsMovesTheRobotsAsTodayToTheBit) {
   json j = example();
   const Scenario plain = [&] {
@@ -596,6 +618,9 @@ TEST(Leadership, EveryRuleNamesItsPath) {
       {"keep",
        {{"succession", {"f1"}}, {"keep", "all"}},
        "leadership.keep = \"all\": must be one of"},
+      {"wait_for_robots",
+       {{"succession", {"f1"}}, {"wait_for_robots", 1}},
+       "leadership.wait_for_robots = 1: must be true or false"},
       {"page_time",
        {{"succession", {"f1"}}, {"page_time", -1}},
        "leadership.page_time = -1: must be >= 0 and <= 86400 (s)"},
