@@ -11,6 +11,11 @@
 // SimulateAndWrite/MODEL: simulate() and write_run_directory() (a trace_*.csv
 // per robot and summary.json, in a temporary directory removed afterwards).
 // WriteTraces/MODEL: write_run_directory() alone, of one simulated run.
+// SimulateAndWriteBinary/MODEL, WriteTracesBinary/MODEL: the same with binary
+// traces (--trace-format binary: trace_*.npy, common/trace_stream.hpp).
+//
+// The CPU of computing against writing each format, side by side in one run:
+//   simulate_bench --benchmark_filter='(Simulate|WriteTraces|WriteTracesBinary)/model:0'
 #include <benchmark/benchmark.h>
 
 #include <unistd.h>
@@ -95,30 +100,44 @@ void Simulate(benchmark::State& state) {
   state.SetLabel(model_name(state.range(0)));
 }
 
-void SimulateAndWrite(benchmark::State& state) {
+void simulate_and_write(benchmark::State& state, piconet::TraceFormat format) {
   const piconet::Scenario s = scenario(state.range(0));
   const TemporaryDirectory dir;
   for (auto _ : state) {
     const piconet::SimulationResult r = piconet::simulate(s);
-    piconet::write_run_directory(dir.path, r.traces(), r.summary);
+    piconet::write_run_directory(dir.path, r.traces(), r.summary, format);
   }
   rate(state, robot_steps(s));
   state.counters["bytes"] = static_cast<double>(directory_bytes(dir.path));
   state.SetLabel(model_name(state.range(0)));
 }
 
-void WriteTraces(benchmark::State& state) {
+void SimulateAndWrite(benchmark::State& state) {
+  simulate_and_write(state, piconet::TraceFormat::kCsv);
+}
+
+void SimulateAndWriteBinary(benchmark::State& state) {
+  simulate_and_write(state, piconet::TraceFormat::kBinary);
+}
+
+void write_traces(benchmark::State& state, piconet::TraceFormat format) {
   const piconet::Scenario s = scenario(state.range(0));
   const TemporaryDirectory dir;
   const piconet::SimulationResult r = piconet::simulate(s);
   const auto traces = r.traces();
-  for (auto _ : state) piconet::write_run_directory(dir.path, traces, r.summary);
+  for (auto _ : state) piconet::write_run_directory(dir.path, traces, r.summary, format);
   rate(state, robot_steps(s));
   state.counters["bytes"] = static_cast<double>(directory_bytes(dir.path));
   state.counters["bytes/s"] = benchmark::Counter(
       static_cast<double>(directory_bytes(dir.path)) * static_cast<double>(state.iterations()),
       benchmark::Counter::kIsRate);
   state.SetLabel(model_name(state.range(0)));
+}
+
+void WriteTraces(benchmark::State& state) { write_traces(state, piconet::TraceFormat::kCsv); }
+
+void WriteTracesBinary(benchmark::State& state) {
+  write_traces(state, piconet::TraceFormat::kBinary);
 }
 
 BENCHMARK(Simulate)
@@ -130,6 +149,14 @@ BENCHMARK(SimulateAndWrite)
     ->DenseRange(kIdeal, kBluetooth)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(WriteTraces)
+    ->ArgName("model")
+    ->DenseRange(kIdeal, kBluetooth)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(SimulateAndWriteBinary)
+    ->ArgName("model")
+    ->DenseRange(kIdeal, kBluetooth)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(WriteTracesBinary)
     ->ArgName("model")
     ->DenseRange(kIdeal, kBluetooth)
     ->Unit(benchmark::kMillisecond);

@@ -8,6 +8,7 @@
 
 #include "common/scenario_json.hpp"
 #include "common/shortest_double.hpp"
+#include "common/trace_stream.hpp"
 
 namespace piconet {
 namespace {
@@ -207,12 +208,21 @@ std::string error_table(const RunSummary& summary) {
 }
 
 void write_run_directory(const std::filesystem::path& dir, std::span<const RobotTrace> traces,
-                         const RunSummary& summary) {
+                         const RunSummary& summary, TraceFormat format) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::runtime_error(dir.string() + ": cannot create directory: " + ec.message());
   for (const auto& trace : traces) {
-    const auto file = dir / ("trace_" + trace.name + ".csv");
+    if (format == TraceFormat::kBinary) {
+      // The processes' own writer, so that a --local trace and a process's
+      // are the same bytes.
+      TraceStream stream(trace_file(dir, trace.name, format),
+                         !trace.rows.empty() && !trace.rows.front().stale_action.empty(), format);
+      for (const auto& row : trace.rows) stream.append(row);
+      stream.close();
+      continue;
+    }
+    const auto file = trace_file(dir, trace.name, format);
     std::ofstream out(file);
     write_trace(out, trace.rows);
     out.flush();

@@ -17,6 +17,7 @@
 #include <ostream>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -52,6 +53,19 @@ struct TraceRow {
   bool at_limit() const { return commanded && *commanded != twist; }
   friend bool operator==(const TraceRow&, const TraceRow&) = default;
 };
+
+/// How a run writes its traces (`--trace-format csv|binary`).
+enum class TraceFormat {
+  kCsv,     ///< trace_<name>.csv (the default)
+  kBinary,  ///< trace_<name>.npy (NumPy .npy, see above)
+};
+/// "csv" or "binary".
+const char* trace_format_name(TraceFormat format);
+/// The inverse of trace_format_name(); nullopt for any other text.
+std::optional<TraceFormat> parse_trace_format(std::string_view text);
+/// `dir`/trace_<name>.csv or .npy.
+std::filesystem::path trace_file(const std::filesystem::path& dir, const std::string& name,
+                                 TraceFormat format);
 
 /// The CSV header line (without the newline).
 const std::string& trace_header();
@@ -155,7 +169,9 @@ struct RobotTrace {
   std::string name;
   std::span<const TraceRow> rows;
 };
+/// In TraceFormat::kBinary the traces are trace_<name>.npy, written by
+/// TraceStream (common/trace_stream.hpp) as a process writes them.
 void write_run_directory(const std::filesystem::path& dir, std::span<const RobotTrace> traces,
-                         const RunSummary& summary);
+                         const RunSummary& summary, TraceFormat format = TraceFormat::kCsv);
 
 }  // namespace piconet

@@ -3,9 +3,15 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <sys/stat.h>
+
+#include <bit>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
+#include <limits>
 #include <stdexcept>
 #include <system_error>
 
@@ -32,13 +38,248 @@ int write_all(int fd, const std::string& text) {
   return 0;
 }
 
+// The records are the machine's doubles and int64s as they are in memory.
+static_assert(std::endian::native == std::endian::little,
+              "binary traces are written as little-endian records");
+static_assert(std::numeric_limits<double>::is_iec559, "binary traces hold IEEE-754 doubles");
+
+constexpr char kNpyMagic[] = "\x93NUMPY";  // 6 bytes, then the version 1.0
+constexpr std::size_t kNpyPreamble = 10;    // magic, version, uint16 header length
+constexpr std::size_t kNumberCount = 17;    // t .. omega_cmd
+constexpr double kMissing = std::numeric_limits<double>::quiet_NaN();
+
+std::size_t record_bytes(bool link_columns) {
+  return 8 + 8 * kNumberCount + (link_columns ? 8 + kBinaryStaleActionBytes : 0);
+}
+
+/// The dict literal of the header, without padding, for `rows` rows.
+std::string npy_dict(bool link_columns, std::uint64_t rows) {
+  std::string d = "{'descr': [";
+  bool first = true;
+  for (const auto& column : trace_columns(link_columns)) {
+    if (!first) d += ", ";
+    first = false;
+    const char* type = column == "k" ? "<i8" : column == "stale_action" ? "|S11" : "<f8";
+    d += "('" + column + "', '" + type + "')";
+  }
+  d += "], 'fortran_order': False, 'shape': (" + std::to_string(rows) + ",), }";
+  return d;
+}
+
+/// Length of the whole header (preamble + dict + padding + '\n'): the
+/// longest dict (a 20-digit ROWS) rounded up to NumPy's 64-byte alignment.
+std::size_t header_bytes(bool link_columns) {
+  const std::size_t longest =
+      kNpyPreamble + npy_dict(link_columns, std::numeric_limits<std::uint64_t>::max()).size() + 1;
+  return (longest + 63) / 64 * 64;
+}
+
+void put_double(char*& out, double value) {
+  std::memcpy(out, &value, 8);
+  out += 8;
+}
+
+void put_optional(char*& out, const std::optional<double>& value) {
+  put_double(out, value ? *value : kMissing);
+}
+
+double get_double(const char*& in) {
+  double v = 0.0;
+  std::memcpy(&v, in, 8);
+  in += 8;
+  return v;
+}
+
+std::optional<double> get_optional(const char*& in) {
+  const double v = get_double(in);
+  if (std::isnan(v)) return std::nullopt;
+  return v;
+}
+
+[[noreturn]] void bad_trace(const std::filesystem::path& path, const std::string& why) {
+  throw std::runtime_error(path.string() + ": " + why);
+}
+
 }  // namespace
 
-TraceStream::TraceStream(const std::filesystem::path& path, bool link_columns) : path_(path) {
+std::vector<std::string> trace_columns(bool link_columns) {
+  std::vector<std::string> columns(1);
+  for (const char c : link_columns ? trace_header_with_link() : trace_header()) {
+    if (c == ',') {
+      columns.emplace_back();
+    } else {
+      columns.back() += c;
+    }
+  }
+  return columns;
+}
+
+std::string binary_trace_header(bool link_columns, std::uint64_t rows) {
+  const std::size_t total = header_bytes(link_columns);
+  std::string header(kNpyMagic, 6);
+  header += '\x01';
+  header += '\x00';
+  const auto length = static_cast<std::uint16_t>(total - kNpyPreamble);
+  header += static_cast<char>(length & 0xff);
+  header += static_cast<char>(length >> 8);
+  header += npy_dict(link_columns, rows);
+  header.resize(total - 1, ' ');
+  header += '\n';
+  return header;
+}
+
+void append_binary_row(std::string& out, const TraceRow& row, bool link_columns) {
+  char record[8 + 8 * kNumberCount + 8 + kBinaryStaleActionBytes];
+  char* p = record;
+  const std::int64_t k = row.k;
+  std::memcpy(p, &k, 8);
+  p += 8;
+  for (const double v :
+       {row.t, row.pose.x, row.pose.y, row.pose.theta, row.twist.v, row.twist.omega}) {
+    put_double(p, v);
+  }
+  put_optional(p, row.xi);
+  put_double(p, row.ref ? row.ref->x : kMissing);
+  put_double(p, row.ref ? row.ref->y : kMissing);
+  put_optional(p, row.position_error);
+  put_optional(p, row.formation_error);
+  put_optional(p, row.sep_1);
+  put_optional(p, row.bearing_1);
+  put_optional(p, row.sep_2);
+  put_optional(p, row.bearing_2);
+  put_double(p, row.commanded ? row.commanded->v : kMissing);
+  put_double(p, row.commanded ? row.commanded->omega : kMissing);
+  if (link_columns) {
+    if (row.stale_action.size() > kBinaryStaleActionBytes) {
+      throw std::logic_error("stale_action '" + row.stale_action + "' is longer than " +
+                             std::to_string(kBinaryStaleActionBytes) + " bytes");
+    }
+    put_optional(p, row.data_age);
+    std::memset(p, 0, kBinaryStaleActionBytes);
+    std::memcpy(p, row.stale_action.data(), row.stale_action.size());
+    p += kBinaryStaleActionBytes;
+  }
+  out.append(record, p);
+}
+
+BinaryTrace read_binary_trace(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) bad_trace(path, std::string("cannot be read: ") + std::strerror(errno));
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) bad_trace(path, "cannot be read");
+  if (bytes.size() < 6 || bytes.compare(0, 6, kNpyMagic, 6) != 0) {
+    bad_trace(path, "not a binary trace: wrong magic (a .npy file starts with \\x93NUMPY)");
+  }
+  if (bytes.size() < kNpyPreamble) {
+    bad_trace(path, "truncated header: " + std::to_string(bytes.size()) +
+                        " bytes, the preamble alone is " + std::to_string(kNpyPreamble));
+  }
+  if (bytes[6] != 1 || bytes[7] != 0) {
+    bad_trace(path, "npy version " + std::to_string(static_cast<unsigned char>(bytes[6])) + "." +
+                        std::to_string(static_cast<unsigned char>(bytes[7])) +
+                        ": binary traces are version 1.0");
+  }
+  const std::size_t total = kNpyPreamble + (static_cast<unsigned char>(bytes[8]) |
+                                            (static_cast<unsigned char>(bytes[9]) << 8));
+  if (bytes.size() < total) {
+    bad_trace(path, "truncated header: " + std::to_string(bytes.size()) +
+                        " bytes, the header says it has " + std::to_string(total));
+  }
+  const std::string header = bytes.substr(0, total);
+  const std::string shape = "'shape': (";
+  const auto at = header.find(shape);
+  BinaryTrace trace;
+  if (at != std::string::npos) {
+    std::size_t i = at + shape.size();
+    std::uint64_t rows = 0;
+    bool digits = false;
+    while (i < header.size() && header[i] >= '0' && header[i] <= '9' && rows < (1ULL << 60)) {
+      rows = rows * 10 + static_cast<std::uint64_t>(header[i++] - '0');
+      digits = true;
+    }
+    for (const bool link : {false, true}) {
+      if (digits && header == binary_trace_header(link, rows)) {
+        trace.link_columns = link;
+        trace.header_rows = rows;
+        trace.columns = trace_columns(link);
+        break;
+      }
+    }
+  }
+  if (trace.columns.empty()) {
+    bad_trace(path, "header is not a trace's: expected the fields " + trace_header() +
+                        " (or with ,data_age,stale_action) as written by a piconet process");
+  }
+  const std::size_t record = record_bytes(trace.link_columns);
+  const std::size_t whole = (bytes.size() - total) / record;
+  trace.partial_row = (bytes.size() - total) % record != 0;
+  if (trace.header_rows > whole) {
+    bad_trace(path, "the header counts " + std::to_string(trace.header_rows) +
+                        " rows, the file holds " + std::to_string(whole) +
+                        ": truncated after it was written");
+  }
+  trace.rows.reserve(whole);
+  const char* p = bytes.data() + total;
+  for (std::size_t r = 0; r < whole; ++r) {
+    TraceRow row;
+    std::int64_t k = 0;
+    std::memcpy(&k, p, 8);
+    p += 8;
+    row.k = static_cast<long>(k);
+    row.t = get_double(p);
+    row.pose.x = get_double(p);
+    row.pose.y = get_double(p);
+    row.pose.theta = get_double(p);
+    row.twist.v = get_double(p);
+    row.twist.omega = get_double(p);
+    row.xi = get_optional(p);
+    const auto ref_x = get_optional(p);
+    const auto ref_y = get_optional(p);
+    if (ref_x && ref_y) row.ref = Point{*ref_x, *ref_y};
+    row.position_error = get_optional(p);
+    row.formation_error = get_optional(p);
+    row.sep_1 = get_optional(p);
+    row.bearing_1 = get_optional(p);
+    row.sep_2 = get_optional(p);
+    row.bearing_2 = get_optional(p);
+    const auto v_cmd = get_optional(p);
+    const auto omega_cmd = get_optional(p);
+    if (v_cmd && omega_cmd) row.commanded = Twist{*v_cmd, *omega_cmd};
+    if (trace.link_columns) {
+      row.data_age = get_optional(p);
+      row.stale_action.assign(p, strnlen(p, kBinaryStaleActionBytes));
+      p += kBinaryStaleActionBytes;
+    }
+    trace.rows.push_back(std::move(row));
+  }
+  return trace;
+}
+
+const char* trace_format_name(TraceFormat format) {
+  return format == TraceFormat::kBinary ? "binary" : "csv";
+}
+
+std::optional<TraceFormat> parse_trace_format(std::string_view text) {
+  if (text == "csv") return TraceFormat::kCsv;
+  if (text == "binary") return TraceFormat::kBinary;
+  return std::nullopt;
+}
+
+std::filesystem::path trace_file(const std::filesystem::path& dir, const std::string& name,
+                                 TraceFormat format) {
+  return dir / ("trace_" + name + (format == TraceFormat::kBinary ? ".npy" : ".csv"));
+}
+
+TraceStream::TraceStream(const std::filesystem::path& path, bool link_columns, TraceFormat format)
+    : path_(path), format_(format), link_columns_(link_columns) {
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd_ < 0) fail(path_, errno);
-  buffer_ = link_columns ? trace_header_with_link() : trace_header();
-  buffer_ += '\n';
+  if (format_ == TraceFormat::kBinary) {
+    buffer_ = binary_trace_header(link_columns, 0);
+  } else {
+    buffer_ = link_columns ? trace_header_with_link() : trace_header();
+    buffer_ += '\n';
+  }
   flush();
 }
 
@@ -51,7 +292,12 @@ TraceStream::~TraceStream() {
 }
 
 void TraceStream::append(const TraceRow& row) {
-  append_trace_line(buffer_, row);
+  if (format_ == TraceFormat::kBinary) {
+    append_binary_row(buffer_, row, link_columns_);
+    ++rows_buffered_;
+  } else {
+    append_trace_line(buffer_, row);
+  }
   if (buffer_.size() >= kFlushBytes) flush();
 }
 
@@ -60,6 +306,23 @@ void TraceStream::flush() {
   const int error = write_all(fd_, buffer_);
   buffer_.clear();
   if (error != 0) fail(path_, error);
+  if (format_ == TraceFormat::kBinary && rows_buffered_ > 0) {
+    // The rows are in the file: now the header may count them. Same length
+    // every time, so the rewrite touches the header's bytes only.
+    rows_written_ += rows_buffered_;
+    rows_buffered_ = 0;
+    const std::string header = binary_trace_header(link_columns_, rows_written_);
+    std::size_t done = 0;
+    while (done < header.size()) {
+      const ssize_t n = ::pwrite(fd_, header.data() + done, header.size() - done,
+                                 static_cast<off_t>(done));
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        fail(path_, errno);
+      }
+      done += static_cast<std::size_t>(n);
+    }
+  }
 }
 
 void TraceStream::close() {
@@ -99,10 +362,10 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
 }
 
 TraceFiles::TraceFiles(const std::filesystem::path& dir, std::span<const std::string> names,
-                       bool link_columns) {
+                       bool link_columns, TraceFormat format) {
   for (const auto& name : names) {
-    streams_.push_back(std::make_unique<TraceStream>(dir / ("trace_" + name + ".csv"),
-                                                     link_columns && !streams_.empty()));
+    streams_.push_back(std::make_unique<TraceStream>(trace_file(dir, name, format),
+                                                     link_columns && !streams_.empty(), format));
   }
 }
 

@@ -8,12 +8,36 @@
 // the kill itself, no partial row (readers cut a last line without '\n').
 // The lines are format_trace_row()'s: a streamed trace equals write_trace()'s
 // of the same rows byte for byte.
+//
+// The binary format (TraceFormat::kBinary, trace_<name>.npy) is NumPy's .npy
+// format, version 1.0 (documented and stable since NumPy 1.0; numpy.load reads
+// it as it is): the magic "\x93NUMPY", the version bytes 1 0, a little-endian
+// uint16 header length, then an ASCII header, a Python dict literal padded
+// with spaces to a multiple of 64 bytes and ending in '\n':
+//   {'descr': [('k', '<i8'), ('t', '<f8'), ..., ('omega_cmd', '<f8')],
+//    'fortran_order': False, 'shape': (ROWS,), }
+// then ROWS packed records of those fields: k an int64, every number an
+// IEEE-754 float64 (little-endian, the same bits as the run's double; NaN
+// where the CSV leaves the field empty) and, for a follower under a link
+// model, data_age (float64) and stale_action ('|S11', the text NUL-padded).
+// The columns and their order are the CSV header's. A row is written as
+// its bytes: no formatting, so writing costs a copy.
+//   The header's ROWS is rewritten in place (pwrite, the header's length
+// fixed) after every write of rows: after a SIGKILL it counts the rows of the
+// last flush or fewer (the header is rewritten after the rows), so
+// numpy.load reads every row up to it. read_binary_trace() and the Python
+// readers derive the count from the file size instead (a partial last
+// record, a write cut by the kill, is cut) and check that the header's ROWS
+// is not more than the file holds.
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "common/recorder.hpp"
@@ -21,12 +45,38 @@
 
 namespace piconet {
 
+/// The column names of a trace (the CSV header's, split at the commas).
+std::vector<std::string> trace_columns(bool link_columns);
+/// The .npy header of a binary trace of `rows` rows, magic to '\n' (its
+/// length is the same for every `rows`).
+std::string binary_trace_header(bool link_columns, std::uint64_t rows);
+/// Appends one row's record (binary_trace_header()'s fields) to `out`.
+void append_binary_row(std::string& out, const TraceRow& row, bool link_columns);
+/// The longest stale_action a binary trace holds ("extrapolate").
+inline constexpr std::size_t kBinaryStaleActionBytes = 11;
+
+/// A binary trace read back.
+struct BinaryTrace {
+  std::vector<std::string> columns;
+  bool link_columns = false;
+  std::uint64_t header_rows = 0;  ///< the header's ROWS
+  std::vector<TraceRow> rows;     ///< every whole record in the file
+  bool partial_row = false;       ///< a partial last record was cut
+};
+/// Reads a binary trace written by TraceStream. Throws std::runtime_error
+/// "PATH: ..." naming what is wrong: not a .npy file (wrong magic), a
+/// version or header this writer does not write, a truncated header,
+/// fields other than a trace's, more rows in the header than in the file.
+BinaryTrace read_binary_trace(const std::filesystem::path& path);
+
 class TraceStream {
  public:
   /// Creates (truncates) `path` and writes the header (trace_header(), or
-  /// trace_header_with_link() for rows with link columns). Throws
-  /// std::runtime_error "PATH: cannot be written: <strerror>".
-  explicit TraceStream(const std::filesystem::path& path, bool link_columns = false);
+  /// trace_header_with_link() for rows with link columns; in kBinary the
+  /// .npy header of 0 rows). Throws std::runtime_error
+  /// "PATH: cannot be written: <strerror>".
+  explicit TraceStream(const std::filesystem::path& path, bool link_columns = false,
+                       TraceFormat format = TraceFormat::kCsv);
   ~TraceStream();
   TraceStream(const TraceStream&) = delete;
   TraceStream& operator=(const TraceStream&) = delete;
@@ -42,6 +92,10 @@ class TraceStream {
  private:
   std::filesystem::path path_;
   int fd_ = -1;
+  TraceFormat format_ = TraceFormat::kCsv;
+  bool link_columns_ = false;
+  std::uint64_t rows_buffered_ = 0;  ///< binary: rows in buffer_
+  std::uint64_t rows_written_ = 0;   ///< binary: rows in the file
   std::string buffer_;
 };
 
@@ -55,13 +109,13 @@ void check_writable_directory(const std::filesystem::path& dir);
 /// std::runtime_error naming the file and the system error.
 void write_file_atomically(const std::filesystem::path& path, const std::string& text);
 
-/// One TraceStream per robot of a run in `dir` (trace_<name>.csv), fed by
-/// the Recorder (its TraceSink). Under link models (`link_columns`) the
-/// followers' traces (every robot but the first) have the link columns.
+/// One TraceStream per robot of a run in `dir` (trace_<name>.csv or .npy),
+/// fed by the Recorder (its TraceSink). Under link models (`link_columns`)
+/// the followers' traces (every robot but the first) have the link columns.
 class TraceFiles final : public TraceSink {
  public:
   TraceFiles(const std::filesystem::path& dir, std::span<const std::string> names,
-             bool link_columns = false);
+             bool link_columns = false, TraceFormat format = TraceFormat::kCsv);
   void row(std::size_t robot, const TraceRow& row) override { streams_[robot]->append(row); }
   void flush();
   void close();

@@ -167,7 +167,9 @@ void FollowerRun::on_assignment(const ont::Received& received, const ont::Assign
   }
   if (!options_.out.empty()) {
     try {
-      trace_ = std::make_unique<TraceStream>(options_.out / ("trace_" + options_.name + ".csv"));
+      trace_ = std::make_unique<TraceStream>(
+          trace_file(options_.out, options_.name, options_.trace_format), false,
+          options_.trace_format);
     } catch (const std::exception& e) {
       finish(kExitError, e.what(), ont::Cancellation{ont::CancelReason::kError, e.what()});
       return;

@@ -37,7 +37,8 @@ namespace piconet::follower {
 struct Options {
   std::string name;           ///< the follower's robot name in the scenario
   std::string connect;        ///< the leader's endpoint URI
-  std::filesystem::path out;  ///< directory of trace_<name>.csv; empty: none
+  std::filesystem::path out;  ///< directory of trace_<name>.csv (or .npy); empty: none
+  TraceFormat trace_format = TraceFormat::kCsv;  ///< --trace-format
   std::string adapter;        ///< rfcomm: local adapter "hciN"; empty: any
   std::chrono::milliseconds connect_timeout{10000};
   /// Lockstep: give up when the leader says nothing for this long (the

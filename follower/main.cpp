@@ -3,6 +3,7 @@
 //
 //   follower --name NAME --connect URI [--out DIR] [--adapter hciN]
 //            [--encoding string|bit-efficient] [--log-level L] [--key FILE]
+//            [--trace-format csv|binary]
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
@@ -27,6 +28,12 @@ int main(int argc, char** argv) {
                  "the leader's endpoint: tcp://HOST:PORT or rfcomm://BDADDR/CHANNEL")
       ->required();
   app.add_option("--out", options.out, "directory for this robot's trace_NAME.csv (default: none)");
+  std::string trace_format = "csv";
+  app.add_option("--trace-format", trace_format,
+                 "with --out: csv (trace_NAME.csv, the default) or binary (trace_NAME.npy, NumPy "
+                 ".npy records of the same columns)")
+      ->check(CLI::IsMember({"csv", "binary"}))
+      ->capture_default_str();
   app.add_option("--adapter", options.adapter,
                  "rfcomm only: the local Bluetooth adapter to connect from (hciN)");
   std::string key_file;
@@ -58,6 +65,7 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::from_str(log_level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ %v");
   options.encoding = *piconet::acl::representation_from_option(encoding);
+  options.trace_format = *piconet::parse_trace_format(trace_format);
   options.connect_timeout = std::chrono::milliseconds(static_cast<long>(connect_timeout * 1e3));
   options.leader_timeout = std::chrono::milliseconds(static_cast<long>(leader_timeout * 1e3));
 

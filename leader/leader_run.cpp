@@ -99,7 +99,8 @@ void LeaderRun::start() {
     // under link models reports its links in summary.json as well).
     trace_files_ = std::make_unique<TraceFiles>(
         options_.out, names,
-        link::has_link_model(scenario_) || scenario_.clock.mode == ClockSpec::Mode::kRealtime);
+        link::has_link_model(scenario_) || scenario_.clock.mode == ClockSpec::Mode::kRealtime,
+        options_.trace_format);
     recorder_.set_sink(trace_files_.get());
     do_flush();
   }

@@ -21,7 +21,7 @@ double thread_cpu_seconds() {
 }  // namespace
 
 SimulationResult run_local(const Scenario& scenario, const std::filesystem::path& out_dir,
-                           std::ostream& table, LocalOutput output) {
+                           std::ostream& table, LocalOutput output, TraceFormat format) {
   spdlog::info("scenario {}: {} robots, {} steps of dt = {} s", scenario.name,
                1 + scenario.followers.size(), scenario.steps(), scenario.dt);
   // Wall and CPU time of each phase: the CPU time is this thread's, what the
@@ -33,14 +33,17 @@ SimulationResult run_local(const Scenario& scenario, const std::filesystem::path
   const double simulated_cpu = thread_cpu_seconds();
   // The summary is computed from the rows either way; only the files differ.
   const auto traces = output == LocalOutput::kTraces ? result.traces() : std::vector<RobotTrace>{};
-  write_run_directory(out_dir, traces, result.summary);
+  write_run_directory(out_dir, traces, result.summary, format);
   const auto written = std::chrono::steady_clock::now();
   const double written_cpu = thread_cpu_seconds();
   using std::chrono::duration;
-  spdlog::info("simulated in {:.3f} s ({:.3f} s CPU), wrote {} in {:.3f} s ({:.3f} s CPU)",
+  spdlog::info("simulated in {:.3f} s ({:.3f} s CPU), wrote {} in {:.3f} s ({:.3f} s CPU{})",
                duration<double>(simulated - start).count(), simulated_cpu - start_cpu,
                out_dir.string(), duration<double>(written - simulated).count(),
-               written_cpu - simulated_cpu);
+               written_cpu - simulated_cpu,
+               output == LocalOutput::kTraces && format == TraceFormat::kBinary
+                   ? ", binary traces"
+                   : "");
   for (const auto& c : result.summary.collisions) {
     spdlog::debug("collision {} - {} from t = {} to {} s: l = {} < {} at t = {} s", c.robot_a,
                   c.robot_b, c.from, c.to, c.l, c.limit, c.t);

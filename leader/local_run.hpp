@@ -20,6 +20,7 @@ enum class LocalOutput {
 /// `table`, and returns the run (for the live view's replay). Throws
 /// std::runtime_error when the directory cannot be written.
 SimulationResult run_local(const Scenario& scenario, const std::filesystem::path& out_dir,
-                           std::ostream& table, LocalOutput output = LocalOutput::kTraces);
+                           std::ostream& table, LocalOutput output = LocalOutput::kTraces,
+                           TraceFormat format = TraceFormat::kCsv);
 
 }  // namespace piconet::leader

@@ -8,6 +8,8 @@
 //   leader --scenario FILE --out DIR --local [--summary-only]
 //       runs the whole formation in this process (leader/local_run.hpp);
 //       --summary-only writes summary.json without the trace files.
+//   --trace-format csv|binary  trace_<robot>.csv (the default) or
+//       trace_<robot>.npy (NumPy .npy records: common/trace_stream.hpp).
 //   --view PORT  serves the live view on http://127.0.0.1:PORT/ (0: the OS
 //       chooses; the address is printed as "view URL" on stdout). A network
 //       run is shown as it runs; a --local run is replayed after it is
@@ -54,6 +56,13 @@ int main(int argc, char** argv) {
                "with --local: write summary.json alone, no trace files (for studies that run "
                "many scenarios; the summary is the same as with traces)")
       ->needs(local_flag);
+  std::string trace_format = "csv";
+  app.add_option("--trace-format", trace_format,
+                 "csv (trace_<robot>.csv, the default) or binary (trace_<robot>.npy: NumPy .npy "
+                 "records of the same columns, the run's doubles bit for bit; scripts/plot and "
+                 "numpy.load read it)")
+      ->check(CLI::IsMember({"csv", "binary"}))
+      ->capture_default_str();
   app.add_option("--listen", listen,
                  "endpoint to listen on, overriding the scenario's transport.listen: "
                  "tcp://HOST:PORT (port 0: the OS chooses), rfcomm://hciN/CHANNEL or "
@@ -183,6 +192,7 @@ int main(int argc, char** argv) {
       }
       if (!listen.empty()) network.listen = listen;
       network.out = out_dir;
+      network.trace_format = *piconet::parse_trace_format(trace_format);
       network.view = view.get();
       network.terminal_progress = !network.progress && piconet::leader::is_terminal(stderr);
       const int code = piconet::leader::run_network(scenario, network);
@@ -192,7 +202,8 @@ int main(int argc, char** argv) {
     const auto result =
         piconet::leader::run_local(scenario, out_dir, std::cout,
                                    summary_only ? piconet::leader::LocalOutput::kSummaryOnly
-                                                : piconet::leader::LocalOutput::kTraces);
+                                                : piconet::leader::LocalOutput::kTraces,
+                                   *piconet::parse_trace_format(trace_format));
     if (view) piconet::leader::replay(result, *view, view_speed);
     hold();
   } catch (const std::exception& e) {
