@@ -44,8 +44,8 @@ static_assert(std::endian::native == std::endian::little,
 static_assert(std::numeric_limits<double>::is_iec559, "binary traces hold IEEE-754 doubles");
 
 constexpr char kNpyMagic[] = "\x93NUMPY";  // 6 bytes, then the version 1.0
-constexpr std::size_t kNpyPreamble = 10;    // magic, version, uint16 header length
-constexpr std::size_t kNumberCount = 17;    // t .. omega_cmd
+constexpr std::size_t kNpyPreamble = 10;   // magic, version, uint16 header length
+constexpr std::size_t kNumberCount = 17;   // t .. omega_cmd
 constexpr double kMissing = std::numeric_limits<double>::quiet_NaN();
 
 std::size_t record_bytes(bool link_columns) {
@@ -314,8 +314,8 @@ void TraceStream::flush() {
     const std::string header = binary_trace_header(link_columns_, rows_written_);
     std::size_t done = 0;
     while (done < header.size()) {
-      const ssize_t n = ::pwrite(fd_, header.data() + done, header.size() - done,
-                                 static_cast<off_t>(done));
+      const ssize_t n =
+          ::pwrite(fd_, header.data() + done, header.size() - done, static_cast<off_t>(done));
       if (n < 0) {
         if (errno == EINTR) continue;
         fail(path_, errno);

@@ -39,7 +39,7 @@ struct Options {
   std::string connect;        ///< the leader's endpoint URI
   std::filesystem::path out;  ///< directory of trace_<name>.csv (or .npy); empty: none
   TraceFormat trace_format = TraceFormat::kCsv;  ///< --trace-format
-  std::string adapter;        ///< rfcomm: local adapter "hciN"; empty: any
+  std::string adapter;                           ///< rfcomm: local adapter "hciN"; empty: any
   std::chrono::milliseconds connect_timeout{10000};
   /// Lockstep: give up when the leader says nothing for this long (the
   /// leader may wait for other followers to join before the first step).

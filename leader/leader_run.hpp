@@ -40,7 +40,7 @@ struct NetworkOptions {
   std::optional<std::string> listen;  ///< overrides the scenario's transport.listen
   std::filesystem::path out;          ///< run directory (endpoint.txt, traces, summary.json)
   TraceFormat trace_format = TraceFormat::kCsv;  ///< --trace-format
-  bool progress = false;              ///< progress lines on stdout for scripts/piconet
+  bool progress = false;                         ///< progress lines on stdout for scripts/piconet
   /// A progress line on stderr for a person (leader/terminal_progress.hpp):
   /// main() sets it when stderr is a terminal.
   bool terminal_progress = false;

@@ -37,13 +37,11 @@ SimulationResult run_local(const Scenario& scenario, const std::filesystem::path
   const auto written = std::chrono::steady_clock::now();
   const double written_cpu = thread_cpu_seconds();
   using std::chrono::duration;
-  spdlog::info("simulated in {:.3f} s ({:.3f} s CPU), wrote {} in {:.3f} s ({:.3f} s CPU{})",
-               duration<double>(simulated - start).count(), simulated_cpu - start_cpu,
-               out_dir.string(), duration<double>(written - simulated).count(),
-               written_cpu - simulated_cpu,
-               output == LocalOutput::kTraces && format == TraceFormat::kBinary
-                   ? ", binary traces"
-                   : "");
+  spdlog::info(
+      "simulated in {:.3f} s ({:.3f} s CPU), wrote {} in {:.3f} s ({:.3f} s CPU{})",
+      duration<double>(simulated - start).count(), simulated_cpu - start_cpu, out_dir.string(),
+      duration<double>(written - simulated).count(), written_cpu - simulated_cpu,
+      output == LocalOutput::kTraces && format == TraceFormat::kBinary ? ", binary traces" : "");
   for (const auto& c : result.summary.collisions) {
     spdlog::debug("collision {} - {} from t = {} to {} s: l = {} < {} at t = {} s", c.robot_a,
                   c.robot_b, c.from, c.to, c.l, c.limit, c.t);
