@@ -1,6 +1,7 @@
 """Reading a run directory: the per-robot traces and summary.json.
 
-A run directory holds one trace_<name>.csv per robot and one summary.json
+A run directory holds one trace_<name>.csv (or, written with --trace-format
+binary, trace_<name>.npy: plotlib/tracefile.py) per robot and one summary.json
 (formats fixed in the project's trace contract). Everything here is plain
 Python plus numpy; nothing draws.
 
@@ -17,6 +18,8 @@ import os
 import re
 
 import numpy as np
+
+from . import tracefile
 
 # The one CSV schema every robot's trace uses (empty field: does not apply).
 # v_cmd, omega_cmd: robots with input limits, the law's input before them.
@@ -100,11 +103,13 @@ class Trace:
 
 
 def read_trace(path):
-    """Reads and validates one trace_<name>.csv."""
+    """Reads and validates one trace_<name>.csv or trace_<name>.npy."""
     base = os.path.basename(path)
+    if base.endswith(tracefile.NPY_SUFFIX):
+        return _read_binary_trace(path)
     name = re.fullmatch(r"trace_(.+)\.csv", base)
     if not name:
-        raise RunError(f"{base}: file name must be trace_<robot>.csv")
+        raise RunError(f"{base}: file name must be trace_<robot>.csv or trace_<robot>.npy")
     values = {c: [] for c in COLUMNS}
     try:
         with open(path, newline="", encoding="utf-8") as f:
@@ -158,6 +163,41 @@ def read_trace(path):
     if not values["t"]:
         raise RunError(f"{base}:2: no data rows after the header")
     columns = {c: np.asarray(v, dtype=float) for c, v in values.items()}
+    return Trace(name.group(1), path, columns)
+
+
+def _read_binary_trace(path):
+    """A binary trace (plotlib/tracefile.py), checked by the CSV's rules: the
+    columns of a trace, a number in every REQUIRED column, k increasing."""
+    base = os.path.basename(path)
+    name = re.fullmatch(r"trace_(.+)\.npy", base)
+    if not name:
+        raise RunError(f"{base}: file name must be trace_<robot>.npy")
+    try:
+        t = tracefile.read_npy(path)
+    except tracefile.TraceFileError as e:
+        raise RunError(str(e)) from None
+    if tuple(t.columns) not in (COLUMNS, COLUMNS_WITH_LINK):
+        raise RunError(f"{base}: fields '{','.join(t.columns)}' must be '{','.join(COLUMNS)}' "
+                       f"(or with ,data_age,stale_action)")
+    if not t.records:
+        raise RunError(f"{base}: no rows after the header")
+    schema = [c for c in t.columns if c != "stale_action"]
+    data = np.array([r[:len(schema)] for r in t.records], dtype=float)
+    columns = {c: data[:, i] for i, c in enumerate(schema)}
+    for column in REQUIRED:
+        bad = np.flatnonzero(~np.isfinite(columns[column]))
+        if bad.size:
+            raise RunError(f"{base}: row {bad[0]}: column '{column}' = {columns[column][bad[0]]}: "
+                           f"must be a number on every row")
+    k = columns["k"]
+    if k[0] < 0:
+        raise RunError(f"{base}: row 0: column 'k' = {k[0]:g}: must be a step number >= 0")
+    back = np.flatnonzero(np.diff(k) <= 0)
+    if back.size:
+        i = back[0] + 1
+        raise RunError(f"{base}: row {i}: column 'k' = {k[i]:g}: must be greater than the "
+                       f"previous step {k[i - 1]:g}")
     return Trace(name.group(1), path, columns)
 
 
@@ -298,12 +338,14 @@ def load_run(directory):
     """Reads a run directory. Raises RunError naming what is wrong."""
     if not os.path.isdir(directory):
         raise RunError(f"{directory}: not a directory")
-    files = sorted(f for f in os.listdir(directory)
-                   if f.startswith("trace_") and f.endswith(".csv"))
+    try:
+        files = tracefile.trace_files(directory)
+    except tracefile.TraceFileError as e:
+        raise RunError(str(e)) from None
     if not files:
-        raise RunError(f"{directory}: no trace_*.csv files: not a run directory "
+        raise RunError(f"{directory}: no trace_*.csv or trace_*.npy files: not a run directory "
                        f"(expected one trace_<robot>.csv per robot and summary.json)")
-    traces = [read_trace(os.path.join(directory, f)) for f in files]
+    traces = [read_trace(path) for path in files.values()]
     summary_path = os.path.join(directory, "summary.json")
     summary = read_summary(summary_path) if os.path.exists(summary_path) else {}
     return Run(directory, summary, traces)

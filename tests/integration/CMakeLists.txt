@@ -97,6 +97,18 @@ set_tests_properties(integration.plot_and_report PROPERTIES
   ENVIRONMENT "PICONET_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 # --- end of scripts/plot and scripts/report ------------------------------------
 
+# --- binary traces (--trace-format binary: trace_<robot>.npy) -----------------
+# leader --local both ways with a link model and sensing: the same doubles bit
+# for bit, numpy.load and the plots read both; a lockstep run of processes in
+# binary equal to leader --local byte for byte; kill -9 of the leader while it
+# writes; bad files named by scripts/plot. Needs Debian's python3-matplotlib.
+add_test(NAME integration.binary_traces
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/binary_traces_test.py
+                 --bin ${PROJECT_BINARY_DIR}
+                 --source ${PROJECT_SOURCE_DIR}
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/binary_traces)
+set_tests_properties(integration.binary_traces PROPERTIES LABELS integration TIMEOUT 600)
+
 # --- scripts/link-study (sweeps of the link models through GNU parallel) ------
 # A tiny sweep (3 s runs, 2 values per axis, 2 seeds) of faults and of
 # bluetooth-br run by GNU parallel: the job list's format, the job log, the

@@ -411,7 +411,7 @@ class PlotTest(unittest.TestCase):
     def test_no_traces(self):
         r = self.plot(self.tmp)
         self.assertEqual(r.returncode, 1)
-        self.assertIn("no trace_*.csv files", r.stderr)
+        self.assertIn("no trace_*.csv or trace_*.npy files", r.stderr)
         r = self.plot(os.path.join(self.tmp, "absent"))
         self.assertEqual(r.returncode, 1)
         self.assertIn("not a directory", r.stderr)

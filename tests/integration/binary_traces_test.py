@@ -1,0 +1,315 @@
+#!/usr/bin/python3
+"""Binary traces (--trace-format binary: trace_<robot>.npy) end to end.
+
+1. `leader --local` of a formation with a link model and sensing followers,
+   written as CSV and as binary: every number of every row has the same
+   64 bits in both (read with plotlib/tracefile.py, which needs no numpy), and
+   numpy.load reads the binary file as it is, to the same values.
+2. The plots read both: plotlib.runs.load_run gives the same columns for
+   both directories, and scripts/plot draws both.
+3. A lockstep run of processes through scripts/piconet --trace-format binary:
+   the leader's trace_*.npy equal leader --local's byte for byte, and each
+   follower's own trace_<name>.npy holds simulate()'s pose and inputs.
+4. kill -9 of the leader while it writes binary traces: every file is
+   readable, its whole rows are k = 0..m, the header counts no more rows than
+   the file holds (numpy.load reads them), and they are leader --local's first
+   rows byte for byte.
+5. Bad files (wrong magic, truncated header, a header counting rows that are
+   not there) make scripts/plot fail with a message naming the file and what
+   is wrong.
+
+usage: binary_traces_test.py --bin BUILD_DIR --source SOURCE_DIR --work DIR
+"""
+import argparse
+import json
+import math
+import os
+import shutil
+import struct
+import subprocess
+import sys
+import time
+
+failures = []
+
+
+def check(ok, what):
+    if not ok:
+        failures.append(what)
+        print("FAIL: " + what, flush=True)
+    return ok
+
+
+def run(cmd, timeout=600, **kw):
+    print("+ " + " ".join(str(c) for c in cmd), flush=True)
+    return subprocess.run([str(c) for c in cmd], capture_output=True, text=True,
+                          timeout=timeout, **kw)
+
+
+# deep_links.json's followers with every sensing mode (as sensing_lockstep).
+SENSING = [
+    {"mode": "observed"},
+    {"mode": "fused", "rate_hz": 20, "heading_sigma": 0.05, "seed": 5},
+    {"mode": "observed", "seed": 9},
+    {"mode": "communicated"},
+    {"mode": "fused"},
+    {"mode": "observed", "rate_hz": 50, "range_sigma": 0.05},
+    {"mode": "fused", "seed": 2},
+]
+
+
+def bits(x):
+    return struct.pack("<d", x)
+
+
+def compare_csv_and_binary(tracefile, csv_dir, bin_dir, names):
+    """Every CSV field against the binary record's value, bit for bit."""
+    compared = empty = 0
+    actions = set()
+    for name in names:
+        rows = tracefile.read_rows(os.path.join(csv_dir, f"trace_{name}.csv"))
+        t = tracefile.read_npy(os.path.join(bin_dir, f"trace_{name}.npy"))
+        check(not t.partial and t.header_rows == len(t.records),
+              f"{name}: the written file is whole and counted ({t.header_rows} of "
+              f"{len(t.records)})")
+        if not check(list(rows[0].keys()) == t.columns,
+                     f"{name}: columns {t.columns} != CSV's {list(rows[0].keys())}"):
+            continue
+        if not check(len(rows) == len(t.records),
+                     f"{name}: {len(t.records)} records, CSV {len(rows)} rows"):
+            continue
+        for i, (row, record) in enumerate(zip(rows, t.records)):
+            for column, value in zip(t.columns, record):
+                text = row[column]
+                if column == "k":
+                    ok = value == int(text)
+                elif column == "stale_action":
+                    ok = value == text
+                    actions.add(value)
+                elif text == "":
+                    ok = math.isnan(value)
+                    empty += 1
+                else:
+                    ok = bits(value) == bits(float(text))
+                compared += 1
+                if not ok:
+                    check(False, f"{name} row {i} column {column}: CSV '{text}', "
+                                 f"binary {value!r}")
+                    return
+    check(compared > 50000, f"compared {compared} values")
+    check(empty > 0 and len(actions) >= 3, f"empty fields {empty}, stale actions {actions}")
+    print(f"{compared} values equal bit for bit ({empty} empty), stale actions "
+          f"{sorted(actions)}", flush=True)
+
+
+def check_numpy_reads(np, csv_dir, bin_dir, names):
+    for name in names:
+        a = np.load(os.path.join(bin_dir, f"trace_{name}.npy"))
+        with open(os.path.join(csv_dir, f"trace_{name}.csv")) as f:
+            header = f.readline().rstrip("\n").split(",")
+        check(list(a.dtype.names) == header, f"{name}: np.load field names {a.dtype.names}")
+        numbers = [c for c in header if c != "stale_action"]
+        table = np.genfromtxt(os.path.join(csv_dir, f"trace_{name}.csv"), delimiter=",",
+                              skip_header=1, usecols=range(len(numbers)))
+        for i, c in enumerate(numbers):
+            got = np.asarray(a[c], dtype=float)
+            if not check(np.array_equal(got, table[:, i], equal_nan=True),
+                         f"{name}: np.load column {c} differs from the CSV"):
+                break
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--bin", required=True)
+    p.add_argument("--source", required=True)
+    p.add_argument("--work", required=True)
+    args = p.parse_args()
+    sys.path.insert(0, os.path.join(args.source, "scripts"))
+    from plotlib import tracefile  # noqa: E402
+    leader = os.path.join(args.bin, "leader", "leader")
+    work = args.work
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+
+    # 1. leader --local both ways.
+    with open(os.path.join(args.source, "scenarios", "integration", "deep_links.json")) as f:
+        scenario = json.load(f)
+    scenario["duration"] = 4.0
+    scenario["name"] = "binary_traces"
+    for follower, sensing in zip(scenario["followers"], SENSING):
+        follower["sensing"] = sensing
+    path = os.path.join(work, "scenario.json")
+    with open(path, "w") as f:
+        json.dump(scenario, f)
+    names = ["leader"] + [f["name"] for f in scenario["followers"]]
+    dirs = {}
+    for fmt in ("csv", "binary"):
+        dirs[fmt] = os.path.join(work, "local_" + fmt)
+        r = run([leader, "--scenario", path, "--out", dirs[fmt], "--local",
+                 "--trace-format", fmt])
+        check(r.returncode == 0, f"leader --local --trace-format {fmt}: {r.stderr[-2000:]}")
+    suffix = {"csv": ".csv", "binary": ".npy"}
+    for fmt, d in dirs.items():
+        files = sorted(os.listdir(d))
+        check(files == sorted(["summary.json"] + [f"trace_{n}{suffix[fmt]}" for n in names]),
+              f"{fmt}: files {files}")
+    with open(os.path.join(dirs["csv"], "summary.json"), "rb") as a, \
+            open(os.path.join(dirs["binary"], "summary.json"), "rb") as b:
+        check(a.read() == b.read(), "summary.json is the same bytes in both formats")
+    compare_csv_and_binary(tracefile, dirs["csv"], dirs["binary"], names)
+    import numpy as np
+    check_numpy_reads(np, dirs["csv"], dirs["binary"], names)
+
+    # 2. The plots read both.
+    from plotlib.runs import load_run  # noqa: E402
+    a, b = load_run(dirs["csv"]), load_run(dirs["binary"])
+    check([t.name for t in a.traces] == [t.name for t in b.traces], "the same robots")
+    check(a.kind == b.kind and a.leader.name == b.leader.name, "the same kind and leader")
+    for ta, tb in zip(a.traces, b.traces):
+        check(sorted(ta.columns) == sorted(tb.columns), f"{ta.name}: the same columns")
+        for c in ta.columns:
+            check(np.array_equal(ta[c], tb[c], equal_nan=True), f"{ta.name}: column {c}")
+    for fmt, d in dirs.items():
+        r = run([os.path.join(args.source, "scripts", "plot"), d])
+        check(r.returncode == 0, f"scripts/plot of the {fmt} run: {r.stderr[-2000:]}")
+        for stem in ("path", "error"):
+            check(os.path.getsize(os.path.join(d, f"{stem}.png")) > 1000,
+                  f"scripts/plot drew {stem}.png of the {fmt} run")
+
+    # 3. A lockstep run of processes, binary traces on every process.
+    with open(os.path.join(args.source, "scenarios", "integration", "deep_links.json")) as f:
+        short = json.load(f)
+    short["duration"] = 3.0
+    short["name"] = "binary_lockstep"
+    spath = os.path.join(work, "lockstep.json")
+    with open(spath, "w") as f:
+        json.dump(short, f)
+    local = os.path.join(work, "lockstep_local")
+    network = os.path.join(work, "lockstep_network")
+    r = run([leader, "--scenario", spath, "--out", local, "--local", "--trace-format", "binary"])
+    check(r.returncode == 0, f"leader --local: {r.stderr[-2000:]}")
+    r = run([sys.executable, os.path.join(args.source, "scripts", "piconet"), "run", spath,
+             "--out", network, "--bin", args.bin, "--no-progress", "--no-plot",
+             "--trace-format", "binary"])
+    check(r.returncode == 0, f"scripts/piconet --trace-format binary: {r.stdout[-3000:]}")
+    snames = ["leader"] + [f["name"] for f in short["followers"]]
+    for name in snames:
+        with open(os.path.join(local, f"trace_{name}.npy"), "rb") as f:
+            want = f.read()
+        got_path = os.path.join(network, f"trace_{name}.npy")
+        if not check(os.path.exists(got_path), f"{got_path} written"):
+            continue
+        with open(got_path, "rb") as f:
+            check(f.read() == want, f"the network run's trace_{name}.npy equals leader --local's "
+                                    f"byte for byte")
+    for name in snames[1:]:
+        own = os.path.join(network, "followers", name, f"trace_{name}.npy")
+        if not check(os.path.exists(own), f"{own} written"):
+            continue
+        ref = tracefile.read_npy(os.path.join(local, f"trace_{name}.npy"))
+        got = tracefile.read_npy(own)
+        check(len(got.records) == len(ref.records),
+              f"{name}'s own trace: {len(got.records)} rows, simulate() {len(ref.records)}")
+        for c in ("k", "t", "x", "y", "theta", "v", "omega"):
+            i, j = ref.columns.index(c), got.columns.index(c)
+            check([bits(float(r[i])) for r in ref.records] ==
+                  [bits(float(g[j])) for g in got.records], f"{name}'s own trace: column {c}")
+
+    # 4. kill -9 of the leader while it writes.
+    long_path = os.path.join(args.source, "scenarios", "integration", "long_lockstep.json")
+    with open(long_path) as f:
+        long_s = json.load(f)
+    killed_local = os.path.join(work, "killed_local")
+    killed = os.path.join(work, "killed")
+    r = run([leader, "--scenario", long_path, "--out", killed_local, "--local",
+             "--trace-format", "binary"])
+    check(r.returncode == 0, f"leader --local: {r.stderr[-2000:]}")
+    os.makedirs(killed)
+    log = open(os.path.join(killed, "leader.log"), "wb")
+    proc = subprocess.Popen([leader, "--scenario", long_path, "--out", killed, "--listen",
+                             "tcp://127.0.0.1:0", "--trace-format", "binary"],
+                            stdout=subprocess.PIPE, stderr=log)
+    line = proc.stdout.readline().decode().strip()
+    followers = []
+    try:
+        check(line.startswith("listening tcp://"), f"leader said {line!r}")
+        uri = line.split()[1]
+        for f in long_s["followers"]:
+            followers.append(subprocess.Popen(
+                [os.path.join(args.bin, "follower", "follower"), "--name", f["name"],
+                 "--connect", uri, "--trace-format", "binary",
+                 "--out", os.path.join(killed, "followers", f["name"])],
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            with open(os.path.join(killed, "leader.log"), errors="replace") as f:
+                if "run started" in f.read():
+                    break
+            time.sleep(0.05)
+        time.sleep(1.5)  # at least one flush of the running traces
+        proc.kill()  # SIGKILL: no exit path runs
+        proc.wait()
+    finally:
+        for f in followers:
+            try:
+                f.wait(60)
+            except subprocess.TimeoutExpired:
+                f.kill()
+        if proc.poll() is None:
+            proc.kill()
+    kept = {}
+    for name in ["leader"] + [f["name"] for f in long_s["followers"]]:
+        path = os.path.join(killed, f"trace_{name}.npy")
+        t = tracefile.read_npy(path)
+        ks = [r[0] for r in t.records]
+        check(len(ks) >= 1, f"{name}: rows after a kill -9")
+        check(ks == list(range(len(ks))), f"{name}: k is 0..m: {ks[:5]}")
+        check(t.header_rows <= len(ks), f"{name}: header counts {t.header_rows} of {len(ks)}")
+        with open(path, "rb") as f:
+            got = f.read()
+        with open(os.path.join(killed_local, f"trace_{name}.npy"), "rb") as f:
+            want = f.read()
+        header = len(tracefile_header(got))
+        record = (len(got) - header) // max(len(ks), 1) if ks else 0
+        check(got[header:header + record * len(ks)] == want[header:header + record * len(ks)],
+              f"{name}: the kept rows equal leader --local's first {len(ks)} byte for byte")
+        a = np.load(path)
+        check(len(a) == t.header_rows, f"{name}: np.load reads the {t.header_rows} counted rows")
+        kept[name] = (len(ks), t.header_rows, t.partial)
+    print(f"kill -9 after 1.5 s: (whole rows, counted in the header, partial last) {kept}",
+          flush=True)
+
+    # 5. Bad files.
+    bad = os.path.join(work, "bad")
+    for case, mutate, expect in [
+        ("magic", lambda b: b"k,t,x" + b[5:], "not a binary trace: wrong magic"),
+        ("header", lambda b: b[:60], "truncated header: 60 bytes, the header says it has"),
+        ("rows", lambda b: b[:len(b) - 3 * 144], "truncated after it was written"),
+    ]:
+        shutil.rmtree(bad, ignore_errors=True)
+        shutil.copytree(dirs["binary"], bad)
+        for png in (f for f in os.listdir(bad) if f.endswith(".png")):
+            os.remove(os.path.join(bad, png))
+        victim = os.path.join(bad, "trace_leader.npy")
+        with open(victim, "rb") as f:
+            data = f.read()
+        with open(victim, "wb") as f:
+            f.write(mutate(data))
+        r = run([os.path.join(args.source, "scripts", "plot"), bad])
+        check(r.returncode == 1 and "trace_leader.npy: " in r.stderr and expect in r.stderr,
+              f"bad file ({case}): scripts/plot exits 1 naming the file and '{expect}': "
+              f"{r.returncode} {r.stderr.strip()}")
+
+    if failures:
+        print(f"{len(failures)} failures", flush=True)
+        return 1
+    print("binary traces: all checks passed", flush=True)
+    return 0
+
+
+def tracefile_header(data):
+    return data[:10 + struct.unpack_from("<H", data, 8)[0]]
+
+
+if __name__ == "__main__":
+    sys.exit(main())
