@@ -6,14 +6,25 @@
 // cost of the sockets, the kernel's loopback and the scheduler.
 //
 //   raw_round_baseline --followers N --rounds R [--request-bytes 300]
-//                      [--reply-bytes 200]
+//                      [--reply-bytes 200] [--rate HZ]
 //
 // Prints one JSON object on stdout:
 //   {"followers": N, "rounds": R, "request_bytes": .., "reply_bytes": ..,
-//    "seconds": .., "rounds_per_s": ..}
+//    "rate_hz": HZ or 0, "seconds": .., "rounds_per_s": ..,
+//    "round": {"p50": .., "p99": .., "max": ..},
+//    "reply": {"p50": .., "p99": .., "max": ..}, "late_rounds": ..}
 // where seconds is the wall time of the R rounds (connections are set up
 // before the clock starts, like the leader's run clock starts once everyone
-// has joined). Exit code 0, or 1 with a message on stderr.
+// has joined); "round" is the fan-out round's time [s] (the first write to
+// the last reply), "reply" each reply's round trip [s] (the write to that
+// child to its whole reply), nearest-rank percentiles as common/error_stats'.
+// Exit code 0, or 1 with a message on stderr.
+//
+// --rate HZ paces the rounds as the leader's realtime clock does: round r
+// starts at start + r / HZ on the steady clock (an absolute sleep), not as
+// soon as the previous one is done; late_rounds counts rounds that ended
+// after the next one was due (the realtime run's deadline misses). Without
+// it the rounds run back to back (the lockstep comparison).
 //
 // The sockets are TCP with TCP_NODELAY (as net::tune_socket sets them); the
 // sender waits for the replies in epoll, as Asio's reactor does on Linux (its
@@ -26,8 +37,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <time.h>
+
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -98,7 +113,25 @@ struct Options {
   long rounds = 2000;
   long request_bytes = 300;
   long reply_bytes = 200;
+  long rate_hz = 0;  ///< 0: back to back
 };
+
+/// Nearest-rank percentile (common/error_stats.cpp's definition).
+double percentile(std::vector<double> samples, double p) {
+  if (samples.empty()) return 0.0;
+  std::sort(samples.begin(), samples.end());
+  const auto n = samples.size();
+  auto rank = static_cast<std::size_t>(std::ceil(p / 100.0 * static_cast<double>(n)));
+  rank = std::clamp<std::size_t>(rank, 1, n);
+  return samples[rank - 1];
+}
+
+std::string percentiles(const std::vector<double>& samples) {
+  char text[160];
+  std::snprintf(text, sizeof text, "{\"p50\": %.9f, \"p99\": %.9f, \"max\": %.9f}",
+                percentile(samples, 50), percentile(samples, 99), percentile(samples, 100));
+  return text;
+}
 
 Options parse(int argc, char** argv) {
   Options o;
@@ -127,10 +160,12 @@ Options parse(int argc, char** argv) {
       o.request_bytes = value();
     } else if (arg == "--reply-bytes") {
       o.reply_bytes = value();
+    } else if (arg == "--rate") {
+      o.rate_hz = value();
     } else {
       throw std::invalid_argument(arg +
                                   ": unknown option (--followers, --rounds, "
-                                  "--request-bytes, --reply-bytes)");
+                                  "--request-bytes, --reply-bytes, --rate)");
     }
   }
   return o;
@@ -193,10 +228,31 @@ int main(int argc, char** argv) {
   std::vector<char> in(reply * 4);
   std::vector<std::size_t> received(n, 0);
   std::vector<epoll_event> events(n);
-  const auto started = std::chrono::steady_clock::now();
+  using Clock = std::chrono::steady_clock;
+  std::vector<double> rounds, replies;
+  rounds.reserve(static_cast<std::size_t>(o.rounds));
+  replies.reserve(static_cast<std::size_t>(o.rounds) * n);
+  std::vector<Clock::time_point> written(n);
+  long late_rounds = 0;
+  const auto period = o.rate_hz > 0 ? std::chrono::nanoseconds(1000000000L / o.rate_hz)
+                                    : std::chrono::nanoseconds(0);
+  // steady_clock is CLOCK_MONOTONIC on Linux: the absolute sleeps below use it.
+  timespec start_ts{};
+  clock_gettime(CLOCK_MONOTONIC, &start_ts);
+  const auto started = Clock::now();
+  const auto start_ns = static_cast<long long>(start_ts.tv_sec) * 1000000000LL + start_ts.tv_nsec;
   for (long round = 0; round < o.rounds; ++round) {
-    for (int fd : peers) {
-      if (!write_all(fd, out.data(), request)) die("write");
+    if (o.rate_hz > 0) {
+      const long long due = start_ns + static_cast<long long>(round) * period.count();
+      const timespec at{static_cast<time_t>(due / 1000000000LL),
+                        static_cast<long>(due % 1000000000LL)};
+      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, nullptr) == EINTR) {
+      }
+    }
+    const auto round_start = Clock::now();
+    for (std::size_t i = 0; i < n; ++i) {
+      written[i] = Clock::now();
+      if (!write_all(peers[i], out.data(), request)) die("write");
     }
     std::fill(received.begin(), received.end(), 0);
     std::size_t complete = 0;
@@ -215,9 +271,15 @@ int main(int argc, char** argv) {
           return 1;
         }
         received[i] += static_cast<std::size_t>(r);
-        if (received[i] == reply) ++complete;
+        if (received[i] == reply) {
+          ++complete;
+          replies.push_back(std::chrono::duration<double>(Clock::now() - written[i]).count());
+        }
       }
     }
+    const auto round_end = Clock::now();
+    rounds.push_back(std::chrono::duration<double>(round_end - round_start).count());
+    if (o.rate_hz > 0 && round_end > started + period * (round + 1)) ++late_rounds;
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -235,8 +297,10 @@ int main(int argc, char** argv) {
   }
   std::printf(
       "{\"followers\": %ld, \"rounds\": %ld, \"request_bytes\": %ld, \"reply_bytes\": %ld, "
-      "\"seconds\": %.6f, \"rounds_per_s\": %.3f}\n",
-      o.followers, o.rounds, o.request_bytes, o.reply_bytes, seconds,
-      static_cast<double>(o.rounds) / seconds);
+      "\"rate_hz\": %ld, \"seconds\": %.6f, \"rounds_per_s\": %.3f, \"round\": %s, "
+      "\"reply\": %s, \"late_rounds\": %ld}\n",
+      o.followers, o.rounds, o.request_bytes, o.reply_bytes, o.rate_hz, seconds,
+      static_cast<double>(o.rounds) / seconds, percentiles(rounds).c_str(),
+      percentiles(replies).c_str(), late_rounds);
   return 0;
 }
