@@ -35,6 +35,7 @@ RealtimeClock::RealtimeClock(const RunContext& context)
     : context_(context),
       leader_(context.scenario.leader, context.scenario.dt),
       followers_(context.scenario.followers.size()),
+      round_trip_by_(context.scenario.followers.size()),
       tick_timer_(context.executor) {
   const Scenario& scenario = context.scenario;
   for (const auto& f : scenario.followers) {
@@ -85,6 +86,7 @@ void RealtimeClock::on_tick() {
   if (stopped_) return;
   const auto scheduled = started_ + period_ * k_;
   const auto now = Clock::now();
+  tick_late_.push_back(std::chrono::duration<double>(now - scheduled).count());
   if (now - scheduled > period_) {
     ++leader_overruns_;
     spdlog::debug("leader: tick {} is {:.3f} ms late", k_,
@@ -174,6 +176,7 @@ void RealtimeClock::on_tick() {
   }
   ++ticks_;
   ++k_;
+  tick_work_.push_back(std::chrono::duration<double>(Clock::now() - now).count());
   tick_timer_.expires_at(started_ + period_ * k_);
   tick_timer_.async_wait([this](const boost::system::error_code& ec) {
     if (!ec) on_tick();
@@ -228,6 +231,7 @@ void RealtimeClock::on_reply(std::size_t i, const ont::StepReply& reply,
   const auto now = Clock::now();
   latency_.push_back(reply.sent - it->second.wall);
   round_trip_.push_back(std::chrono::duration<double>(now - it->second.steady).count());
+  round_trip_by_[i].push_back(round_trip_.back());
   f.replied_k = reply.k;
   f.state = formation::RobotState{reply.robot.pose, reply.robot.twist};
   f.state_k = reply.k;
@@ -296,7 +300,18 @@ void RealtimeClock::summarize(nlohmann::json& extra) const {
                               "clocks) [s]",
                               latency_)},
       {"round_trip",
-       percentiles("step sent -> reply received on the leader's steady clock [s]", round_trip_)}};
+       percentiles("step sent -> reply received on the leader's steady clock [s]", round_trip_)},
+      {"tick_lateness",
+       percentiles("tick's timer fired - tick's scheduled time, steady clock [s]", tick_late_)},
+      {"tick_work",
+       percentiles("tick start -> every follower's step sent, steady clock [s]", tick_work_)}};
+  nlohmann::json by_follower = nlohmann::json::object();
+  for (const std::size_t i : context_.plan.order) {
+    by_follower[context_.roster.name(i)] =
+        percentiles("round_trip of this follower's steps (sent in this order within a tick) [s]",
+                    round_trip_by_[i]);
+  }
+  extra["realtime"]["round_trip_by_follower"] = by_follower;
   // Every gap: where the run was when the leader lost the robot and when it
   // was back (steps and run time), how long it was away on the wall clock.
   nlohmann::json rejoins = nlohmann::json::array();

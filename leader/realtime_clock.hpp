@@ -106,6 +106,13 @@ class RealtimeClock final : public ClockPolicy {
   long leader_overruns_ = 0;
   long late_replies_ = 0;
   std::vector<double> latency_, round_trip_;
+  /// Where a round trip goes (summary.json realtime.round_trip_by_follower,
+  /// tick_lateness, tick_work): each follower's own round trips (the
+  /// followers are sent to in formation order within a tick), how late each
+  /// tick's timer fired, and how long the tick's own work took (the leader's
+  /// step, its row, and encoding and sending every follower's step).
+  std::vector<std::vector<double>> round_trip_by_;
+  std::vector<double> tick_late_, tick_work_;
   std::string step_text_;
   bool stopped_ = false;
 };
