@@ -35,8 +35,8 @@ RealtimeClock::RealtimeClock(const RunContext& context)
     : context_(context),
       leader_(context.scenario.leader, context.scenario.dt),
       followers_(context.scenario.followers.size()),
-      round_trip_by_(context.scenario.followers.size()),
-      tick_timer_(context.executor) {
+      tick_timer_(context.executor),
+      round_trip_by_(context.scenario.followers.size()) {
   const Scenario& scenario = context.scenario;
   for (const auto& f : scenario.followers) {
     observers_.emplace_back(f, scenario.dt);
