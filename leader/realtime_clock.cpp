@@ -86,7 +86,6 @@ void RealtimeClock::on_tick() {
   if (stopped_) return;
   const auto scheduled = started_ + period_ * k_;
   const auto now = Clock::now();
-  tick_late_.push_back(std::chrono::duration<double>(now - scheduled).count());
   if (now - scheduled > period_) {
     ++leader_overruns_;
     spdlog::debug("leader: tick {} is {:.3f} ms late", k_,
@@ -105,6 +104,7 @@ void RealtimeClock::on_tick() {
     context_.end(kExitOk, ont::CancelReason::kRunComplete, "run complete");
     return;
   }
+  tick_late_.push_back(std::chrono::duration<double>(now - scheduled).count());
   // A link can die without a word (a radio link that is out of range or
   // whose adapter is gone closes only after its supervision timeout).
   for (std::size_t i = 0; i < followers_.size(); ++i) {

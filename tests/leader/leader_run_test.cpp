@@ -396,6 +396,17 @@ TEST_F(LeaderRunTest, RealtimeCarriesOnWithoutALostFollower) {
   EXPECT_EQ(run_->recorder().leader_rows(), 21u);
   EXPECT_LE(run_->recorder().run(1).rows.size(), 5u);  // f3: nothing from step 5 on
   EXPECT_GT(s["realtime"]["round_trip"]["count"].get<long>(), 0);
+  // Where the round trip goes: one lateness and one work time per computed
+  // tick, and each follower's own round trips adding up to all of them.
+  EXPECT_EQ(s["realtime"]["tick_lateness"]["count"], 21);
+  EXPECT_EQ(s["realtime"]["tick_work"]["count"], 21);
+  EXPECT_GE(s["realtime"]["tick_work"]["p50"].get<double>(), 0.0);
+  long by_follower = 0;
+  for (const char* name : {"f1", "f2", "f3"}) {
+    by_follower += s["realtime"]["round_trip_by_follower"][name]["count"].get<long>();
+  }
+  EXPECT_EQ(by_follower, s["realtime"]["round_trip"]["count"].get<long>());
+  EXPECT_LE(s["realtime"]["round_trip_by_follower"]["f3"]["count"].get<long>(), 5);
   EXPECT_EQ(follower("f1").contents<ont::Cancellation>().size(), 1u);
 }
 
