@@ -230,8 +230,7 @@ void RealtimeClock::on_reply(std::size_t i, const ont::StepReply& reply,
   }
   const auto now = Clock::now();
   latency_.push_back(reply.sent - it->second.wall);
-  round_trip_.push_back(std::chrono::duration<double>(now - it->second.steady).count());
-  round_trip_by_[i].push_back(round_trip_.back());
+  round_trip_by_[i].push_back(std::chrono::duration<double>(now - it->second.steady).count());
   f.replied_k = reply.k;
   f.state = formation::RobotState{reply.robot.pose, reply.robot.twist};
   f.state_k = reply.k;
@@ -289,6 +288,8 @@ Pose RealtimeClock::on_rejoin(std::size_t i, const std::optional<Pose>& pose) {
 
 void RealtimeClock::summarize(nlohmann::json& extra) const {
   const ClockSpec& clock = context_.scenario.clock;
+  std::vector<double> round_trip;
+  for (const auto& r : round_trip_by_) round_trip.insert(round_trip.end(), r.begin(), r.end());
   extra["realtime"] = {
       {"rate_hz", clock.rate_hz},
       {"stale_after", clock.stale_after},
@@ -300,7 +301,7 @@ void RealtimeClock::summarize(nlohmann::json& extra) const {
                               "clocks) [s]",
                               latency_)},
       {"round_trip",
-       percentiles("step sent -> reply received on the leader's steady clock [s]", round_trip_)},
+       percentiles("step sent -> reply received on the leader's steady clock [s]", round_trip)},
       {"tick_lateness",
        percentiles("tick's timer fired - tick's scheduled time, steady clock [s]", tick_late_)},
       {"tick_work",

@@ -105,12 +105,13 @@ class RealtimeClock final : public ClockPolicy {
   long ticks_ = 0;
   long leader_overruns_ = 0;
   long late_replies_ = 0;
-  std::vector<double> latency_, round_trip_;
-  /// Where a round trip goes (summary.json realtime.round_trip_by_follower,
-  /// tick_lateness, tick_work): each follower's own round trips (the
-  /// followers are sent to in formation order within a tick), how late each
-  /// tick's timer fired, and how long the tick's own work took (the leader's
-  /// step, its row, and encoding and sending every follower's step).
+  std::vector<double> latency_;
+  /// The round trips, per follower (summary.json realtime.round_trip is
+  /// all of them, round_trip_by_follower each follower's; the followers are
+  /// sent to in formation order within a tick). With tick_lateness (how late
+  /// each tick's timer fired) and tick_work (how long the tick's own work
+  /// took: the leader's step, its row, encoding and sending every
+  /// follower's step) they say where a round trip goes.
   std::vector<std::vector<double>> round_trip_by_;
   std::vector<double> tick_late_, tick_work_;
   std::string step_text_;
