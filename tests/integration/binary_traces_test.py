@@ -279,6 +279,28 @@ def main():
     print(f"kill -9 after 1.5 s: (whole rows, counted in the header, partial last) {kept}",
           flush=True)
 
+    # 4b. The Python reader after a kill: a partial last record is cut, a
+    # whole record past the header's count (killed between the rows' write
+    # and the header's rewrite) is read, numpy.load reads the counted ones.
+    victim = os.path.join(work, "partial.npy")
+    with open(os.path.join(dirs["binary"], "trace_f1.npy"), "rb") as f:
+        whole = f.read()
+    t = tracefile.read_npy(os.path.join(dirs["binary"], "trace_f1.npy"))
+    record = (len(whole) - len(tracefile_header(whole))) // len(t.records)
+    with open(victim, "wb") as f:
+        f.write(whole + whole[-record:][:record // 2])
+    cut = tracefile.read_npy(victim)
+    check(cut.partial and len(cut.records) == len(t.records),
+          f"a partial last record is cut: {len(cut.records)} of {len(t.records)}, "
+          f"partial {cut.partial}")
+    with open(victim, "wb") as f:
+        f.write(whole + whole[-record:])
+    more = tracefile.read_npy(victim)
+    check(not more.partial and len(more.records) == len(t.records) + 1
+          and more.header_rows == len(t.records),
+          f"a whole record past the header's count is read: {len(more.records)}")
+    check(len(np.load(victim)) == len(t.records), "numpy.load reads the counted rows")
+
     # 5. Bad files.
     bad = os.path.join(work, "bad")
     for case, mutate, expect in [
