@@ -200,7 +200,8 @@ TEST(BinaryTrace, StreamedEqualsWrittenAndCountsEveryFlushedRow) {
   const SimulationResult r = simulate(s);
   const TemporaryDirectory dir("stream");
   write_run_directory(dir.path, r.traces(), r.summary, TraceFormat::kBinary);
-  const auto& follower = r.traces()[1];
+  const auto traces = r.traces();
+  const auto& follower = traces[1];
   const fs::path file = dir.path / "streamed.npy";
   {
     TraceStream stream(file, true, TraceFormat::kBinary);
@@ -221,7 +222,8 @@ TEST(BinaryTrace, StreamedEqualsWrittenAndCountsEveryFlushedRow) {
 TEST(BinaryTrace, ReaderCutsAPartialLastRecordAndCountsRowsPastTheHeader) {
   const Scenario s = links_and_sensing();
   const SimulationResult r = simulate(s);
-  const auto& rows = r.traces()[2].rows;
+  const auto traces = r.traces();
+  const auto& rows = traces[2].rows;
   const TemporaryDirectory dir("partial");
   const fs::path file = dir.path / "trace_f2.npy";
   {
