@@ -110,6 +110,18 @@ add_test(NAME integration.binary_traces
                  --work ${CMAKE_CURRENT_BINARY_DIR}/binary_traces)
 set_tests_properties(integration.binary_traces PROPERTIES LABELS integration TIMEOUT 600)
 
+# scripts/bench --realtime on 2 s runs (3 followers at 50 Hz, bluetooth-br at
+# 10 Hz): the paced baseline and the realtime runs happen and are read into
+# the table and the JSON. Nothing on time is asserted; it keeps time, so it
+# takes the realtime lock.
+add_test(NAME integration.bench_realtime
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_realtime_test.py
+                 --bin ${PROJECT_BINARY_DIR}
+                 --source ${PROJECT_SOURCE_DIR}
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/bench_realtime)
+set_tests_properties(integration.bench_realtime PROPERTIES
+  LABELS "integration;slow" TIMEOUT 600 RESOURCE_LOCK piconet_realtime)
+
 # --- scripts/link-study (sweeps of the link models through GNU parallel) ------
 # A tiny sweep (3 s runs, 2 values per axis, 2 seeds) of faults and of
 # bluetooth-br run by GNU parallel: the job list's format, the job log, the
