@@ -35,7 +35,8 @@ RealtimeClock::RealtimeClock(const RunContext& context)
     : context_(context),
       leader_(context.scenario.leader, context.scenario.dt),
       followers_(context.scenario.followers.size()),
-      tick_timer_(context.executor) {
+      tick_timer_(context.executor),
+      round_trip_by_(context.scenario.followers.size()) {
   const Scenario& scenario = context.scenario;
   for (const auto& f : scenario.followers) {
     observers_.emplace_back(f, scenario.dt);
@@ -103,6 +104,7 @@ void RealtimeClock::on_tick() {
     context_.end(kExitOk, ont::CancelReason::kRunComplete, "run complete");
     return;
   }
+  tick_late_.push_back(std::chrono::duration<double>(now - scheduled).count());
   // A link can die without a word (a radio link that is out of range or
   // whose adapter is gone closes only after its supervision timeout).
   for (std::size_t i = 0; i < followers_.size(); ++i) {
@@ -174,6 +176,7 @@ void RealtimeClock::on_tick() {
   }
   ++ticks_;
   ++k_;
+  tick_work_.push_back(std::chrono::duration<double>(Clock::now() - now).count());
   tick_timer_.expires_at(started_ + period_ * k_);
   tick_timer_.async_wait([this](const boost::system::error_code& ec) {
     if (!ec) on_tick();
@@ -227,7 +230,7 @@ void RealtimeClock::on_reply(std::size_t i, const ont::StepReply& reply,
   }
   const auto now = Clock::now();
   latency_.push_back(reply.sent - it->second.wall);
-  round_trip_.push_back(std::chrono::duration<double>(now - it->second.steady).count());
+  round_trip_by_[i].push_back(std::chrono::duration<double>(now - it->second.steady).count());
   f.replied_k = reply.k;
   f.state = formation::RobotState{reply.robot.pose, reply.robot.twist};
   f.state_k = reply.k;
@@ -285,6 +288,8 @@ Pose RealtimeClock::on_rejoin(std::size_t i, const std::optional<Pose>& pose) {
 
 void RealtimeClock::summarize(nlohmann::json& extra) const {
   const ClockSpec& clock = context_.scenario.clock;
+  std::vector<double> round_trip;
+  for (const auto& r : round_trip_by_) round_trip.insert(round_trip.end(), r.begin(), r.end());
   extra["realtime"] = {
       {"rate_hz", clock.rate_hz},
       {"stale_after", clock.stale_after},
@@ -296,7 +301,18 @@ void RealtimeClock::summarize(nlohmann::json& extra) const {
                               "clocks) [s]",
                               latency_)},
       {"round_trip",
-       percentiles("step sent -> reply received on the leader's steady clock [s]", round_trip_)}};
+       percentiles("step sent -> reply received on the leader's steady clock [s]", round_trip)},
+      {"tick_lateness",
+       percentiles("tick's timer fired - tick's scheduled time, steady clock [s]", tick_late_)},
+      {"tick_work",
+       percentiles("tick start -> every follower's step sent, steady clock [s]", tick_work_)}};
+  nlohmann::json by_follower = nlohmann::json::object();
+  for (const std::size_t i : context_.plan.order) {
+    by_follower[context_.roster.name(i)] =
+        percentiles("round_trip of this follower's steps (sent in this order within a tick) [s]",
+                    round_trip_by_[i]);
+  }
+  extra["realtime"]["round_trip_by_follower"] = by_follower;
   // Every gap: where the run was when the leader lost the robot and when it
   // was back (steps and run time), how long it was away on the wall clock.
   nlohmann::json rejoins = nlohmann::json::array();

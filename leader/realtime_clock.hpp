@@ -105,7 +105,15 @@ class RealtimeClock final : public ClockPolicy {
   long ticks_ = 0;
   long leader_overruns_ = 0;
   long late_replies_ = 0;
-  std::vector<double> latency_, round_trip_;
+  std::vector<double> latency_;
+  /// The round trips, per follower (summary.json realtime.round_trip is
+  /// all of them, round_trip_by_follower each follower's; the followers are
+  /// sent to in formation order within a tick). With tick_lateness (how late
+  /// each tick's timer fired) and tick_work (how long the tick's own work
+  /// took: the leader's step, its row, encoding and sending every
+  /// follower's step) they say where a round trip goes.
+  std::vector<std::vector<double>> round_trip_by_;
+  std::vector<double> tick_late_, tick_work_;
   std::string step_text_;
   bool stopped_ = false;
 };
