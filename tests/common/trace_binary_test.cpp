@@ -219,6 +219,28 @@ TEST(BinaryTrace, StreamedEqualsWrittenAndCountsEveryFlushedRow) {
             read_bytes(trace_file(dir.path, follower.name, TraceFormat::kBinary)));
 }
 
+TEST(BinaryTrace, ARunWithLeadershipIsRefusedNotWrittenWithoutItsMasterColumn) {
+  // A handover run's rows carry `master` (and link columns on every robot),
+  // which the binary records do not hold: refused, naming the trace, rather
+  // than written without them.
+  const Scenario s = scenario_from_json(json::parse(
+      read_bytes(fs::path(PICONET_SCENARIO_DIR) / "examples" / "handover_three_robots.json")));
+  ASSERT_TRUE(s.leadership);
+  Scenario shorter = s;
+  shorter.duration = 1.0;
+  const SimulationResult r = simulate(shorter);
+  const TemporaryDirectory dir("leadership");
+  try {
+    write_run_directory(dir.path, r.traces(), r.summary, TraceFormat::kBinary);
+    FAIL() << "a leadership run was written as binary traces";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("trace_leader: a run with leadership has a master column"));
+  }
+  EXPECT_FALSE(fs::exists(dir.path / "trace_leader.npy"));
+  write_run_directory(dir.path, r.traces(), r.summary, TraceFormat::kCsv);  // CSV holds it
+  EXPECT_THAT(read_bytes(dir.path / "trace_leader.csv"), HasSubstr(",master\n"));
+}
+
 TEST(BinaryTrace, ReaderCutsAPartialLastRecordAndCountsRowsPastTheHeader) {
   const Scenario s = links_and_sensing();
   const SimulationResult r = simulate(s);
