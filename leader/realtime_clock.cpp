@@ -217,6 +217,16 @@ void RealtimeClock::on_reply(std::size_t i, const ont::StepReply& reply,
   const auto it = f.sent.find(reply.k);
   std::string text = kt();
   if (text.empty() && it == f.sent.end()) {
+    if (reply.k < k_ - kSentWindow) {
+      // The step it answers was sent (k is at most the newest) but has left
+      // the window of steps kept: a reply that late is of no use, not wrong
+      // (an overloaded link, a follower descheduled for seconds). Dropped and
+      // counted; it missed its deadline (late_replies) when its tick passed.
+      ++replies_past_window_;
+      spdlog::debug("leader: {}'s reply to step {} came after the window of {} steps; dropped",
+                    context_.roster.name(i), reply.k, kSentWindow);
+      return;
+    }
     text = "state.k: got " + std::to_string(reply.k) + ", expected a step sent to " +
            context_.roster.name(i);
   }
@@ -297,6 +307,7 @@ void RealtimeClock::summarize(nlohmann::json& extra) const {
       {"deadline_misses", leader_overruns_ + late_replies_},
       {"leader_overruns", leader_overruns_},
       {"late_replies", late_replies_},
+      {"replies_past_window", replies_past_window_},
       {"latency", percentiles("follower's reply send time - leader's step send time (wall "
                               "clocks) [s]",
                               latency_)},

@@ -105,6 +105,8 @@ class RealtimeClock final : public ClockPolicy {
   long ticks_ = 0;
   long leader_overruns_ = 0;
   long late_replies_ = 0;
+  /// Replies to a step older than the window of steps kept, dropped.
+  long replies_past_window_ = 0;
   std::vector<double> latency_;
   /// The round trips, per follower (summary.json realtime.round_trip is
   /// all of them, round_trip_by_follower each follower's; the followers are

@@ -452,6 +452,35 @@ TEST_F(LeaderRunTest, RealtimeRefusesAStateForAStepNeverSent) {
   EXPECT_THAT(nu[0].text, HasSubstr("state.k: got 1000, expected a step sent"));
 }
 
+TEST_F(LeaderRunTest, RealtimeDropsAReplyPastTheWindowOfStepsKeptAsLateNotWrong) {
+  // f1 answers steps 2..299 with its reply to step 1 again (ignored as
+  // repeated), then at step 300 sends its reply to step 2: a step it was
+  // sent, which has left the leader's window of 256 steps. An overloaded
+  // link delivers such replies; the leader drops and counts it, and neither
+  // refuses it nor loses f1. (401 steps of 10 ms at 500 Hz: 0.8 s.)
+  auto j = three_levels(4.0);
+  j["clock"] = {{"mode", "realtime"}, {"rate_hz", 500}, {"stale_after", 0.1}};
+  make(j);
+  follower("f1").tamper = [](ont::StepReply& r, ont::Envelope& e) {
+    std::int64_t k = r.k;
+    if (r.k >= 2 && r.k < 300) k = 1;
+    if (r.k == 300) k = 2;
+    if (k != r.k) {
+      r.k = k;
+      r.t = static_cast<double>(k) * 0.01;
+      e.in_reply_to = ont::step_reply_with(k);
+    }
+  };
+  join_all();
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitOk);
+  EXPECT_TRUE(follower("f1").contents<ont::NotUnderstood>().empty());
+  const auto& realtime = run_->summary()["realtime"];
+  EXPECT_EQ(realtime["replies_past_window"], 1);
+  EXPECT_GE(realtime["late_replies"], 298);
+  EXPECT_TRUE(run_->summary()["network"]["lost"].empty());
+}
+
 TEST_F(LeaderRunTest, AConnectionThatDoesNotJoinIsClosedAfterTheHandshakeTimeout) {
   options_.handshake_timeout = 0.02;
   make(three_levels(0.05));
