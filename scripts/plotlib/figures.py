@@ -169,7 +169,21 @@ def draw_paths(ax, run, snapshots=SNAPSHOTS, legend=True, title=None, outside=Fa
 
     leader = run.leader
     handles = []
-    if run.kind == "tracking":
+    if run.kind == "tracking" and run.masters():
+        # With leadership the mission's reference is on the master's rows:
+        # each master's while it led (shifted by its offset at the handover).
+        by_name = {tr.name: tr for tr in run.traces}
+        for n, (name, t0, t1) in enumerate(run.masters()):
+            tr = by_name.get(name)
+            if tr is None:
+                continue
+            keep = (tr["t"] >= t0 - 1e-9) & (tr["t"] <= t1 + 1e-9)
+            (h,) = ax.plot(tr["ref_x"][keep], tr["ref_y"][keep], "--", color="0.25", lw=1.2,
+                           label="desired path (each master's while it led)" if n == 0 else None,
+                           zorder=2)
+            if n == 0:
+                handles.append(h)
+    elif run.kind == "tracking":
         (h,) = ax.plot(leader["ref_x"], leader["ref_y"], "--", color="0.25", lw=1.2,
                        label="desired path (leader)", zorder=2)
         handles.append(h)

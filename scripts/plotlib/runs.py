@@ -307,9 +307,26 @@ class Run:
         name = entry.get("controller", "")
         return name if isinstance(name, str) else ""
 
+    def masters(self):
+        """Who led when in a run with leadership (summary.json's
+        leadership.masters: robot, from, to [s]); [] without it."""
+        leadership = (self.summary or {}).get("leadership")
+        masters = leadership.get("masters", []) if isinstance(leadership, dict) else []
+        out = []
+        for m in masters if isinstance(masters, list) else []:
+            if (isinstance(m, dict) and isinstance(m.get("robot"), str)
+                    and all(isinstance(m.get(k), (int, float)) for k in ("from", "to"))):
+                out.append((m["robot"], float(m["from"]), float(m["to"])))
+        return out
+
     def label(self, robot):
-        """Legend text: robot name and its controller."""
-        return f"{robot} ({controller_label(self.controller(robot))})"
+        """Legend text: robot name and its controller; in a run with
+        leadership also when it led (its law then was the mission's)."""
+        text = controller_label(self.controller(robot))
+        led = [f"{t0:g}-{t1:g} s" for name, t0, t1 in self.masters() if name == robot]
+        if led:
+            text += "; master " + ", ".join(led)
+        return f"{robot} ({text})"
 
 
 def _find_leader(traces, robots):

@@ -314,6 +314,23 @@ class PlotTest(unittest.TestCase):
         self.assertIn("leader (cascaded systems)", text)
         self.assertIn("x [m]", text)
 
+    def test_leadership_run_names_each_master_and_its_time(self):
+        # summary.json's leadership.masters (a run with handovers): the
+        # legend says when each robot led, the desired path is the masters'.
+        d = os.path.join(self.tmp, "run")
+        summary = synth_run(d, followers=1, steps=400, dt=0.25)
+        summary["leadership"] = {"masters": [
+            {"robot": "leader", "from": 0.0, "to": 49.75, "steps": 200},
+            {"robot": "f1", "from": 50.0, "to": 100.0, "steps": 201}]}
+        write_text(os.path.join(d, "summary.json"), json.dumps(summary))
+        r = self.plot(d, "--format", "svg")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        text = read_text(os.path.join(d, "path.svg"))
+        self.assertIn("leader (dynamic feedback linearization; master 0-49.75 s)", text)
+        self.assertIn("f1 (SBC; master 50-100 s)", text)
+        self.assertIn("desired path (each master", text)
+        self.assertNotIn("desired path (leader)", text)
+
     def test_malformed_csv_names_file_line_and_value(self):
         d = os.path.join(self.tmp, "bad")
         synth_run(d, followers=1, steps=20)
