@@ -42,19 +42,8 @@ SimulationResult simulate_links(const Scenario& scenario, link::LockstepLinks& l
       FollowerModel& f = followers[i];
       if (observers[i] && estimation::compute_sensing(k, f, *observers[i], truth, use.action)) {
         // Its law took its observer's estimates.
-      } else if (use.action == StaleAction::kFresh || use.action == StaleAction::kExtrapolate) {
-        used.clear();
-        for (std::size_t m = 0; m < from.size(); ++m) {
-          const formation::RobotState& held = links.held_state(i, m);
-          used.push_back(use.action == StaleAction::kFresh
-                             ? held
-                             : link::extrapolated(held, t - scenario.time(use.held[m])));
-        }
-        f.compute(k, used);
-        f.observe(k, f.pose(), f.twist(), truth, f.commanded());
       } else {
-        // The model still holds the input of its previous step (0, 0 at first).
-        f.observe(k, f.pose(), use.action == StaleAction::kHold ? f.twist() : Twist{}, truth);
+        step_on_link(k, t, dt, f, links, i, use, truth, used);
       }
       recorder.record_follower(i, f, truth, LinkColumns{use.age, stale_action_name(use.action)});
       state[1 + i] = f.state();
@@ -74,6 +63,26 @@ SimulationResult simulate_links(const Scenario& scenario, link::LockstepLinks& l
 }
 
 }  // namespace
+
+void step_on_link(long k, double t, double dt, FollowerModel& f, const link::LockstepLinks& links,
+                  std::size_t i, const link::LinkUse& use,
+                  const std::vector<formation::RobotState>& truth,
+                  std::vector<formation::RobotState>& used) {
+  if (use.action == StaleAction::kFresh || use.action == StaleAction::kExtrapolate) {
+    used.clear();
+    for (std::size_t m = 0; m < truth.size(); ++m) {
+      const formation::RobotState& held = links.held_state(i, m);
+      used.push_back(use.action == StaleAction::kFresh
+                         ? held
+                         : link::extrapolated(held, t - static_cast<double>(use.held[m]) * dt));
+    }
+    f.compute(k, used);
+    f.observe(k, f.pose(), f.twist(), truth, f.commanded());
+  } else {
+    // The model still holds the input of its previous step (0, 0 at first).
+    f.observe(k, f.pose(), use.action == StaleAction::kHold ? f.twist() : Twist{}, truth);
+  }
+}
 
 SimulationResult simulate(const Scenario& scenario, const link::MessageSizer& sizer) {
   if (scenario.leadership) return leadership::simulate_leadership(scenario, sizer);

@@ -41,6 +41,7 @@
 
 #include "common/link/lockstep_links.hpp"
 #include "common/recorder.hpp"
+#include "common/robot_model.hpp"
 #include "common/scenario.hpp"
 #include "common/trace.hpp"
 
@@ -57,5 +58,16 @@ struct SimulationResult {
 /// count bytes); the default is acl/PROTOCOL.md's nominal sizes.
 SimulationResult simulate(const Scenario& scenario,
                           const link::MessageSizer& sizer = link::nominal_message_size);
+
+/// Follower i's step k (at t_k) on what its link holds for it, as `use`
+/// says, without sensing: fresh or extrapolate, the law on the held states
+/// (extrapolated to t_k); hold, brake or waiting, no law (hold: its previous
+/// input; otherwise (0, 0)); then observed against `truth`, the true states of
+/// the robots it follows. `used` is scratch. simulate() and the leadership run
+/// step their followers with it (PROTOCOL.md section 11).
+void step_on_link(long k, double t, double dt, FollowerModel& f, const link::LockstepLinks& links,
+                  std::size_t i, const link::LinkUse& use,
+                  const std::vector<formation::RobotState>& truth,
+                  std::vector<formation::RobotState>& used);
 
 }  // namespace piconet

@@ -168,19 +168,7 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
         truth.clear();
         for (const std::size_t j : from) truth.push_back(state[j]);
         FollowerModel& f = followers[i];
-        if (use.action == StaleAction::kFresh || use.action == StaleAction::kExtrapolate) {
-          used.clear();
-          for (std::size_t m = 0; m < from.size(); ++m) {
-            const formation::RobotState& held = links.held_state(i, m);
-            used.push_back(use.action == StaleAction::kFresh
-                               ? held
-                               : link::extrapolated(held, t - scenario.time(use.held[m])));
-          }
-          f.compute(kk, used);
-          f.observe(kk, f.pose(), f.twist(), truth, f.commanded());
-        } else {
-          f.observe(kk, f.pose(), use.action == StaleAction::kHold ? f.twist() : Twist{}, truth);
-        }
+        step_on_link(kk, t, scenario.dt, f, links, i, use, truth, used);
         recorder.record_follower(i, f, truth, LinkColumns{use.age, stale_action_name(use.action)});
         state[1 + i] = f.state();
         return state[1 + i];
