@@ -63,7 +63,23 @@ struct Join {
   /// link dropped, PROTOCOL.md section 5 "Rejoining"): the leader takes it
   /// back from there. Checked like a state's pose (acl/bounds.hpp).
   std::optional<Pose> pose;
+  /// A candidate of the line of succession (PROTOCOL.md section 15): the
+  /// endpoint URI it listens on, bound before it joins, where the others
+  /// are to go when it takes over. At most 256 bytes.
+  std::optional<std::string> listen;
   friend bool operator==(const Join&, const Join&) = default;
+};
+
+/// agree's :succession (PROTOCOL.md section 15):
+///   (succession :digest HEX :lost-after S :deadline D :line (NAME ...))
+struct Succession {
+  /// SHA-256 of the scenario as the master read it (scenario_digest()):
+  /// exactly 64 lowercase hex digits.
+  std::string digest;
+  double lost_after = 0.5;        ///< [s], > 0
+  double deadline = 30.0;         ///< [s], > 0: a handover's last join is due within it
+  std::vector<std::string> line;  ///< the robots that can take over, in order; 1 or more
+  friend bool operator==(const Succession&, const Succession&) = default;
 };
 
 /// agree: everything a follower needs to run: its own parameters and the
@@ -76,6 +92,9 @@ struct Assignment {
   std::int64_t steps = 0;  ///< number of steps; the run has rows k = 0 .. steps
   double duration = 0.0;   ///< [s]
   ClockSpec clock;         ///< mode, rate_hz, stale_after
+  /// A run whose leadership moves (PROTOCOL.md section 15): its line of
+  /// succession and the scenario's digest, for every robot.
+  std::optional<Succession> succession;
 };
 
 enum class RefuseReason {
@@ -101,6 +120,30 @@ struct RobotReport {
   Pose pose;
   Twist twist;
   friend bool operator==(const RobotReport&, const RobotReport&) = default;
+};
+
+/// Why the master's role moves.
+enum class HandoverReason {
+  kScheduled,  ///< scheduled: a change of the scenario's leadership.changes
+  kLost,       ///< lost: the master was lost (leadership.losses) and fell silent
+  kSilent,     ///< silent: its links were down for longer than lost_after
+};
+
+/// inform from the master, instead of step k (PROTOCOL.md section 15):
+///   (handover :k K :to NAME :endpoint "URI" :why REASON :out (NAME ...)
+///      :robots ((robot :name NAME :x X :y Y :theta TH :v V :omega W) ...))
+/// From step k `to` is the master, listening on `endpoint`; the robots in
+/// `out` leave the formation; every robot's state at t_k (its pose after
+/// step k - 1 and the input it held over it) is in `robots`, the same
+/// doubles for everyone, so that the next formation is computed alike.
+struct Handover {
+  std::int64_t k = 0;
+  std::string to;
+  std::string endpoint;  ///< at most 256 bytes
+  HandoverReason why = HandoverReason::kScheduled;
+  std::vector<std::string> out;
+  std::vector<RobotReport> robots;
+  friend bool operator==(const Handover&, const Handover&) = default;
 };
 
 /// A lockstep step under a link model (PROTOCOL.md section 11): what the
@@ -154,6 +197,7 @@ enum class CancelReason {
   kShutdown,     ///< shutdown: the sender was asked to stop (a signal, an operator)
   kPeerLost,     ///< peer-lost: a robot of the formation vanished or timed out
   kError,        ///< error: the sender can not go on (text says why)
+  kHandover,     ///< handover: the master's role moves (after an inform handover)
 };
 
 /// cancel: the end of the conversation, from either side.
@@ -178,8 +222,8 @@ struct NotUnderstood {
   friend bool operator==(const NotUnderstood&, const NotUnderstood&) = default;
 };
 
-using Content =
-    std::variant<Join, Assignment, Refusal, Step, StepReply, Cancellation, NotUnderstood>;
+using Content = std::variant<Join, Assignment, Refusal, Step, StepReply, Cancellation,
+                             NotUnderstood, Handover>;
 
 /// Wire words of the reason codes and statuses ("piconet-full", "braking",
 /// "extrapolate").
@@ -188,6 +232,7 @@ std::string_view to_string(CancelReason r);
 std::string_view to_string(NotUnderstoodReason r);
 std::string_view to_string(FollowerStatus s);
 std::string_view to_string(StaleAction a);
+std::string_view to_string(HandoverReason r);
 
 /// The performative that carries each content.
 Performative performative_of(const Content& c);
