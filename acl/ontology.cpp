@@ -4,8 +4,10 @@
 #include <array>
 #include <cctype>
 #include <charconv>
+#include <cmath>
 #include <utility>
 
+#include "acl/bounds.hpp"
 #include "acl/codec.hpp"
 #include "acl/number.hpp"
 
@@ -19,8 +21,10 @@ using Kind = Expression::Kind;
 constexpr std::array<std::string_view, 6> kRefuseWords = {"unknown-robot", "duplicate-robot",
                                                           "piconet-full",  "bad-ontology",
                                                           "bad-protocol",  "bad-parameters"};
-constexpr std::array<std::string_view, 4> kCancelWords = {"run-complete", "shutdown", "peer-lost",
-                                                          "error"};
+constexpr std::array<std::string_view, 5> kCancelWords = {"run-complete", "shutdown", "peer-lost",
+                                                          "error", "handover"};
+/// In HandoverReason's order.
+constexpr std::array<std::string_view, 3> kHandoverWords = {"scheduled", "lost", "silent"};
 constexpr std::array<std::string_view, 5> kNotUnderstoodWords = {
     "bad-message", "bad-ontology", "bad-protocol", "bad-content", "unexpected"};
 constexpr std::array<std::string_view, 2> kStatusWords = {"tracking", "braking"};
@@ -115,6 +119,24 @@ class Writer {
     }
     return *this;
   }
+  /// A name as a list item (a word when safe, else a string).
+  Writer& name_value(std::string_view n) {
+    if (is_safe_word(n)) {
+      out_ += n;
+    } else {
+      encode_expression(Expression::string(std::string(n)), out_);
+    }
+    return *this;
+  }
+  /// " :key (NAME ...)"; "()" when there are none.
+  Writer& names(std::string_view k, const std::vector<std::string>& names) {
+    key(k).raw('(');
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (i > 0) space();
+      name_value(names[i]);
+    }
+    return raw(')');
+  }
   Writer& string(std::string_view k, const std::string& s) {
     key(k);
     encode_expression(Expression::string(s), out_);
@@ -170,6 +192,7 @@ struct WriteContent {
     Writer w(out);
     w.open("join").name("robot", j.robot).integer("version", j.version);
     if (j.pose) w.pose("pose", *j.pose);
+    if (j.listen) w.string("listen", *j.listen);
     w.close();
   }
   void operator()(const Assignment& a) const {
@@ -206,6 +229,12 @@ struct WriteContent {
           .optional_number("heading-sigma", sn.heading_sigma);
       w.integer("seed", static_cast<std::int64_t>(sn.seed)).number("accel-sigma", sn.accel_sigma);
       w.number("angular-accel-sigma", sn.angular_accel_sigma).close();
+    }
+    if (a.succession) {
+      const Succession& sc = *a.succession;
+      w.key("succession").open("succession").string("digest", sc.digest);
+      w.number("lost-after", sc.lost_after).number("deadline", sc.deadline);
+      w.names("line", sc.line).close();
     }
     w.close();
   }
@@ -245,6 +274,17 @@ struct WriteContent {
     w.word("status", to_string(r.status)).key("robot").robot(r.robot);
     if (r.commanded) w.twist("commanded", *r.commanded);
     w.close();
+  }
+  void operator()(const Handover& h) const {
+    Writer w(out);
+    w.open("handover").integer("k", h.k).name("to", h.to).string("endpoint", h.endpoint);
+    w.word("why", to_string(h.why)).names("out", h.out);
+    w.key("robots").raw('(');
+    for (std::size_t i = 0; i < h.robots.size(); ++i) {
+      if (i > 0) w.space();
+      w.robot(h.robots[i]);
+    }
+    w.raw(')').close();
   }
   void operator()(const Cancellation& c) const { reason("end", to_string(c.reason), c.text); }
   void operator()(const NotUnderstood& n) const { reason("error", to_string(n.reason), n.text); }
@@ -452,6 +492,64 @@ RobotReport read_robot(const Expression& e, const Path& path) {
   return r;
 }
 
+/// The most robots a list of a content names (a line of succession, a
+/// handover's robots and :out): far more than a piconet holds (7 active).
+constexpr std::size_t kMaxListedRobots = 255;
+/// The longest endpoint URI (join :listen, handover :endpoint).
+constexpr std::size_t kMaxEndpointBytes = 256;
+
+/// An endpoint URI where a candidate listens (`tcp://10.0.0.12:5601`,
+/// `rfcomm://hci0/3`), for form only: 1 to 256 bytes of printable ASCII
+/// without spaces. Whether it parses as an endpoint is the receiver's check
+/// (net/endpoint.hpp), which knows the transports it has.
+std::string read_endpoint(const Expression& e, const Path& path) {
+  std::string uri = read_text(e, path);
+  if (uri.empty()) fail(path, "the endpoint is empty");
+  if (uri.size() > kMaxEndpointBytes) {
+    fail(path, std::to_string(uri.size()) + " bytes: an endpoint is at most " +
+                   std::to_string(kMaxEndpointBytes));
+  }
+  for (std::size_t i = 0; i < uri.size(); ++i) {
+    const auto c = static_cast<unsigned char>(uri[i]);
+    if (c <= 0x20 || c >= 0x7f) {
+      static constexpr char kHex[] = "0123456789abcdef";
+      fail(path, std::string("byte ") + std::to_string(i) + " is 0x" + kHex[c >> 4] +
+                     kHex[c & 0xf] + ": an endpoint is printable ASCII without spaces");
+    }
+  }
+  return uri;
+}
+
+/// A list of names (:line, :out): at most kMaxListedRobots, at least `min`,
+/// each a name, none twice.
+std::vector<std::string> read_names(const Fields& f, std::string_view key, std::size_t min) {
+  const auto& items = f.list(key);
+  const Path path = f.path(key);
+  if (items.size() < min || items.size() > kMaxListedRobots) {
+    fail(path, "must name " + std::to_string(min) + " to " + std::to_string(kMaxListedRobots) +
+                   " robots, names " + std::to_string(items.size()));
+  }
+  std::vector<std::string> names;
+  names.reserve(items.size());
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    std::string name = read_name(items[i], path.element(i));
+    const auto seen = std::find(names.begin(), names.end(), name);
+    if (seen != names.end()) {
+      fail(path.element(i), name + " is named twice (also " + std::string(key) + "[" +
+                                std::to_string(seen - names.begin()) + "])");
+    }
+    names.push_back(std::move(name));
+  }
+  return names;
+}
+
+/// A duration of the succession: finite and > 0.
+double read_positive(const Fields& f, std::string_view key) {
+  const double d = f.number(key);
+  if (!(std::isfinite(d) && d > 0.0)) fail(f.path(key), format_double(d) + " must be > 0");
+  return d;
+}
+
 std::variant<SbcLaw, SscLaw> read_law(const Expression& e, const Path& path) {
   if (e.kind == Kind::kList && !e.items.empty() && e.items.front().kind == Kind::kWord &&
       iequals(e.items.front().text, "ssc")) {
@@ -485,9 +583,32 @@ std::variant<SbcLaw, SscLaw> read_law(const Expression& e, const Path& path) {
 }
 
 Join read_join(const Fields& f) {
-  Join j{f.name("robot"), f.integer("version", 1), std::nullopt};
+  Join j{f.name("robot"), f.integer("version", 1), std::nullopt, std::nullopt};
   if (const Expression* e = f.find("pose")) j.pose = read_pose(*e, f.path("pose"));
+  if (const Expression* e = f.find("listen")) j.listen = read_endpoint(*e, f.path("listen"));
   return j;
+}
+
+/// agree's :succession, for form: the digest 64 lowercase hex digits, both
+/// durations > 0, the line 1 to 255 names, none twice. Whether the digest is
+/// the receiver's scenario's and the line names its robots is the receiver's
+/// check.
+Succession read_succession(const Expression& e, const Path& path) {
+  const Fields f(e, "succession", path);
+  Succession s;
+  s.digest = read_text(f.get("digest"), f.path("digest"));
+  const bool hex =
+      s.digest.size() == 64 && std::all_of(s.digest.begin(), s.digest.end(), [](char c) {
+        return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f');
+      });
+  if (!hex) {
+    fail(f.path("digest"),
+         "expected 64 lowercase hex digits (SHA-256), got " + describe(f.get("digest")));
+  }
+  s.lost_after = read_positive(f, "lost-after");
+  s.deadline = read_positive(f, "deadline");
+  s.line = read_names(f, "line", 1);
+  return s;
 }
 
 /// The agree's fields for form only, and the rules of the wire-only ones
@@ -536,7 +657,48 @@ Assignment read_assignment(const Fields& f) {
     sn.angular_accel_sigma = sf.number("angular-accel-sigma");
     a.follower.sensing = sn;
   }
+  if (const Expression* succession = f.find("succession")) {
+    a.succession = read_succession(*succession, f.path("succession"));
+  }
   return a;
+}
+
+/// inform (handover ...): k >= 0, names, the endpoint as join :listen's, :out
+/// 0 to 255 names, :robots 1 to 255 robots, each within the bounds of a
+/// state's robot (acl/bounds.hpp), no name twice in either. Which robots must
+/// be there is the receiver's check: it knows the formation.
+Handover read_handover(const Fields& f) {
+  Handover h;
+  h.k = f.integer("k", 0);
+  h.to = f.name("to");
+  h.endpoint = read_endpoint(f.get("endpoint"), f.path("endpoint"));
+  h.why = static_cast<HandoverReason>(f.choice("why", kHandoverWords));
+  h.out = read_names(f, "out", 0);
+  const auto& robots = f.list("robots");
+  const Path robots_path = f.path("robots");
+  if (robots.empty() || robots.size() > kMaxListedRobots) {
+    fail(robots_path, "must hold 1 to " + std::to_string(kMaxListedRobots) + " robots, holds " +
+                          std::to_string(robots.size()));
+  }
+  h.robots.reserve(robots.size());
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    const Path at = robots_path.element(i);
+    RobotReport r = read_robot(robots[i], at);
+    // check_robot says "PATH.x = VALUE: must be ..."; as an error of the
+    // content, "PATH.x: VALUE must be ...".
+    if (const std::string bad = check_robot(r, at.str()); !bad.empty()) {
+      const std::size_t eq = bad.find(" = ");
+      const std::size_t colon = bad.find(": ", eq);
+      fail(bad.substr(0, eq), bad.substr(eq + 3, colon - eq - 3) + bad.substr(colon + 1));
+    }
+    for (std::size_t j = 0; j < h.robots.size(); ++j) {
+      if (h.robots[j].name == r.name) {
+        fail(at.field("name"), r.name + " is given twice (also robots[" + std::to_string(j) + "])");
+      }
+    }
+    h.robots.push_back(std::move(r));
+  }
+  return h;
 }
 
 Step read_step(const Fields& f) {
@@ -625,6 +787,7 @@ std::string_view to_string(NotUnderstoodReason r) {
 }
 std::string_view to_string(FollowerStatus s) { return kStatusWords[static_cast<std::size_t>(s)]; }
 std::string_view to_string(StaleAction a) { return kActionWords[static_cast<std::size_t>(a)]; }
+std::string_view to_string(HandoverReason r) { return kHandoverWords[static_cast<std::size_t>(r)]; }
 
 Performative performative_of(const Content& c) {
   struct {
@@ -635,6 +798,7 @@ Performative performative_of(const Content& c) {
     Performative operator()(const StepReply&) const { return Performative::kInform; }
     Performative operator()(const Cancellation&) const { return Performative::kCancel; }
     Performative operator()(const NotUnderstood&) const { return Performative::kNotUnderstood; }
+    Performative operator()(const Handover&) const { return Performative::kInform; }
   } visitor;
   return std::visit(visitor, c);
 }
@@ -662,7 +826,7 @@ Content content_from_expression(const Expression& e) {
   if (e.kind != Kind::kList || e.items.empty() || e.items.front().kind != Kind::kWord) {
     fail("content",
          "expected (join ...), (assignment ...), (refusal ...), (step ...), "
-         "(state ...), (end ...) or (error ...), got " +
+         "(state ...), (handover ...), (end ...) or (error ...), got " +
              describe(e));
   }
   const std::string& head = e.items.front().text;
@@ -671,6 +835,9 @@ Content content_from_expression(const Expression& e) {
     return read_assignment(Fields(e, "assignment", Path{nullptr, "assignment"}));
   if (iequals(head, "step")) return read_step(Fields(e, "step", Path{nullptr, "step"}));
   if (iequals(head, "state")) return read_state(Fields(e, "state", Path{nullptr, "state"}));
+  if (iequals(head, "handover")) {
+    return read_handover(Fields(e, "handover", Path{nullptr, "handover"}));
+  }
   if (iequals(head, "refusal")) {
     const Fields f(e, "refusal", Path{nullptr, "refusal"});
     return Refusal{static_cast<RefuseReason>(f.choice("reason", kRefuseWords)), f.text("text")};
@@ -686,7 +853,8 @@ Content content_from_expression(const Expression& e) {
                          f.text("text")};
   }
   fail("content", "unknown content (" + head +
-                      " ...): expected join, assignment, refusal, step, state, end or error");
+                      " ...): expected join, assignment, refusal, step, state, handover, end or "
+                      "error");
 }
 
 Content decode_content(std::string_view text) {

@@ -6,7 +6,8 @@
 // Contents are s-expressions in the spirit of FIPA-SL, written and read with
 // the expression grammar of the codec (acl/codec.hpp):
 //
-//   subscribe       (join :robot NAME :version 1)
+//   subscribe       (join :robot NAME :version 1 [:pose (pose :x X :y Y :theta TH)]
+//                      [:listen "URI"])
 //   agree           (assignment :robot NAME :dt DT :steps N :duration T
 //                      :clock (clock :mode lockstep|realtime :rate-hz F :stale-after S)
 //                      :initial-pose (pose :x X :y Y :theta TH)
@@ -17,17 +18,28 @@
 //                      [:via ADAPTER] [:v-max V] [:omega-max W]
 //                      [:sensing (sensing :mode MODE [:rate-hz R] :range-sigma S_R
 //                         :bearing-sigma S_B [:heading-sigma S_H] :seed N
-//                         :accel-sigma S_A :angular-accel-sigma S_W)])
+//                         :accel-sigma S_A :angular-accel-sigma S_W)]
+//                      [:succession (succession :digest "HEX" :lost-after S :deadline D
+//                         :line (NAME ...))])
 //   refuse          (refusal :reason REASON :text "why")
 //   inform (step)   (step :k K :t T :sent WALL
 //                      :robots ((robot :name NAME :x X :y Y :theta TH :v V :omega W) ...)
 //                      [:link (link :action ACTION :held (K ...))]
 //                      [:seen ((pose :x X :y Y :theta TH) ...)])
+//   inform (handover) (handover :k K :to NAME :endpoint "URI" :why scheduled|lost|silent
+//                      :out (NAME ...)
+//                      :robots ((robot :name NAME :x X :y Y :theta TH :v V :omega W) ...))
 //   inform (reply)  (state :k K :t T :sent WALL :status tracking|braking
 //                      :robot (robot :name NAME :x X :y Y :theta TH :v V :omega W)
 //                      [:commanded (twist :v V :omega W)])
-//   cancel          (end :reason REASON :text "why")
+//   cancel          (end :reason REASON :text "why")   REASON: run-complete, shutdown,
+//                      peer-lost, error or handover
 //   not-understood  (error :reason REASON :text "why")
+//
+// An endpoint URI (:listen, :endpoint) is a string of 1 to 256 bytes of
+// printable ASCII without spaces; the digest a string of 64 lowercase hex
+// digits; the lists of names (:line 1 to 255, :out 0 to 255, the handover's
+// :robots 1 to 255) name no robot twice; `()` is an empty list.
 //
 // Every double is written by acl/number (shortest round-trip text) and comes
 // back bit-identical. Nothing here assumes which robot leads: a step is a
@@ -222,8 +234,8 @@ struct NotUnderstood {
   friend bool operator==(const NotUnderstood&, const NotUnderstood&) = default;
 };
 
-using Content = std::variant<Join, Assignment, Refusal, Step, StepReply, Cancellation,
-                             NotUnderstood, Handover>;
+using Content =
+    std::variant<Join, Assignment, Refusal, Step, StepReply, Cancellation, NotUnderstood, Handover>;
 
 /// Wire words of the reason codes and statuses ("piconet-full", "braking",
 /// "extrapolate").

@@ -37,7 +37,7 @@ void FollowerRun::start() {
       .connected =
           [this] {
             if (finished_) return;
-            ont::Join join{options_.name, ont::kProtocolVersion, std::nullopt};
+            ont::Join join{options_.name, ont::kProtocolVersion, std::nullopt, std::nullopt};
             if (rejoining_) {
               // A robot that knows where it is says so (PROTOCOL.md section 5).
               join.pose = step_->pose();

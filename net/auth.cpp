@@ -13,6 +13,8 @@
 #include <initializer_list>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 namespace piconet::net {
 namespace {
 
@@ -187,6 +189,18 @@ Nonce random_nonce() {
   }
   return n;
 }
+
+std::string sha256_hex(std::string_view data) {
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int size = 0;
+  if (EVP_Digest(data.data(), data.size(), digest, &size, EVP_sha256(), nullptr) != 1 ||
+      size != 32) {
+    throw AuthError(openssl_error("EVP_Digest(SHA-256)"));
+  }
+  return to_hex(digest, size);
+}
+
+std::string scenario_digest(const nlohmann::json& scenario) { return sha256_hex(scenario.dump()); }
 
 std::string to_hex(const unsigned char* data, std::size_t size) {
   static constexpr char kDigits[] = "0123456789abcdef";

@@ -31,6 +31,8 @@
 #include <string_view>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 namespace piconet::net {
 
 inline constexpr std::size_t kMinKeyBytes = 16;
@@ -76,6 +78,16 @@ KeyRing load_key_file(const std::string& path);
 
 /// Fresh random bytes (RAND_bytes); throws AuthError when the generator fails.
 Nonce random_nonce();
+
+/// SHA-256 of `data` (libcrypto's EVP_Digest) in 64 lowercase hex digits;
+/// throws AuthError when libcrypto fails.
+std::string sha256_hex(std::string_view data);
+/// The digest an agree's :succession carries (acl/PROTOCOL.md section 15):
+/// sha256_hex(scenario.dump()), the scenario's JSON as nlohmann-json dumps it
+/// (compact, the keys of every object sorted), so that two processes that
+/// read the same scenario file get the same digest whatever its spacing and
+/// key order.
+std::string scenario_digest(const nlohmann::json& scenario);
 
 /// Lowercase hex of bytes, and back (nullopt unless exactly 2*N hex digits).
 std::string to_hex(const unsigned char* data, std::size_t size);

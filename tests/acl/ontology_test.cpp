@@ -279,16 +279,18 @@ TEST(Ontology, AssignmentRoundTripsBitIdentical) {
 }
 
 TEST(Ontology, JoinRefusalCancelNotUnderstoodRoundTrip) {
-  EXPECT_EQ(round_trip(Join{"f1", 1, {}}), (Join{"f1", 1, {}}));
+  EXPECT_EQ(round_trip(Join{"f1", 1, {}, {}}), (Join{"f1", 1, {}, {}}));
   // A rejoin's pose (PROTOCOL.md section 5, "Rejoining") travels bit for bit.
-  const Join with_pose{"f1", 1, Pose{-1.8125617458318004, 0.1, -3.0000000000000004}};
+  const Join with_pose{"f1", 1, Pose{-1.8125617458318004, 0.1, -3.0000000000000004}, {}};
   EXPECT_EQ(round_trip(with_pose), with_pose);
   EXPECT_EQ(encode_content(with_pose),
             "(join :robot f1 :version 1 :pose (pose :x -1.8125617458318004 :y 0.1 :theta "
             "-3.0000000000000004))");
-  EXPECT_EQ(round_trip(Join{"robot with spaces", 1, {}}), (Join{"robot with spaces", 1, {}}));
+  EXPECT_EQ(round_trip(Join{"robot with spaces", 1, {}, {}}),
+            (Join{"robot with spaces", 1, {}, {}}));
   // Other versions travel (a later version may negotiate) and decode as content.
-  EXPECT_EQ(std::get<Join>(decode_content(encode_content(Join{"f1", 7, {}}))), (Join{"f1", 7, {}}));
+  EXPECT_EQ(std::get<Join>(decode_content(encode_content(Join{"f1", 7, {}, {}}))),
+            (Join{"f1", 7, {}, {}}));
   for (auto reason :
        {RefuseReason::kUnknownRobot, RefuseReason::kDuplicateRobot, RefuseReason::kPiconetFull,
         RefuseReason::kBadOntology, RefuseReason::kBadProtocol, RefuseReason::kBadParameters}) {
@@ -436,10 +438,11 @@ TEST(Ontology, ContentErrorsNameTheFieldAndTheReason) {
   expect_content_error("(end :text \"x\")", "end: missing :reason");
   expect_content_error("(hello :k 1)",
                        "content: unknown content (hello ...): expected join, assignment, "
-                       "refusal, step, state, end or error");
-  expect_content_error("42",
-                       "content: expected (join ...), (assignment ...), (refusal ...), (step "
-                       "...), (state ...), (end ...) or (error ...), got number 42");
+                       "refusal, step, state, handover, end or error");
+  expect_content_error(
+      "42",
+      "content: expected (join ...), (assignment ...), (refusal ...), (step "
+      "...), (state ...), (handover ...), (end ...) or (error ...), got number 42");
 }
 
 TEST(Ontology, AssignmentErrorsNameTheField) {
@@ -618,7 +621,7 @@ TEST(Ontology, MessageErrorsSayWhatAnAnswerShouldSay) {
                        ":in-reply-to: expected a word or string, got an empty list");
   m = good_message();
   m.performative = Performative::kSubscribe;
-  m.content = encode_content(Join{"f1", 2, {}});
+  m.content = encode_content(Join{"f1", 2, {}, {}});
   expect_message_error(m, K::kProtocol,
                        "join.version: 2 is not supported: this end speaks version 1");
   m = good_message();
@@ -898,7 +901,7 @@ TEST(HotPath, DecodeCanonicalLeavesEverythingElseToTheGeneralPath) {
     EXPECT_ANY_THROW(decode_message(parse_message(bad))) << bad;
   }
   // Contents other than step and state.
-  EXPECT_FALSE(decode_canonical(encode(e, Join{"f2", 1, {}})).has_value());
+  EXPECT_FALSE(decode_canonical(encode(e, Join{"f2", 1, {}, {}})).has_value());
   EXPECT_FALSE(
       decode_canonical(encode(e, Cancellation{CancelReason::kShutdown, "bye"})).has_value());
 }

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <boost/asio/io_context.hpp>
@@ -476,6 +478,35 @@ TEST_F(AuthSessionTest, AFollowerRefusesALeaderWithoutAHello) {
   ASSERT_TRUE(run_until([&] { return ended.has_value(); }));
   EXPECT_TRUE(at_follower.empty());
   EXPECT_THAT(ended->what, HasSubstr("expected the leader's hello"));
+}
+
+// --- the scenario's digest (an agree's :succession, PROTOCOL.md section 15) ---
+
+TEST(Sha256, TheFips180Vectors) {
+  // FIPS 180-2, appendix B.1 ("abc") and the empty message.
+  EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  // B.2: the two-block message.
+  EXPECT_EQ(sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  // Bytes, not a C string: a NUL inside counts.
+  EXPECT_NE(sha256_hex(std::string_view("a\0b", 3)), sha256_hex("a"));
+}
+
+TEST(Sha256, TheScenarioDigestIsOfTheCompactSortedDump) {
+  const auto a = nlohmann::json::parse(R"({"leader": {"name": "leader", "x": 0.1}, "dt": 0.01})");
+  const auto b =
+      nlohmann::json::parse("{\"dt\":0.01,\n  \"leader\":{\"x\":0.1,\"name\":\"leader\"}}");
+  EXPECT_EQ(a.dump(), R"({"dt":0.01,"leader":{"name":"leader","x":0.1}})");
+  EXPECT_EQ(scenario_digest(a), sha256_hex(R"({"dt":0.01,"leader":{"name":"leader","x":0.1}})"));
+  // Spacing and key order do not change it; a value does.
+  EXPECT_EQ(scenario_digest(a), scenario_digest(b));
+  auto c = a;
+  c["dt"] = 0.02;
+  EXPECT_NE(scenario_digest(a), scenario_digest(c));
+  const std::string d = scenario_digest(a);
+  EXPECT_EQ(d.size(), 64u);
+  EXPECT_EQ(d.find_first_not_of("0123456789abcdef"), std::string::npos);
 }
 
 }  // namespace
