@@ -138,10 +138,12 @@ void expect_round_trip(const Message& m) {
 
 TEST(BitEfficient, EveryMessageOfTheProtocolRoundTrips) {
   // join, agree (SSC and SBC), refuse, step, state, braking state, both
-  // cancels, not-understood: string -> Message -> bit-efficient -> Message
+  // cancels, not-understood, and those of a handover (a candidate's join,
+  // an agree with succession, the handover, its cancel): string -> Message -> bit-efficient ->
+  // Message
   // -> string gives the example back, and is smaller.
   const auto examples = protocol_examples();
-  ASSERT_EQ(examples.size(), 10u);
+  ASSERT_EQ(examples.size(), 14u);
   for (const auto& line : examples) {
     SCOPED_TRACE(line);
     const Message m = parse_message(line);
@@ -162,7 +164,7 @@ TEST(BitEfficient, NominalSizesAreThoseOfTheExamplesEncoded) {
   // link::nominal_message_size is the string form of section 4's step and
   // state; bit_efficient_message_size must be the same messages encoded.
   const auto examples = protocol_examples();
-  ASSERT_EQ(examples.size(), 10u);
+  ASSERT_EQ(examples.size(), 14u);
   std::size_t checked = 0;
   for (const auto& line : examples) {
     const Message m = parse_message(line);

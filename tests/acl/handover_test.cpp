@@ -519,6 +519,9 @@ TEST(Handover, HandoverErrorsNameThePath) {
   expect_content_error(
       third("(robot :name f2 :x 1000000.0000000001 :y 0 :theta 0 :v 0 :omega 0)"),
       "handover.robots[2].x: 1000000.0000000001 must be finite and within +-1e+06 m");
+  // PROTOCOL.md section 4's example of the error.
+  expect_content_error(third("(robot :name f2 :x 1e7 :y 0 :theta 0 :v 0 :omega 0)"),
+                       "handover.robots[2].x: 1e+07 must be finite and within +-1e+06 m");
   expect_content_error(third("(robot :name f2 :x 0 :y -1.7e308 :theta 0 :v 0 :omega 0)"),
                        "handover.robots[2].y: -1.7e+308 must be finite and within +-1e+06 m");
   expect_content_error(third("(robot :name f2 :x 0 :y 0 :theta 101 :v 0 :omega 0)"),

@@ -691,7 +691,7 @@ TEST(Ontology, ProtocolDocumentExamplesAreWhatTheEncoderWrites) {
     EXPECT_EQ(encode_message(make_message(r.envelope, r.content)), e.line);
     EXPECT_EQ(e.stated_bytes, e.line.size()) << e.heading;
   }
-  EXPECT_EQ(examples.size(), 10u);
+  EXPECT_EQ(examples.size(), 14u);
 }
 
 TEST(Ontology, ProtocolDocumentBrakingExampleFollowsTheStateExample) {

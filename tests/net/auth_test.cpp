@@ -509,5 +509,26 @@ TEST(Sha256, TheScenarioDigestIsOfTheCompactSortedDump) {
   EXPECT_EQ(d.find_first_not_of("0123456789abcdef"), std::string::npos);
 }
 
+TEST(Sha256, TheProtocolDocumentsDigestIsOfTheScenarioItNames) {
+  // acl/PROTOCOL.md section 4, "agree (with succession)": its :digest is
+  // scenario_digest() of scenarios/examples/handover_three_robots.json (when
+  // that file changes, the example's digest and byte count change with it).
+  const auto doc = std::filesystem::path(PICONET_PROTOCOL_DOC);
+  std::ifstream in(doc);
+  ASSERT_TRUE(in) << "cannot open " << doc;
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string text = buffer.str();
+  const std::string key = ":digest \"";
+  const auto at = text.find(key);
+  ASSERT_NE(at, std::string::npos);
+  const std::string stated = text.substr(at + key.size(), 64);
+  const auto file =
+      doc.parent_path().parent_path() / "scenarios" / "examples" / "handover_three_robots.json";
+  std::ifstream scenario(file);
+  ASSERT_TRUE(scenario) << "cannot open " << file;
+  EXPECT_EQ(stated, scenario_digest(nlohmann::json::parse(scenario)));
+}
+
 }  // namespace
 }  // namespace piconet::net
