@@ -309,6 +309,31 @@ TEST_F(LeaderRunTest, RefusesUnknownAndDuplicateRobotsAndAnswersWhatComesBeforeA
   EXPECT_EQ(run_->exit_code(), kExitOk);
 }
 
+TEST_F(LeaderRunTest, AHandoverFromAFollowerIsUnexpectedAndTheRunGoesOn) {
+  // Only the master sends an inform (handover ...) (acl/PROTOCOL.md section
+  // 15); from a follower it is a content a follower must not send, answered
+  // as the others are.
+  make(three_levels(0.05));
+  join_all();
+  ont::Envelope e;
+  e.sender.name = "f1";
+  e.receivers = {acl::AgentIdentifier{"leader", {}, {}, {}}};
+  e.conversation_id = "formation-f1";
+  e.reply_with = "claim-1";
+  follower("f1").send_raw(ont::encode(e, ont::Handover{1,
+                                                       "f1",
+                                                       "tcp://127.0.0.1:1",
+                                                       ont::HandoverReason::kScheduled,
+                                                       {},
+                                                       {ont::RobotReport{"f1", Pose{}, Twist{}}}}));
+  ASSERT_TRUE(run_to_end());
+  EXPECT_EQ(run_->exit_code(), kExitOk);
+  const auto nu = follower("f1").contents<ont::NotUnderstood>();
+  ASSERT_EQ(nu.size(), 1u);
+  EXPECT_EQ(nu[0].reason, ont::NotUnderstoodReason::kUnexpected);
+  EXPECT_EQ(nu[0].text, "inform has no place in a running formation");
+}
+
 TEST_F(LeaderRunTest, AFullPiconetRefusesAndTheJoinTimeoutNamesWhoIsMissing) {
   auto j = three_levels(0.05);
   j["transport"]["join_timeout"] = 0.1;
