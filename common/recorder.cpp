@@ -52,6 +52,7 @@ Recorder::Recorder(const Scenario& scenario, long first_step, RowRetention reten
 void Recorder::record_leader(const LeaderModel& leader) {
   if (retention_ == RowRetention::kNewest) runs_[0].rows.clear();
   runs_[0].rows.push_back(leader.row());
+  if (!master_.empty()) runs_[0].rows.back().master = master_;
   ++recorded_[0];
   stats_[0].add(runs_[0].rows.back());
   if (sink_) sink_->row(0, runs_[0].rows.back());
@@ -82,6 +83,7 @@ void Recorder::record_follower(std::size_t i, const FollowerModel& follower,
   TraceRow& row = run.rows.back();
   row.data_age = link.data_age;
   row.stale_action = link.stale_action;
+  if (!master_.empty()) row.master = master_;
   stats_[1 + i].add(row);
   if (sink_) sink_->row(1 + i, row);
   ideal_[1 + i] = record.ideal_pose;

@@ -22,6 +22,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/formation/relative.hpp"
@@ -77,6 +78,10 @@ class Recorder {
   /// Streams every row from now on to `sink` too (nullptr: none); `sink`
   /// outlives its use here.
   void set_sink(TraceSink* sink) { sink_ = sink; }
+  /// A run with leadership (common/leadership/): every row recorded from now
+  /// on has `master` in its master column ("-" while no robot is master);
+  /// empty: none (the default).
+  void set_master(std::string master) { master_ = std::move(master); }
 
   /// The leader's row of its last compute() and its desired pose.
   void record_leader(const LeaderModel& leader);
@@ -127,6 +132,7 @@ class Recorder {
   std::vector<Pose> leader_ideal_;  ///< desired pose per step
   std::vector<Pose> ideal_;         ///< newest ideal pose per robot
   CollisionLog collisions_;
+  std::string master_;             ///< set_master()
   std::vector<Pose> given_ideal_;  ///< scratch
   TraceSink* sink_ = nullptr;
 };

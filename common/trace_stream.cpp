@@ -270,14 +270,21 @@ std::filesystem::path trace_file(const std::filesystem::path& dir, const std::st
   return dir / ("trace_" + name + (format == TraceFormat::kBinary ? ".npy" : ".csv"));
 }
 
-TraceStream::TraceStream(const std::filesystem::path& path, bool link_columns, TraceFormat format)
+TraceStream::TraceStream(const std::filesystem::path& path, bool link_columns, TraceFormat format,
+                         bool master_column)
     : path_(path), format_(format), link_columns_(link_columns) {
+  if (master_column && format_ == TraceFormat::kBinary) {
+    throw std::invalid_argument(path.string() +
+                                ": a binary trace does not hold the master column (use csv)");
+  }
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd_ < 0) fail(path_, errno);
   if (format_ == TraceFormat::kBinary) {
     buffer_ = binary_trace_header(link_columns, 0);
   } else {
-    buffer_ = link_columns ? trace_header_with_link() : trace_header();
+    buffer_ = master_column  ? trace_header_with_master()
+              : link_columns ? trace_header_with_link()
+                             : trace_header();
     buffer_ += '\n';
   }
   flush();
@@ -362,10 +369,11 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
 }
 
 TraceFiles::TraceFiles(const std::filesystem::path& dir, std::span<const std::string> names,
-                       bool link_columns, TraceFormat format) {
+                       bool link_columns, TraceFormat format, bool master_column) {
   for (const auto& name : names) {
-    streams_.push_back(std::make_unique<TraceStream>(trace_file(dir, name, format),
-                                                     link_columns && !streams_.empty(), format));
+    streams_.push_back(std::make_unique<TraceStream>(
+        trace_file(dir, name, format), master_column || (link_columns && !streams_.empty()), format,
+        master_column));
   }
 }
 

@@ -73,10 +73,12 @@ class TraceStream {
  public:
   /// Creates (truncates) `path` and writes the header (trace_header(), or
   /// trace_header_with_link() for rows with link columns; in kBinary the
-  /// .npy header of 0 rows). Throws std::runtime_error
-  /// "PATH: cannot be written: <strerror>".
+  /// .npy header of 0 rows; trace_header_with_master() for the rows of a
+  /// run with leadership, `master_column`, CSV only). Throws
+  /// std::runtime_error "PATH: cannot be written: <strerror>", or
+  /// std::invalid_argument for a binary trace with a master column.
   explicit TraceStream(const std::filesystem::path& path, bool link_columns = false,
-                       TraceFormat format = TraceFormat::kCsv);
+                       TraceFormat format = TraceFormat::kCsv, bool master_column = false);
   ~TraceStream();
   TraceStream(const TraceStream&) = delete;
   TraceStream& operator=(const TraceStream&) = delete;
@@ -111,11 +113,14 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
 
 /// One TraceStream per robot of a run in `dir` (trace_<name>.csv or .npy),
 /// fed by the Recorder (its TraceSink). Under link models (`link_columns`)
-/// the followers' traces (every robot but the first) have the link columns.
+/// the followers' traces (every robot but the first) have the link columns;
+/// with `master_column` (a run with leadership) every robot's trace has the
+/// link columns and the master column.
 class TraceFiles final : public TraceSink {
  public:
   TraceFiles(const std::filesystem::path& dir, std::span<const std::string> names,
-             bool link_columns = false, TraceFormat format = TraceFormat::kCsv);
+             bool link_columns = false, TraceFormat format = TraceFormat::kCsv,
+             bool master_column = false);
   void row(std::size_t robot, const TraceRow& row) override { streams_[robot]->append(row); }
   void flush();
   void close();

@@ -8,6 +8,7 @@ target_link_libraries(piconet_follower_units PUBLIC piconet::net piconet::acl pi
                                                     spdlog::spdlog)
 piconet_target_options(piconet_follower_units)
 add_executable(follower main.cpp)
-target_link_libraries(follower PRIVATE piconet_follower_units spdlog::spdlog CLI11::CLI11)
+target_link_libraries(follower PRIVATE piconet_succession piconet_follower_units spdlog::spdlog
+                                       CLI11::CLI11)
 piconet_target_options(follower)
 piconet_compile_lightly(main.cpp)

@@ -10,6 +10,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include <algorithm>
+
 #include "common/scenario.hpp"
 #include "common/trace.hpp"
 #include "net/process_cpu.hpp"
@@ -20,8 +22,20 @@ namespace piconet::follower {
 namespace ont = acl::ontology;
 using Clock = std::chrono::steady_clock;
 
+namespace {
+
+bool same_pose(const Pose& a, const Pose& b) {
+  return a.x == b.x && a.y == b.y && a.theta == b.theta;
+}
+
+std::string pose_text(const Pose& p) {
+  return "(" + format_number(p.x) + ", " + format_number(p.y) + ", " + format_number(p.theta) + ")";
+}
+
+}  // namespace
+
 FollowerRun::FollowerRun(const boost::asio::any_io_executor& executor, Options options,
-                         LeaderLink& link, std::function<void()> on_finished)
+                         LeaderLink& link, std::function<void()> on_finished, Takeover takeover)
     : executor_(executor),
       options_(std::move(options)),
       link_(link),
@@ -29,19 +43,29 @@ FollowerRun::FollowerRun(const boost::asio::any_io_executor& executor, Options o
       silence_timer_(executor),
       stale_timer_(executor),
       flush_timer_(executor),
-      retry_timer_(executor) {}
+      retry_timer_(executor),
+      takeover_(std::move(takeover)) {}
 
 void FollowerRun::start() {
   if (!options_.out.empty()) check_writable_directory(options_.out);
+  if (options_.join_pose) handover_due_ = Clock::now() + options_.handover_deadline;
   link_.start({
       .connected =
           [this] {
             if (finished_) return;
-            ont::Join join{options_.name, ont::kProtocolVersion, std::nullopt, std::nullopt};
-            if (rejoining_) {
-              // A robot that knows where it is says so (PROTOCOL.md section 5).
+            ont::Join join{options_.name, ont::kProtocolVersion, std::nullopt, options_.listen};
+            if (rejoining_ || handing_over_) {
+              // A robot that knows where it is says so (PROTOCOL.md sections
+              // 5 and 15).
               join.pose = step_->pose();
-              spdlog::info("{}: asking to join again at its pose", options_.name);
+              spdlog::info("{}: asking to join {} at its pose", options_.name,
+                           handing_over_ ? "the new master" : "again");
+            } else if (options_.join_pose && !step_) {
+              join.pose = options_.join_pose;
+              spdlog::info("{}: asking to join the new master at its pose {}", options_.name,
+                           pose_text(*options_.join_pose));
+              last_heard_ = Clock::now();
+              arm_silence_timer();
             } else {
               spdlog::info("{}: asking to join", options_.name);
               last_heard_ = Clock::now();
@@ -52,6 +76,17 @@ void FollowerRun::start() {
       .unreachable =
           [this](const std::string& why) {
             if (rejoining_) return retry(why);
+            if (handing_over_ || (options_.join_pose && !step_)) {
+              // The new master listens from before it joined; until the
+              // deadline a failure is tried again.
+              if (Clock::now() < handover_due_) return retry(why);
+              return finish(
+                  kExitConnect,
+                  why + " (the new master, for " +
+                      format_number(
+                          std::chrono::duration<double>(options_.handover_deadline).count()) +
+                      " s)");
+            }
             finish(kExitConnect, why);
           },
       .received = [this](ont::Received r) { on_received(std::move(r)); },
@@ -63,6 +98,7 @@ void FollowerRun::on_link_ended(const std::string& why, bool refused) {
   if (finished_) return;
   // Lockstep cannot make a step good; a frame that failed authentication is
   // not a leader to go back to; before the agree there is nothing to resume.
+  if (handing_over_ && !refused && Clock::now() < handover_due_) return retry(why);
   if (refused || !step_ || !step_->realtime()) return finish(kExitLeaderLost, why);
   if (!rejoining_) {
     rejoining_ = true;
@@ -92,20 +128,33 @@ void FollowerRun::on_received(ont::Received received) {
     const auto& refusal = std::get<ont::Refusal>(received.content);
     return retry("refused again: " + refusal.text);
   }
-  if (rejoining_ && !std::holds_alternative<ont::Assignment>(received.content) &&
+  if ((rejoining_ || handing_over_) && !std::holds_alternative<ont::Assignment>(received.content) &&
       !std::holds_alternative<ont::Refusal>(received.content)) {
     return;  // nothing counts before the new agree
   }
   last_heard_ = Clock::now();
   if (auto* step = std::get_if<ont::Step>(&received.content)) {
+    if (handover_) {
+      unexpected(received, "a step after the handover");
+      return;
+    }
     on_step(received, std::move(*step));
+  } else if (auto* h = std::get_if<ont::Handover>(&received.content)) {
+    on_handover(received, std::move(*h));
   } else if (const auto* a = std::get_if<ont::Assignment>(&received.content)) {
+    if (handing_over_) return on_handover_agree(received, *a);
     on_assignment(received, *a);
   } else if (const auto* refusal = std::get_if<ont::Refusal>(&received.content)) {
     finish(kExitRefused, "the leader refused to let '" + options_.name +
                              "' join: " + std::string(ont::to_string(refusal->reason)) +
                              (refusal->text.empty() ? "" : ": " + refusal->text));
   } else if (const auto* c = std::get_if<ont::Cancellation>(&received.content)) {
+    if (c->reason == ont::CancelReason::kHandover) {
+      if (handover_) return follow_handover();
+      finish(kExitLeaderLost, "the leader ended the run for a handover it did not send",
+             ont::Cancellation{ont::CancelReason::kError, "cancel handover without a handover"});
+      return;
+    }
     const std::string why =
         std::string(ont::to_string(c->reason)) + (c->text.empty() ? "" : ": " + c->text);
     const std::size_t rows = step_ ? step_->rows_recorded() : 0;
@@ -156,8 +205,28 @@ void FollowerRun::on_assignment(const ont::Received& received, const ont::Assign
     unexpected(received, "a second agree");
     return;
   }
+  std::string bad;
+  if (a.succession && !takeover_.digest.empty() && a.succession->digest != takeover_.digest) {
+    bad = "agree.succession.digest: not the scenario this candidate was started with";
+  } else if (options_.join_pose && !same_pose(a.follower.initial_pose, *options_.join_pose)) {
+    bad = "agree.initial-pose: got " + pose_text(a.follower.initial_pose) +
+          ", expected its pose at the handover " + pose_text(*options_.join_pose);
+  }
+  if (!bad.empty()) {
+    finish(kExitLeaderLost, "the leader's agree is not acceptable: " + bad,
+           ont::Cancellation{ont::CancelReason::kError, bad});
+    return;
+  }
+  if (a.succession) {
+    options_.handover_deadline =
+        std::chrono::milliseconds(static_cast<long>(a.succession->deadline * 1e3));
+  }
   try {
-    step_.emplace(options_.name, a);
+    if (options_.join_pose) {
+      step_.emplace(options_.name, a, options_.first_step);
+    } else {
+      step_.emplace(options_.name, a);
+    }
   } catch (const std::exception& e) {
     // A leader whose parameters break the rules of a scenario file is not
     // followed (PROTOCOL.md section 4): the follower leaves, saying why.
@@ -207,6 +276,131 @@ void FollowerRun::on_step(const ont::Received& received, ont::Step step) {
     boost::asio::post(executor_, [this] { act_realtime(); });
   }
   arm_stale_timer();
+}
+
+void FollowerRun::on_handover(const ont::Received& received, ont::Handover h) {
+  if (!step_ || step_->realtime()) {
+    unexpected(received, "a handover");  // realtime piconets do not hand over (yet)
+    return;
+  }
+  // Every field checked before anything is acted on (PROTOCOL.md section 15):
+  // only the master of this session hands over, to a robot of the agree's
+  // line, at the next step, knowing where this robot is.
+  const auto& succession = step_->assignment().succession;
+  const std::string& self = options_.name;
+  const std::string& master = received.envelope.sender.name;
+  std::string bad;
+  const auto in = [](const std::vector<std::string>& names, const std::string& name) {
+    return std::find(names.begin(), names.end(), name) != names.end();
+  };
+  if (!succession) {
+    bad = "handover: this run has no leadership (its agree has no :succession)";
+  } else if (handover_) {
+    bad = "handover: a second one before the cancel of the first";
+  } else if (h.k != step_->next_k()) {
+    bad = "handover.k: got " + std::to_string(h.k) + ", expected " +
+          std::to_string(step_->next_k()) + " (the next step)";
+  } else if (!in(succession->line, h.to)) {
+    bad = "handover.to: " + h.to + " is not in the line of succession";
+  } else if (h.to == master) {
+    bad = "handover.to: " + h.to + " is the master itself";
+  } else if (h.to == self && !takeover_.take_over) {
+    bad = "handover.to: " + self +
+          " is this robot, which was not started as a candidate (follower --scenario FILE "
+          "--listen URI)";
+  } else if (in(h.out, h.to)) {
+    bad = "handover.out: names " + h.to + ", the new master";
+  } else {
+    const auto it = std::find_if(h.robots.begin(), h.robots.end(),
+                                 [&](const ont::RobotReport& r) { return r.name == self; });
+    if (it == h.robots.end()) {
+      bad = "handover.robots: no state of " + self;
+    } else if (!same_pose(it->pose, step_->pose())) {
+      bad = "handover.robots[" + std::to_string(it - h.robots.begin()) + "]: " + self + " at " +
+            pose_text(it->pose) + ", but it is at " + pose_text(step_->pose());
+    }
+  }
+  if (bad.empty() && h.to != self && !in(h.out, self)) {
+    try {
+      (void)net::Endpoint::parse(h.endpoint);
+    } catch (const net::EndpointError& e) {
+      bad = std::string("handover.endpoint: ") + e.what();
+    }
+  }
+  if (bad.empty() && takeover_.told) bad = takeover_.told(h, master);
+  if (!bad.empty()) {
+    finish(kExitLeaderLost, "the master's handover can not be followed: " + bad,
+           ont::Cancellation{ont::CancelReason::kError, bad});
+    return;
+  }
+  spdlog::info("{}: {} hands over to {} at step {} ({})", self, master, h.to, h.k,
+               ont::to_string(h.why));
+  handover_ = std::move(h);
+}
+
+void FollowerRun::follow_handover() {
+  const ont::Handover h = *handover_;
+  const std::string& self = options_.name;
+  stream_rows();
+  if (std::find(h.out.begin(), h.out.end(), self) != h.out.end()) {
+    spdlog::info("{}: out of the formation from step {} ({} leads); it stands still", self, h.k,
+                 h.to);
+    finish(kExitOk, "");
+    return;
+  }
+  if (h.to == self) {
+    spdlog::info("{}: takes over as master at step {}", self, h.k);
+    takeover_.take_over(h);  // before finish(): the owner knows its role goes on
+    finish(kExitOk, "");
+    return;
+  }
+  handing_over_ = true;
+  ++handovers_;
+  handover_due_ = Clock::now() + options_.handover_deadline;
+  backoff_ = kFirstRetry;
+  link_.redirect(h.endpoint);  // checked in on_handover()
+  spdlog::info("{}: joining the new master {} at {}", self, h.to, h.endpoint);
+  // Not from inside the old session's frame handler.
+  boost::asio::post(executor_, [this] {
+    if (!finished_) link_.reconnect();
+  });
+}
+
+void FollowerRun::on_handover_agree(const ont::Received& received, const ont::Assignment& a) {
+  const ont::Handover& h = *handover_;
+  const ont::Assignment& old = step_->assignment();
+  std::string bad;
+  try {
+    FollowerStep check(options_.name, a, h.k);
+  } catch (const std::exception& e) {
+    bad = e.what();
+  }
+  if (bad.empty()) {
+    if (received.envelope.sender.name != h.to) {
+      bad = ":sender: got " + received.envelope.sender.name + ", expected " + h.to;
+    } else if (a.dt != old.dt || a.steps != old.steps || a.clock.mode != old.clock.mode) {
+      bad = "agree.dt/steps/clock: not the run it joined first";
+    } else if (!a.succession || a.succession->digest != old.succession->digest) {
+      bad = "agree.succession: not the run's";
+    } else if (!same_pose(a.follower.initial_pose, step_->pose())) {
+      bad = "agree.initial-pose: got " + pose_text(a.follower.initial_pose) +
+            ", expected its pose at the handover " + pose_text(step_->pose());
+    }
+  }
+  if (!bad.empty()) {
+    finish(kExitLeaderLost, "the new master's agree is not acceptable: " + bad,
+           ont::Cancellation{ont::CancelReason::kError, bad});
+    return;
+  }
+  stream_rows();
+  step_.reset();
+  step_.emplace(options_.name, a, h.k);
+  handing_over_ = false;
+  handover_.reset();
+  link_.set_leader(received.envelope.sender);
+  spdlog::info("{}: joined the new master {} at step {}: {} law following {}", options_.name,
+               received.envelope.sender.name, step_->next_k(), controller_name(a.follower),
+               leaders_of(a.follower).front());
 }
 
 void FollowerRun::act_realtime() {

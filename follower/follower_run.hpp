@@ -16,6 +16,17 @@
 // since it last heard the leader; it joins with a subscribe that carries its
 // pose and goes on from the leader's next step (PROTOCOL.md section 5,
 // "Rejoining").
+//
+// A run whose leadership moves (its agree's :succession, PROTOCOL.md section
+// 15; lockstep): the master sends `inform (handover ...)` instead of the next
+// step, then `cancel (end :reason handover)`. The follower checks it (the next
+// step's k, a robot of the line, its own pose bit for bit), and then leaves
+// when it is out of the formation (exit 0), or hands itself to its owner
+// when it is the new master (Takeover::take_over, exit 0), or else connects
+// to the new master's endpoint, joins with its pose at the handover and goes
+// on from the handover's step under the new agree's law, its trace the same
+// file. Connecting there is retried with backoff until the succession's
+// deadline.
 
 #include <boost/asio/any_io_executor.hpp>
 #include <boost/asio/steady_timer.hpp>
@@ -55,6 +66,33 @@ struct Options {
   /// Authenticate the leader and every frame with these keys (net/auth.hpp);
   /// empty: none.
   net::KeyRing keys;
+  /// A robot of the line of succession: the endpoint it listens on once it
+  /// is master (bound before it joins), sent in its subscribe's :listen.
+  std::optional<std::string> listen;
+  /// Joins a master that has taken over (the old master, which follows it
+  /// after a scheduled change): its subscribe carries this pose and its
+  /// first step is first_step (PROTOCOL.md section 15).
+  std::optional<Pose> join_pose;
+  std::int64_t first_step = 0;
+  /// How long the joins of a handover may take (the agree's
+  /// succession :deadline once known).
+  std::chrono::milliseconds handover_deadline{30000};
+};
+
+/// What the owner of a candidate's FollowerRun does at a handover
+/// (follower/candidate.hpp).
+struct Takeover {
+  /// Every handover this robot is told of, from `master`, before it acts on
+  /// it (a candidate follows the formations it would lead): an empty text,
+  /// or why the handover cannot be followed (the follower then leaves).
+  std::function<std::string(const acl::ontology::Handover& handover, const std::string& master)>
+      told;
+  /// The digest of the scenario the candidate was started with (to compare
+  /// with the agree's :succession :digest); empty: not a candidate.
+  std::string digest;
+  /// The handover names this robot: it is the master from handover.k on (its
+  /// follower run has ended with exit 0 and its trace closed).
+  std::function<void(const acl::ontology::Handover& handover)> take_over;
 };
 
 /// Process exit codes.
@@ -73,7 +111,7 @@ class FollowerRun {
   /// `on_finished` runs once the run has ended (the owner stops what else
   /// it keeps running, e.g. its signal wait).
   FollowerRun(const boost::asio::any_io_executor& executor, Options options, LeaderLink& link,
-              std::function<void()> on_finished = {});
+              std::function<void()> on_finished = {}, Takeover takeover = {});
 
   /// Checks that --out can be written (throws std::runtime_error naming the
   /// system error), then connects.
@@ -87,6 +125,8 @@ class FollowerRun {
   const FollowerStep* step() const { return step_ ? &*step_ : nullptr; }
   /// Times it joined again after its connection ended.
   int rejoins() const { return rejoins_; }
+  /// Handovers it went through to another master.
+  int handovers() const { return handovers_; }
 
   /// Realtime reconnection backoff: the first wait, doubled up to the last.
   static constexpr std::chrono::milliseconds kFirstRetry{100};
@@ -97,6 +137,14 @@ class FollowerRun {
   void on_assignment(const acl::ontology::Received& received,
                      const acl::ontology::Assignment& assignment);
   void on_step(const acl::ontology::Received& received, acl::ontology::Step step);
+  /// An inform (handover) from the master: checked, kept for its cancel.
+  void on_handover(const acl::ontology::Received& received, acl::ontology::Handover handover);
+  /// The master's cancel after its handover: leave, take over, or go to
+  /// the new master.
+  void follow_handover();
+  /// The handover's new agree: the law from the handover's step on.
+  void on_handover_agree(const acl::ontology::Received& received,
+                         const acl::ontology::Assignment& assignment);
   void act_realtime();
   /// A step that cannot be acted on (a value out of bounds, out of order,
   /// the law's input unusable): exit 4 with a cancel (error) naming why.
@@ -128,6 +176,12 @@ class FollowerRun {
   std::chrono::milliseconds backoff_ = kFirstRetry;
   bool rejoining_ = false;  ///< its connection ended; joining again
   int rejoins_ = 0;
+  Takeover takeover_;
+  /// The handover told, until its cancel; then the one being followed.
+  std::optional<acl::ontology::Handover> handover_;
+  bool handing_over_ = false;                           ///< connecting to the new master
+  std::chrono::steady_clock::time_point handover_due_;  ///< its deadline
+  int handovers_ = 0;
   std::unique_ptr<TraceStream> trace_;  ///< trace_<name>.csv, written while the run goes
   std::size_t streamed_ = 0;            ///< rows appended to trace_
   std::optional<FollowerStep> step_;

@@ -49,6 +49,17 @@ FollowerStep::FollowerStep(const std::string& name, const ont::Assignment& assig
   }
 }
 
+FollowerStep::FollowerStep(const std::string& name, const ont::Assignment& assignment,
+                           std::int64_t first_step)
+    : FollowerStep(name, assignment) {
+  if (first_step < 0 || first_step > assignment_.steps) {
+    throw std::invalid_argument("handover.k: got " + std::to_string(first_step) +
+                                ", expected 0 to " + std::to_string(assignment_.steps));
+  }
+  model_.restart(static_cast<long>(first_step), assignment_.follower.initial_pose);
+  next_k_ = first_step;
+}
+
 void FollowerStep::check(const ont::Step& step) const {
   if (const std::string bad = ont::check_step(step, assignment_.steps, assignment_.dt);
       !bad.empty()) {

@@ -56,6 +56,11 @@ class FollowerStep {
   /// common/scenario.hpp, paths under "agree"), and that it is for `name`.
   /// Throws ScenarioError or std::invalid_argument naming what is wrong.
   FollowerStep(const std::string& name, const acl::ontology::Assignment& assignment);
+  /// The same for a robot that joins at step `first_step` (a master that
+  /// took over, PROTOCOL.md section 15): from the agree's initial pose at
+  /// that step, the first step due.
+  FollowerStep(const std::string& name, const acl::ontology::Assignment& assignment,
+               std::int64_t first_step);
 
   const acl::ontology::Assignment& assignment() const { return assignment_; }
   bool realtime() const { return assignment_.clock.mode == ClockSpec::Mode::kRealtime; }

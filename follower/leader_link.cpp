@@ -68,7 +68,13 @@ void SessionLink::start(Events events) {
   connect();
 }
 
+void SessionLink::redirect(const std::string& connect) {
+  remote_ = net::Endpoint::parse(connect);
+  options_.connect = connect;
+}
+
 void SessionLink::reconnect() {
+  ++generation_;  // nothing of the old session is reported any more
   if (session_) session_->stop();
   session_.reset();
   stopped_ = false;
@@ -78,36 +84,41 @@ void SessionLink::reconnect() {
 
 void SessionLink::connect() {
   spdlog::info("{}: connecting to {}", options_.name, remote_.to_string());
-  net::async_connect(executor_, remote_, connect_options_, [this](net::ConnectResult result) {
-    if (stopped_) return;
-    if (result.ec) {
-      events_.unreachable("cannot reach the leader: " + result.error);
-      return;
-    }
-    net::tune_socket(result.socket);
-    net::SessionOptions session_options;
-    session_options.link = options_.link;
-    if (!options_.keys.empty()) {
-      auto auth = std::make_shared<net::SessionAuth>();
-      auth->role = net::SessionAuth::Role::kFollower;
-      auth->keys = options_.keys;
-      auth->robot = options_.name;
-      session_options.auth = std::move(auth);
-    }
-    session_ = net::Session::create(std::move(result.socket), session_options);
-    session_->start([this](std::string body) { on_frame(std::move(body)); },
-                    [this](const net::SessionEnd& why) {
-                      if (stopped_) return;
-                      // A frame that fails authentication is not acted on:
-                      // the session ended on it, and says which check failed.
-                      const bool refused = why.ec == boost::system::errc::permission_denied;
-                      events_.ended(refused ? "refused what came from the leader: " + why.what
-                                            : "the leader vanished: " + why.what,
-                                    refused);
-                    });
-    spdlog::info("{}: connected to {}", options_.name, session_->peer());
-    events_.connected();
-  });
+  const unsigned generation = generation_;
+  net::async_connect(
+      executor_, remote_, connect_options_, [this, generation](net::ConnectResult result) {
+        if (stopped_ || generation != generation_) return;
+        if (result.ec) {
+          events_.unreachable("cannot reach the leader: " + result.error);
+          return;
+        }
+        net::tune_socket(result.socket);
+        net::SessionOptions session_options;
+        session_options.link = options_.link;
+        if (!options_.keys.empty()) {
+          auto auth = std::make_shared<net::SessionAuth>();
+          auth->role = net::SessionAuth::Role::kFollower;
+          auth->keys = options_.keys;
+          auth->robot = options_.name;
+          session_options.auth = std::move(auth);
+        }
+        session_ = net::Session::create(std::move(result.socket), session_options);
+        session_->start(
+            [this, generation](std::string body) {
+              if (generation == generation_) on_frame(std::move(body));
+            },
+            [this, generation](const net::SessionEnd& why) {
+              if (stopped_ || generation != generation_) return;
+              // A frame that fails authentication is not acted on:
+              // the session ended on it, and says which check failed.
+              const bool refused = why.ec == boost::system::errc::permission_denied;
+              events_.ended(refused ? "refused what came from the leader: " + why.what
+                                    : "the leader vanished: " + why.what,
+                            refused);
+            });
+        spdlog::info("{}: connected to {}", options_.name, session_->peer());
+        events_.connected();
+      });
 }
 
 void SessionLink::on_frame(std::string body) {

@@ -11,6 +11,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include <boost/asio/any_io_executor.hpp>
@@ -43,6 +44,13 @@ class LeaderLink {
   /// the same events follow; the conversation starts over in the string
   /// form until the new agree.
   virtual void reconnect() = 0;
+  /// The next connection goes to `connect` (a URI of PROTOCOL.md section 1):
+  /// a handover's new master (PROTOCOL.md section 15). Throws
+  /// net::EndpointError for a bad URI; a link that cannot be redirected
+  /// throws std::logic_error.
+  virtual void redirect(const std::string& connect) {
+    throw std::logic_error("this link to the leader cannot go to " + connect);
+  }
   /// One message in the conversation (:conversation-id formation-NAME) to
   /// the leader (the agree's sender once known).
   virtual void send(const acl::ontology::Content& content, const std::string& reply_with,
@@ -78,6 +86,7 @@ class SessionLink final : public LeaderLink {
 
   void start(Events events) override;
   void reconnect() override;
+  void redirect(const std::string& connect) override;
   void send(const acl::ontology::Content& content, const std::string& reply_with,
             const std::string& in_reply_to) override;
   void send_and_close(const acl::ontology::Content& content) override;
@@ -106,6 +115,8 @@ class SessionLink final : public LeaderLink {
   /// What this side sends in: the string form until an agree names another.
   acl::Representation representation_ = acl::Representation::kString;
   bool stopped_ = false;
+  /// Counts the sessions: what an older one reports is dropped.
+  unsigned generation_ = 0;
 };
 
 }  // namespace piconet::follower

@@ -4,14 +4,29 @@
 //   follower --name NAME --connect URI [--out DIR] [--adapter hciN]
 //            [--encoding string|bit-efficient] [--log-level L] [--key FILE]
 //            [--trace-format csv|binary]
+//            [--scenario FILE [--listen URI] [--master-out DIR] [--insecure-listen]]
+//
+// With --scenario the robot is a candidate of the scenario's line of
+// succession (acl/PROTOCOL.md section 15): it listens on --listen from the
+// start and, when a handover names it, runs the rest of the formation as its
+// master (leader/succession_run.hpp), writing that period in
+// MASTER-OUT/master_from_<k>/.
+#include <algorithm>
+
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
 #include <exception>
+#include <fstream>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
+#include "common/scenario_json.hpp"
 #include "follower/follower_run.hpp"
+#include "leader/network_run.hpp"
+#include "leader/succession_run.hpp"
 #include "net/auth.hpp"
 #include "net/endpoint.hpp"
 
@@ -58,6 +73,27 @@ int main(int argc, char** argv) {
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
+  std::string scenario_file;
+  CLI::Option* scenario_option =
+      app.add_option("--scenario", scenario_file,
+                     "a candidate of the scenario's line of succession (its leadership): this "
+                     "robot can take over as master (the same file as the leader's)")
+          ->check(CLI::ExistingFile);
+  std::string listen = "tcp://127.0.0.1:0";
+  app.add_option("--listen", listen,
+                 "with --scenario: where to listen once it is master (bound at the start; port "
+                 "0: the system picks one, told to the master in the subscribe)")
+      ->needs(scenario_option)
+      ->capture_default_str();
+  std::string master_out;
+  app.add_option("--master-out", master_out,
+                 "with --scenario: directory of the periods it masters, master_from_<k>/ "
+                 "(default: --out)")
+      ->needs(scenario_option);
+  bool insecure_listen = false;
+  app.add_flag("--insecure-listen", insecure_listen,
+               "with --scenario and without --key: listen on a non-loopback endpoint anyway")
+      ->needs(scenario_option);
   CLI11_PARSE(app, argc, argv);
 
   auto logger = spdlog::stderr_color_mt("follower");
@@ -79,6 +115,61 @@ int main(int argc, char** argv) {
     if (!options.keys.find(options.name)) {
       spdlog::error("{}: --key {}: no key for '{}' and no piconet key", options.name, key_file,
                     options.name);
+      return piconet::follower::kExitError;
+    }
+  }
+  if (!scenario_file.empty()) {
+    piconet::leader::SuccessionOptions succession;
+    try {
+      succession.scenario = piconet::load_scenario(scenario_file);
+      std::ifstream file(scenario_file);
+      succession.digest = piconet::net::scenario_digest(nlohmann::json::parse(file));
+    } catch (const std::exception& e) {
+      spdlog::error("{}: bad scenario {}: {}", options.name, scenario_file, e.what());
+      return piconet::follower::kExitError;
+    }
+    const piconet::Scenario& s = succession.scenario;
+    std::string bad;
+    if (!s.leadership) {
+      bad = "it has no leadership: a candidate is started for a run whose leadership moves";
+    } else if (s.clock.mode == piconet::ClockSpec::Mode::kRealtime) {
+      bad = "leadership: a realtime piconet of processes does not hand over yet";
+    } else if (std::none_of(
+                   s.leadership->succession.begin(), s.leadership->succession.end(),
+                   [&](const piconet::SuccessorSpec& e) { return e.robot == options.name; })) {
+      bad = "leadership.succession: '" + options.name + "' is not in the line of succession";
+    }
+    if (!bad.empty()) {
+      spdlog::error("{}: --scenario {}: {}", options.name, scenario_file, bad);
+      return piconet::follower::kExitError;
+    }
+    try {
+      if (options.keys.empty() && !insecure_listen &&
+          !piconet::leader::is_loopback(piconet::net::Endpoint::parse(listen))) {
+        spdlog::error(
+            "{}: --listen {}: without a key a candidate listens on loopback only (anyone who "
+            "can reach it could join as any robot once it is master): give --key FILE, or "
+            "--insecure-listen",
+            options.name, listen);
+        return piconet::follower::kExitError;
+      }
+    } catch (const piconet::net::EndpointError& e) {
+      spdlog::error("{}: --listen {}", options.name, e.what());
+      return piconet::follower::kExitError;
+    }
+    succession.follower = options;
+    succession.listen = listen;
+    succession.masters_out = master_out.empty() ? options.out : std::filesystem::path(master_out);
+    succession.network.keys = options.keys;
+    succession.network.trace_format = options.trace_format;
+    succession.network.insecure_listen = insecure_listen;
+    try {
+      return piconet::leader::run_candidate(succession);
+    } catch (const piconet::net::EndpointError& e) {
+      spdlog::error("{}: --listen {}", options.name, e.what());
+      return piconet::follower::kExitError;
+    } catch (const std::exception& e) {
+      spdlog::error("{}: {}", options.name, e.what());
       return piconet::follower::kExitError;
     }
   }

@@ -24,6 +24,7 @@
 #include "common/recorder.hpp"
 #include "common/scenario.hpp"
 #include "leader/formation_plan.hpp"
+#include "leader/master_period.hpp"
 #include "leader/roster.hpp"
 
 namespace piconet::leader {
@@ -49,6 +50,9 @@ struct RunContext {
   /// Lockstep: the run ends when a level's replies take longer than this [s].
   /// Realtime: a follower that has not replied for this long is lost.
   double reply_timeout = 60.0;
+  /// A run whose leadership moves (lockstep only): this master's period
+  /// (leader/master_period.hpp); null for every other run.
+  const MasterPeriod* period = nullptr;
 };
 
 class ClockPolicy {

@@ -21,6 +21,22 @@ namespace piconet::leader {
 
 namespace ont = acl::ontology;
 
+namespace {
+
+/// The agree's :succession of a master's period (PROTOCOL.md section 15).
+std::optional<ont::Succession> succession_of(const MasterPeriod* period) {
+  if (!period) return std::nullopt;
+  const LeadershipSpec& spec = *period->run.leadership;
+  ont::Succession s;
+  s.digest = period->digest;
+  s.lost_after = spec.lost_after;
+  s.deadline = period->run.transport.join_timeout;
+  for (const auto& e : spec.succession) s.line.push_back(e.robot);
+  return s;
+}
+
+}  // namespace
+
 std::unique_ptr<ClockPolicy> make_clock_policy(const RunContext& context) {
   if (context.scenario.clock.mode == ClockSpec::Mode::kRealtime) {
     return std::make_unique<RealtimeClock>(context);
@@ -38,12 +54,14 @@ LeaderRun::LeaderRun(const boost::asio::any_io_executor& executor, const Scenari
       bound_(std::move(bound)),
       shut_down_(std::move(shut_down)),
       plan_(scenario),
-      recorder_(scenario, options.rows),
+      recorder_(scenario, options.period ? options.period->first : 0, options.rows),
       roster_(
           executor, scenario, plan_, network,
-          RosterOptions{options.handshake_timeout, scenario.clock.mode == ClockSpec::Mode::kRealtime
-                                                       ? scenario.transport.rejoin_within
-                                                       : 0.0},
+          RosterOptions{
+              options.handshake_timeout,
+              scenario.clock.mode == ClockSpec::Mode::kRealtime ? scenario.transport.rejoin_within
+                                                                : 0.0,
+              succession_of(options.period), options.period && options.period->after_handover},
           Roster::Events{
               .all_joined = [this] { start_run(); },
               .reply =
@@ -85,7 +103,14 @@ LeaderRun::LeaderRun(const boost::asio::any_io_executor& executor, const Scenari
   clock_ = make_clock_policy(RunContext{executor, scenario, plan_, roster_, recorder_,
                                         [this](int code, ont::CancelReason reason,
                                                const std::string& why) { end(code, reason, why); },
-                                        options.reply_timeout});
+                                        options.reply_timeout, options.period});
+}
+
+std::optional<HandoverOutcome> LeaderRun::handover() const {
+  if (const auto* lockstep = dynamic_cast<const LockstepClock*>(clock_.get())) {
+    return lockstep->handover();
+  }
+  return std::nullopt;
 }
 
 void LeaderRun::start() {
@@ -100,8 +125,16 @@ void LeaderRun::start() {
     trace_files_ = std::make_unique<TraceFiles>(
         options_.out, names,
         link::has_link_model(scenario_) || scenario_.clock.mode == ClockSpec::Mode::kRealtime,
-        options_.trace_format);
+        options_.trace_format, options_.period != nullptr);
     recorder_.set_sink(trace_files_.get());
+    if (options_.period) {
+      for (const auto& [name, pose] : options_.period->out) {
+        standing_files_.emplace_back(
+            name,
+            std::make_unique<TraceStream>(trace_file(options_.out, name, options_.trace_format),
+                                          true, options_.trace_format, true));
+      }
+    }
     do_flush();
   }
   std::printf("listening %s\n", bound_.c_str());
@@ -287,6 +320,12 @@ void LeaderRun::write_outputs() {
   try {
     recorder_.set_sink(nullptr);
     if (trace_files_) trace_files_->close();
+    if (const auto* lockstep = dynamic_cast<const LockstepClock*>(clock_.get())) {
+      for (auto& [name, stream] : standing_files_) {
+        for (const TraceRow& row : lockstep->standing_rows(name)) stream->append(row);
+        stream->close();
+      }
+    }
     if (!write_error_.empty()) throw std::runtime_error(write_error_);
     write_file_atomically(options_.out / "summary.json", summary_.dump(2) + "\n");
     spdlog::info("leader: wrote {} steps of {} robots to {}", recorder_.leader_rows(),

@@ -73,6 +73,9 @@ struct NetworkOptions {
   /// summary's statistics are kept as it records); the tests keep them all
   /// to compare them with simulate()'s.
   RowRetention rows = RowRetention::kNewest;
+  /// A run whose leadership moves (lockstep): this master's period
+  /// (leader/master_period.hpp; the scenario is its formation). Null: none.
+  const MasterPeriod* period = nullptr;
 };
 
 class LeaderRun {
@@ -103,6 +106,8 @@ class LeaderRun {
   const Roster& roster() const { return roster_; }
   /// The run's summary.json as written (also without --out).
   const nlohmann::json& summary() const { return summary_; }
+  /// A master's period that handed over: what it sent (none otherwise).
+  std::optional<HandoverOutcome> handover() const;
 
  private:
   void start_run();
@@ -133,7 +138,9 @@ class LeaderRun {
   boost::asio::steady_timer view_timer_;
   boost::asio::steady_timer flush_timer_;
   std::unique_ptr<TraceFiles> trace_files_;  ///< the traces, written while the run goes
-  std::string write_error_;                  ///< the first failed write of a trace
+  /// A period: the traces of the robots out of the formation (written at the end).
+  std::vector<std::pair<std::string, std::unique_ptr<TraceStream>>> standing_files_;
+  std::string write_error_;  ///< the first failed write of a trace
   TerminalProgress terminal_;
   bool running_ = false;
   std::chrono::steady_clock::time_point run_started_;  ///< every follower joined

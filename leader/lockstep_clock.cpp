@@ -13,23 +13,268 @@
 namespace piconet::leader {
 
 namespace ont = acl::ontology;
+using nlohmann::json;
+
+namespace {
+
+/// No successor.
+constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+
+LeaderModel first_leader(const RunContext& context) {
+  if (context.period) {
+    return LeaderModel(context.scenario.leader, context.scenario.dt, context.period->first);
+  }
+  return LeaderModel(context.scenario.leader, context.scenario.dt);
+}
+
+ont::HandoverReason reason_of(const std::string& why) {
+  if (why == "lost") return ont::HandoverReason::kLost;
+  if (why == "silent") return ont::HandoverReason::kSilent;
+  return ont::HandoverReason::kScheduled;
+}
+
+}  // namespace
 
 LockstepClock::LockstepClock(const RunContext& context)
     : context_(context),
-      leader_(context.scenario.leader, context.scenario.dt),
+      leader_(first_leader(context)),
       followers_(context.scenario.followers.size()),
       state_(1 + context.scenario.followers.size()),
-      reply_timer_(context.executor) {
-  for (const auto& f : context.scenario.followers) observers_.emplace_back(f, context.scenario.dt);
-  if (link::has_link_model(context.scenario)) {
-    links_.emplace(context.scenario);
+      reply_timer_(context.executor),
+      period_(context.period) {
+  const Scenario& scenario = context.scenario;
+  for (const auto& f : scenario.followers) observers_.emplace_back(f, scenario.dt);
+  const long first = period_ ? period_->first : 0;
+  if (period_ || link::has_link_model(scenario)) {
+    // A master's period runs the links' sequence also when they are ideal,
+    // as simulate_leadership() does (every row has the link columns).
+    links_.emplace(scenario);
     kept_.resize(state_.size());
-    kept_from_.assign(state_.size(), 0);
+    kept_from_.assign(state_.size(), first);
   }
+  if (!period_) return;
+  // simulate_leadership()'s start of a formation.
+  k_ = first;
+  for (std::size_t i = 0; i < observers_.size(); ++i) {
+    observers_[i].restart(first, scenario.followers[i].initial_pose);
+  }
+  const LeadershipSpec& spec = *period_->run.leadership;
+  schedule_ = period_->schedule;
+  const double t0 = scenario.time(first);
+  const std::size_t n = scenario.followers.size();
+  connected_.assign(n, t0);
+  if (period_->after_handover) {
+    // The new master pages its robots one after the other.
+    for (std::size_t i = 0; i < n; ++i) {
+      connected_[i] += static_cast<double>(i + 1) * spec.page_time;
+      if (spec.page_time > 0.0) links_->connect_from(i, connected_[i]);
+    }
+  }
+  heard_ = connected_;
+  held_before_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    held_before_[i].assign(leaders_of(scenario.followers[i]).size(), -1);
+  }
+  wait_ = period_->after_handover ? leadership::wait_of(spec, scenario) : 0.0;
+  moves_from_ = t0 + wait_;
+  if (wait_ > 0.0) leader_.halt();
+  formation_.insert(scenario.leader.name);
+  for (const auto& f : scenario.followers) formation_.insert(f.name);
+  context.recorder.set_master(scenario.leader.name);
 }
 
 void LockstepClock::summarize(nlohmann::json& extra) const {
-  if (links_) extra["links"] = links_->summary();
+  if (!period_) {
+    if (links_) extra["links"] = links_->summary();
+    return;
+  }
+  // This period as simulate_leadership() lists it in leadership.masters,
+  // and what it recorded, for the merge of the run's periods.
+  const long first = period_->first;
+  const long end = first + static_cast<long>(context_.recorder.leader_rows());
+  json period = {{"robot", context_.scenario.leader.name},
+                 {"from", context_.scenario.time(first)},
+                 {"to", context_.scenario.time(std::max(first, end - 1))},
+                 {"steps", end - first}};
+  if (link::has_link_model(context_.scenario)) period["links"] = links_->summary();
+  json handovers = json::array();
+  for (const auto& h : orphan_records_) handovers.push_back(h.to_json());
+  if (handover_) handovers.push_back(handover_->record.to_json());
+  json out = json::array();
+  for (const auto& [name, pose] : period_->out) out.push_back(name);
+  extra["leadership"] = {
+      {"period", period},
+      {"first_step", first},
+      {"end_step", end},
+      {"started_by", period_->started_by ? period_->started_by->to_json() : json(nullptr)},
+      {"handovers", handovers},
+      {"skipped_changes", skipped_},
+      {"out", out}};
+}
+
+std::vector<TraceRow> LockstepClock::standing_rows(const std::string& robot) const {
+  std::vector<TraceRow> rows;
+  if (!period_) return rows;
+  const Pose& pose = period_->out.at(robot);
+  const long first = period_->first;
+  const long end = first + static_cast<long>(context_.recorder.leader_rows());
+  for (long k = first; k < end; ++k) {
+    TraceRow row;
+    row.k = k;
+    row.t = context_.scenario.time(k);
+    row.pose = pose;
+    row.master =
+        lost_from_ && k >= *lost_from_ ? leadership::kNoMaster : context_.scenario.leader.name;
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+bool LockstepClock::leadership_before_step() {
+  const LeadershipSpec& spec = *period_->run.leadership;
+  const std::string& master = context_.scenario.leader.name;
+  const long k = static_cast<long>(k_);
+  const double t = context_.scenario.time(k);
+  for (; schedule_.next_loss < spec.losses.size() && spec.losses[schedule_.next_loss] <= t;
+       ++schedule_.next_loss) {
+    if (lost_from_) continue;  // a loss while the master is lost already finds no master
+    lost_from_ = k;
+    lost_at_ = spec.losses[schedule_.next_loss];
+    leader_.halt();
+    context_.recorder.set_master(leadership::kNoMaster);
+    spdlog::warn(
+        "leader: {} is lost at t = {} s (leadership.losses): it stands still and sends nothing",
+        master, format_number(t));
+  }
+  for (; schedule_.next_change < spec.changes.size() && spec.changes[schedule_.next_change].t <= t;
+       ++schedule_.next_change) {
+    const LeadershipChange& change = spec.changes[schedule_.next_change];
+    const bool already = change.to == master;
+    const std::size_t j =
+        lost_from_ || already
+            ? kNone
+            : leadership::next_in_line(spec, master, change.to, formation_).value_or(kNone);
+    if (j == kNone) {
+      skipped_.push_back({{"t", change.t},
+                          {"to", change.to.empty() ? json(nullptr) : json(change.to)},
+                          {"why", lost_from_ ? "the master is lost"
+                                  : already  ? "already the master"
+                                             : "no one left in line"}});
+      continue;
+    }
+    Due due;
+    due.successor = j;
+    due.old_master_follows = spec.old_master == LeadershipSpec::OldMaster::kFollow;
+    for (const auto& [name, pose] : period_->out) due.out.insert(name);
+    if (!due.old_master_follows) due.out.insert(master);
+    due.record = {t, k, master, spec.succession[j].robot, "scheduled", {}, {}};
+    due_ = std::move(due);
+    ++schedule_.next_change;
+    hand_over();
+    return true;
+  }
+  if (wait_ > 0.0 && !lost_from_ && t >= moves_from_) leader_.resume();
+  return false;
+}
+
+void LockstepClock::leadership_after_step() {
+  // The silence check: no follower has received anything new from the
+  // master (a newer state of some robot it follows) for longer than
+  // lost_after, counted from when it arrived, not from its age. A robot the
+  // new master has not paged yet does not count.
+  const LeadershipSpec& spec = *period_->run.leadership;
+  const Scenario& scenario = context_.scenario;
+  const std::string& master = scenario.leader.name;
+  const long k = static_cast<long>(k_);
+  const double t = scenario.time(k);
+  bool silent = !orphaned_;
+  bool anyone = false;
+  double last_heard = scenario.time(period_->first);
+  for (std::size_t i = 0; i < followers_.size(); ++i) {
+    const auto& now = links_->use(i).held;
+    if (!std::equal(now.begin(), now.end(), held_before_[i].begin(), held_before_[i].end())) {
+      heard_[i] = t;
+    }
+    held_before_[i].assign(now.begin(), now.end());
+    if (t < connected_[i]) continue;
+    anyone = true;
+    last_heard = std::max(last_heard, heard_[i]);
+    if (!(t - heard_[i] > spec.lost_after)) silent = false;
+  }
+  if (!(silent && anyone)) return;
+  const std::string why = lost_from_ ? "lost" : "silent";
+  std::set<std::string> remaining = formation_;
+  remaining.erase(master);
+  const std::size_t j = k < scenario.steps()
+                            ? leadership::next_in_line(spec, master, "", remaining).value_or(kNone)
+                            : kNone;
+  leadership::HandoverRecord lost{
+      scenario.time(k + 1), k + 1, master, "", why, lost_at_, last_heard};
+  if (j != kNone) {
+    Due due;
+    due.successor = j;
+    for (const auto& [name, pose] : period_->out) due.out.insert(name);
+    due.out.insert(master);
+    lost.to = spec.succession[j].robot;
+    due.record = lost;
+    due_ = std::move(due);
+    return;
+  }
+  // No one left to take over (or the run ends): the formation goes on
+  // without a master.
+  orphaned_ = true;
+  if (!lost_from_) {
+    lost_from_ = k + 1;
+    leader_.halt();
+    context_.recorder.set_master(leadership::kNoMaster);
+  }
+  orphan_records_.push_back(lost);
+  spdlog::warn("leader: {} counts as {} after step {} and no one is left in line to take over",
+               master, why, k);
+}
+
+void LockstepClock::hand_over() {
+  const LeadershipSpec& spec = *period_->run.leadership;
+  const Scenario& scenario = context_.scenario;
+  const std::string& master = scenario.leader.name;
+  const long k = static_cast<long>(k_);
+  // Every robot's state at t_k: the pose after step k - 1 with the input it
+  // held, the same doubles as its own process has (a follower's observer
+  // advanced as the follower advanced itself); a period that has run no
+  // step yet hands over the poses it started from.
+  const bool stepped = k > period_->first;
+  ont::Handover h;
+  h.k = k;
+  h.to = spec.succession[due_->successor].robot;
+  h.why = reason_of(due_->record.why);
+  h.out.assign(due_->out.begin(), due_->out.end());
+  h.robots.push_back({master, leader_.pose(), stepped ? state_[0].twist : Twist{}});
+  for (std::size_t i = 0; i < observers_.size(); ++i) {
+    FollowerModel at = observers_[i];
+    if (stepped) at.advance();
+    h.robots.push_back({at.name(), at.pose(), stepped ? at.twist() : Twist{}});
+  }
+  for (const auto& [name, pose] : period_->out) h.robots.push_back({name, pose, Twist{}});
+  if (const auto f = context_.plan.follower(h.to)) {
+    if (const auto& listen = context_.roster.listen(*f)) h.endpoint = *listen;
+  }
+  if (h.endpoint.empty()) {
+    context_.end(kExitRunFailed, ont::CancelReason::kError,
+                 h.to + " is to lead from step " + std::to_string(k) + " (" + due_->record.why +
+                     ") but joined without :listen: no one can take over (a robot of the line "
+                     "of succession is started with follower --scenario FILE --listen URI)");
+    return;
+  }
+  const std::string text = ont::encode_content(ont::Content{h});
+  const std::string reply_with = "handover-" + std::to_string(k);
+  for (std::size_t i = 0; i < followers_.size(); ++i) {
+    context_.roster.send(i, acl::Performative::kInform, text, reply_with);
+  }
+  spdlog::info("leader: handover ({}) to {} at step {} (t = {} s): {} listens on {}",
+               due_->record.why, h.to, k, format_number(scenario.time(k)), h.to, h.endpoint);
+  handover_ = HandoverOutcome{std::move(h), due_->record, due_->old_master_follows};
+  context_.end(kExitOk, ont::CancelReason::kHandover,
+               handover_->message.to + " leads from step " + std::to_string(k));
 }
 
 void LockstepClock::keep(std::size_t robot, const formation::RobotState& state) {
@@ -97,14 +342,21 @@ void LockstepClock::start_step() {
     context_.end(kExitOk, ont::CancelReason::kRunComplete, "run complete");
     return;
   }
+  if (period_ && leadership_before_step()) return;
   leader_.compute(static_cast<long>(k_));
   state_[0] = leader_.state();
   if (links_) {
     // Which step's state each follower holds at t_k: simulate()'s sequence,
     // with placeholders for the followers' states of this step.
     keep(0, state_[0]);
-    links_->step(static_cast<long>(k_), state_[0],
-                 [](std::size_t, const link::LinkUse&) { return formation::RobotState{}; });
+    const auto placeholder = [](std::size_t, const link::LinkUse&) {
+      return formation::RobotState{};
+    };
+    if (lost_from_) {
+      links_->starve(static_cast<long>(k_), placeholder);  // a lost master sends nothing
+    } else {
+      links_->step(static_cast<long>(k_), state_[0], placeholder);
+    }
   }
   reply_with_ = ont::step_reply_with(k_);
   level_ = 1;
@@ -234,8 +486,13 @@ void LockstepClock::complete_step() {
     }
   }
   if (links_) forget_old_states();
+  if (period_) leadership_after_step();
   if (k_ < context_.scenario.steps()) leader_.advance();
   ++k_;
+  if (due_) {
+    hand_over();
+    return;
+  }
   // The next step starts from the executor, not from this call stack.
   boost::asio::post(context_.executor, [this] { start_step(); });
 }

@@ -16,6 +16,13 @@
 // step. Rows get the link columns and summary.json the "links" section, the
 // same as simulate()'s. Nothing waits for a simulated delay.
 //
+// A master's period of a run whose leadership moves (RunContext::period,
+// leader/master_period.hpp) runs simulate_leadership()'s sequence for its
+// formation: the steps from the period's first, the links always, losses,
+// changes and the silence check; a handover sends every follower `inform
+// (handover ...)` and ends the run with `cancel (end :reason handover)`
+// (handover() then says what was sent).
+//
 // A reply is taken only for the step and level awaited from its follower:
 // :k, :t (bit for bit) and :in-reply-to must be the step's, the status
 // `tracking`. Anything else is answered not-understood naming the field and
@@ -24,7 +31,10 @@
 #include <boost/asio/steady_timer.hpp>
 #include <chrono>
 #include <deque>
+#include <map>
 #include <optional>
+#include <set>
+#include <string>
 #include <vector>
 
 #include "common/link/lockstep_links.hpp"
@@ -44,8 +54,16 @@ class LockstepClock final : public ClockPolicy {
   void stop() override;
   long step() const override { return static_cast<long>(k_); }
   std::string_view clock() const override { return "lockstep"; }
-  /// Under a link model: "links", as simulate() writes it.
+  /// Under a link model: "links", as simulate() writes it; a master's
+  /// period: "leadership" (its period, the handovers it made, the changes
+  /// it skipped).
   void summarize(nlohmann::json& extra) const override;
+
+  /// A period that handed over: what it sent.
+  const std::optional<HandoverOutcome>& handover() const { return handover_; }
+  /// A period: the rows of a robot out of the formation over the steps run
+  /// (its pose, the master column), as simulate_leadership() writes them.
+  std::vector<TraceRow> standing_rows(const std::string& robot) const;
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -68,6 +86,13 @@ class LockstepClock final : public ClockPolicy {
   /// given any more (a follower's held step never decreases).
   void keep(std::size_t robot, const formation::RobotState& state);
   void forget_old_states();
+  /// A period, at the start of step k_: a loss or a change due. True when a
+  /// handover was made (the step is not run).
+  bool leadership_before_step();
+  /// A period, once step k_ is recorded: the silence check.
+  void leadership_after_step();
+  /// A period: hands over to `due_` before step k_.
+  void hand_over();
 
   RunContext context_;
   LeaderModel leader_;
@@ -88,6 +113,29 @@ class LockstepClock final : public ClockPolicy {
   std::string reply_with_;  ///< step-K of the running step
   std::string step_text_;   ///< the content of the step being sent
   bool stopped_ = false;
+
+  // A master's period (context_.period).
+  struct Due {
+    std::size_t successor = 0;  ///< index into leadership.succession
+    bool old_master_follows = false;
+    std::set<std::string> out;
+    leadership::HandoverRecord record;
+  };
+  const MasterPeriod* period_ = nullptr;
+  leadership::ScheduleIndex schedule_;
+  std::set<std::string> formation_;  ///< the master and its followers
+  std::vector<double> connected_;    ///< when each follower is paged [s]
+  std::vector<double> heard_;        ///< when each last received something new [s]
+  std::vector<std::vector<std::int64_t>> held_before_;
+  double wait_ = 0.0;
+  double moves_from_ = 0.0;
+  std::optional<long> lost_from_;
+  std::optional<double> lost_at_;
+  bool orphaned_ = false;
+  std::optional<Due> due_;
+  std::vector<leadership::HandoverRecord> orphan_records_;  ///< lost with no one to take over
+  nlohmann::json skipped_ = nlohmann::json::array();
+  std::optional<HandoverOutcome> handover_;
 };
 
 }  // namespace piconet::leader

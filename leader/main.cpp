@@ -10,6 +10,10 @@
 //       --summary-only writes summary.json without the trace files.
 //   --trace-format csv|binary  trace_<robot>.csv (the default) or
 //       trace_<robot>.npy (NumPy .npy records: common/trace_stream.hpp).
+//   leader --scenario FILE --out DIR --merge-periods
+//       a run whose leadership moves, run by a piconet of processes: puts its
+//       masters' periods (DIR/**/master_from_<k>/) together into DIR's traces
+//       and summary.json (leader/leadership_merge.hpp).
 //   --view PORT  serves the live view on http://127.0.0.1:PORT/ (0: the OS
 //       chooses; the address is printed as "view URL" on stdout). A network
 //       run is shown as it runs; a --local run is replayed after it is
@@ -27,9 +31,15 @@
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include <fstream>
 #include "common/scenario_json.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include "leader/leadership_merge.hpp"
 #include "leader/local_run.hpp"
 #include "leader/network_run.hpp"
+#include "leader/succession_run.hpp"
 #include "leader/terminal_progress.hpp"
 #include "leader/view_feed.hpp"
 #include "net/auth.hpp"
@@ -109,6 +119,11 @@ int main(int argc, char** argv) {
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
+  bool merge_periods = false;
+  app.add_flag("--merge-periods", merge_periods,
+               "a run whose leadership moves: put the periods its masters wrote under --out "
+               "(master_from_<k>/) together into --out's traces and summary.json")
+      ->excludes(local_flag);
   CLI11_PARSE(app, argc, argv);
   // Log lines go to stderr: stdout carries the bound address and progress.
   spdlog::set_default_logger(spdlog::stderr_color_mt("leader"));
@@ -123,6 +138,17 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (out_dir.empty()) out_dir = "runs/" + scenario.name;
+  if (merge_periods) {
+    try {
+      const nlohmann::json summary = piconet::leader::merge_leadership_run(scenario, out_dir);
+      std::printf("merged %zu periods into %s\n", summary["network"]["periods"].size(),
+                  out_dir.c_str());
+      return 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "leader: --merge-periods: %s\n", e.what());
+      return 1;
+    }
+  }
   if (!adapter.empty()) {
     // rfcomm://any/1 (or rfcomm://hci0/1) with --adapter hci2 becomes rfcomm://hci2/1.
     const std::string base = listen.empty() ? scenario.transport.listen : listen;
@@ -164,10 +190,11 @@ int main(int argc, char** argv) {
                    scenario_file.c_str());
       return 2;
     }
-    if (!local && scenario.leadership) {
+    if (!local && scenario.leadership &&
+        scenario.clock.mode == piconet::ClockSpec::Mode::kRealtime) {
       std::fprintf(stderr,
-                   "leader: bad scenario %s: leadership: a piconet of processes does not hand "
-                   "over yet (leader --local simulates the handovers)\n",
+                   "leader: bad scenario %s: leadership: a realtime piconet of processes does not "
+                   "hand over yet (lockstep does; leader --local simulates the handovers)\n",
                    scenario_file.c_str());
       return 2;
     }
@@ -209,6 +236,25 @@ int main(int argc, char** argv) {
       network.trace_format = *piconet::parse_trace_format(trace_format);
       network.view = view.get();
       network.terminal_progress = !network.progress && piconet::leader::is_terminal(stderr);
+      if (scenario.leadership) {
+        // The master's role moves (leader/succession_run.hpp): this process
+        // is the master of the first period and may follow the next.
+        piconet::leader::SuccessionOptions succession;
+        succession.scenario = scenario;
+        std::ifstream file(scenario_file);
+        succession.digest = piconet::net::scenario_digest(nlohmann::json::parse(file));
+        succession.network = network;
+        succession.masters_out = out_dir;
+        succession.listen = uri;
+        succession.follower.name = scenario.leader.name;
+        succession.follower.keys = network.keys;
+        succession.follower.trace_format = network.trace_format;
+        succession.follower.out =
+            std::filesystem::path(out_dir) / "followers" / scenario.leader.name;
+        const int code = piconet::leader::run_leader_with_succession(succession);
+        hold();
+        return code;
+      }
       const int code = piconet::leader::run_network(scenario, network);
       hold();
       return code;

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <utility>
 
 #include "acl/bit_efficient.hpp"
@@ -224,6 +225,34 @@ void Roster::on_join(const net::Peer& peer, const acl::Message& message,
            "scenario '" + scenario_.name + "' has no follower '" + join.robot + "'");
     return;
   }
+  if (join.listen) {
+    const auto& s = options_.succession;
+    const bool in_line =
+        s && std::find(s->line.begin(), s->line.end(), join.robot) != s->line.end();
+    if (!in_line) {
+      refuse(peer, received.envelope, ont::RefuseReason::kBadParameters,
+             "join.listen: '" + join.robot + "' is not in the line of succession" +
+                 (s ? "" : " (this run has no leadership)"));
+      return;
+    }
+  }
+  if (options_.join_at_initial_pose && !running_) {
+    // After a handover every robot joins from where the handover found it
+    // (PROTOCOL.md section 15): the very doubles of the handover's :robots.
+    const Pose& expected = scenario_.followers[*found].initial_pose;
+    if (!join.pose || !(join.pose->x == expected.x && join.pose->y == expected.y &&
+                        join.pose->theta == expected.theta)) {
+      refuse(
+          peer, received.envelope, ont::RefuseReason::kBadParameters,
+          "join.pose: " +
+              (join.pose ? "(" + format_number(join.pose->x) + ", " + format_number(join.pose->y) +
+                               ", " + format_number(join.pose->theta) + ")"
+                         : std::string("none")) +
+              ", expected the handover's (" + format_number(expected.x) + ", " +
+              format_number(expected.y) + ", " + format_number(expected.theta) + ")");
+      return;
+    }
+  }
   Member& m = members_[*found];
   if (m.peer || (running_ && !m.away)) {
     refuse(peer, received.envelope, ont::RefuseReason::kDuplicateRobot,
@@ -245,6 +274,7 @@ void Roster::on_join(const net::Peer& peer, const acl::Message& message,
   m.peer = peer.id;
   m.address = peer.address;
   m.lost = false;
+  m.listen = join.listen;
   m.envelope = reply_envelope(received.envelope);
   by_peer_[peer.id] = *found;
   m.budget_step.clear();
@@ -254,6 +284,7 @@ void Roster::on_join(const net::Peer& peer, const acl::Message& message,
   assignment.steps = scenario_.steps();
   assignment.duration = scenario_.duration;
   assignment.clock = scenario_.clock;
+  assignment.succession = options_.succession;
   if (rejoin) {
     // Taken back from where it is now (PROTOCOL.md section 5, "Rejoining").
     m.away = false;

@@ -52,6 +52,13 @@ struct RosterOptions {
   /// Realtime: keep a lost connection's place this long for a rejoin [s];
   /// 0: a follower whose connection ends is lost at once.
   double rejoin_within = 0.0;
+  /// A run whose leadership moves (acl/PROTOCOL.md section 15): every agree
+  /// carries it, and a join's :listen is taken from a robot of its line.
+  std::optional<acl::ontology::Succession> succession;
+  /// A master that took over: each robot joins with its pose at the
+  /// handover, which must be the formation's initial pose of it bit for
+  /// bit (refused with bad-parameters otherwise, or without a pose).
+  bool join_at_initial_pose = false;
 };
 
 class Roster {
@@ -110,6 +117,9 @@ class Roster {
   /// The session of follower i while it is joined (the realtime link models
   /// bind it to its link, net/realtime_link.hpp).
   std::optional<net::PeerId> peer(std::size_t i) const { return members_[i].peer; }
+  /// Where follower i listens once it takes over (its join's :listen; a
+  /// robot of the line of succession), when it said.
+  const std::optional<std::string>& listen(std::size_t i) const { return members_[i].listen; }
 
   /// One message to follower i in its conversation: a content encoded
   /// beforehand (encode_content's text) with :reply-with.
@@ -152,8 +162,9 @@ class Roster {
     std::unique_ptr<boost::asio::steady_timer> away_timer;  ///< the place's end
     /// What it is sent in after its agree (acl/PROTOCOL.md section 12.1).
     acl::Representation representation = acl::Representation::kString;
-    ReplyBudget budget;       ///< bytes it may still send (PROTOCOL.md section 9)
-    std::string budget_step;  ///< :reply-with of the last step sent to it
+    ReplyBudget budget;                 ///< bytes it may still send (PROTOCOL.md section 9)
+    std::string budget_step;            ///< :reply-with of the last step sent to it
+    std::optional<std::string> listen;  ///< its join's :listen
   };
 
   void on_join(const net::Peer& peer, const acl::Message& message,

@@ -20,20 +20,8 @@ namespace {
 
 using nlohmann::json;
 
-/// "-" in the master column: no robot is master.
-const std::string kNoMaster = "-";
 /// No successor.
 constexpr std::size_t kNone = static_cast<std::size_t>(-1);
-
-struct HandoverRecord {
-  double t = 0.0;  ///< the new master's first step's time
-  long k = 0;
-  std::string from;
-  std::string to;                    ///< empty: no one was left to take over
-  std::string why;                   ///< "scheduled", "lost" or "silent"
-  std::optional<double> lost_at;     ///< a scheduled loss's time
-  std::optional<double> last_heard;  ///< the last t_k at which a follower received from the master
-};
 
 /// Mean and max of the formation errors of every row with t in [from, to).
 json window_stats(const std::vector<std::vector<TraceRow>>& rows, double from, double to) {
@@ -268,12 +256,53 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
     k = due->k;
   }
 
+  return leadership_result(scenario, std::move(rows), std::move(masters), handovers,
+                           std::move(skipped), std::move(collisions));
+}
+
+json HandoverRecord::to_json() const {
+  json j = {{"t", t},
+            {"k", k},
+            {"from", from},
+            {"to", to.empty() ? json(nullptr) : json(to)},
+            {"why", why}};
+  if (lost_at) j["lost_at"] = *lost_at;
+  if (last_heard) j["last_heard"] = *last_heard;
+  j["gap"] = why == "scheduled" ? 0.0 : t - last_heard.value_or(t);
+  return j;
+}
+
+HandoverRecord HandoverRecord::from_json(const json& j) {
+  HandoverRecord h;
+  h.t = j.at("t").get<double>();
+  h.k = j.at("k").get<long>();
+  h.from = j.at("from").get<std::string>();
+  if (!j.at("to").is_null()) h.to = j.at("to").get<std::string>();
+  h.why = j.at("why").get<std::string>();
+  if (j.contains("lost_at")) h.lost_at = j.at("lost_at").get<double>();
+  if (j.contains("last_heard")) h.last_heard = j.at("last_heard").get<double>();
+  return h;
+}
+
+SimulationResult leadership_result(const Scenario& scenario,
+                                   std::vector<std::vector<TraceRow>> rows, json masters,
+                                   const std::vector<HandoverRecord>& handovers, json skipped,
+                                   std::vector<CollisionRecord> collisions) {
+  const LeadershipSpec& spec = *scenario.leadership;
+  std::vector<std::string> names{scenario.leader.name};
+  std::vector<std::string> controllers{controller_name(scenario.leader)};
+  std::vector<InputLimits> limits{scenario.leader.limits};
+  for (const auto& f : scenario.followers) {
+    names.push_back(f.name);
+    controllers.push_back(controller_name(f));
+    limits.push_back(f.limits);
+  }
   SimulationResult result;
   RunSummary& s = result.summary;
   s.scenario = scenario.name;
-  s.dt = dt;
+  s.dt = scenario.dt;
   s.duration = scenario.duration;
-  s.steps = n;
+  s.steps = scenario.steps();
   s.clock = "lockstep";
   for (std::size_t r = 0; r < names.size(); ++r) {
     RunningRobotSummary stats;
@@ -288,14 +317,7 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
   for (const auto& e : spec.succession) line.push_back(e.robot);
   json list = json::array();
   for (const auto& h : handovers) {
-    json j = {{"t", h.t},
-              {"k", h.k},
-              {"from", h.from},
-              {"to", h.to.empty() ? json(nullptr) : json(h.to)},
-              {"why", h.why}};
-    if (h.lost_at) j["lost_at"] = *h.lost_at;
-    if (h.last_heard) j["last_heard"] = *h.last_heard;
-    j["gap"] = h.why == "scheduled" ? 0.0 : h.t - h.last_heard.value_or(h.t);
+    json j = h.to_json();
     const double w = spec.report_window;
     j["formation_error"] = {{"window", w},
                             {"before", window_stats(rows, h.t - w, h.t)},
@@ -304,14 +326,42 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
   }
   s.extra["leadership"] = {{"succession", line},
                            {"lost_after", spec.lost_after},
-                           {"masters", masters},
+                           {"masters", std::move(masters)},
                            {"handovers", list},
-                           {"skipped_changes", skipped}};
+                           {"skipped_changes", std::move(skipped)}};
 
   for (std::size_t r = 0; r < names.size(); ++r) {
     result.robots.push_back({names[r], controllers[r], std::move(rows[r])});
   }
   return result;
+}
+
+ScheduleIndex resume_schedule(const Scenario& scenario, long k, bool scheduled,
+                              const std::string& old_master,
+                              const std::set<std::string>& old_formation) {
+  const LeadershipSpec& spec = *scenario.leadership;
+  ScheduleIndex index;
+  // Everything due by t_{k-1} was acted on (or skipped) before step k.
+  const auto due_by = [&](double t) { return k > 0 && t <= scenario.time(k - 1); };
+  while (index.next_loss < spec.losses.size() && due_by(spec.losses[index.next_loss])) {
+    ++index.next_loss;
+  }
+  while (index.next_change < spec.changes.size() && due_by(spec.changes[index.next_change].t)) {
+    ++index.next_change;
+  }
+  if (!scheduled) return index;
+  // At step k simulate_leadership() skips the changes no one can act on,
+  // then makes the handover of the first it can.
+  const double t = scenario.time(k);
+  for (std::size_t c = index.next_change; c < spec.changes.size() && spec.changes[c].t <= t; ++c) {
+    const LeadershipChange& change = spec.changes[c];
+    if (change.to == old_master) continue;
+    if (next_in_line(spec, old_master, change.to, old_formation)) {
+      index.next_change = c + 1;
+      return index;
+    }
+  }
+  return index;
 }
 
 }  // namespace piconet::leadership

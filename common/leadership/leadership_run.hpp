@@ -35,11 +35,64 @@
 // received from the old master, gap, the formation error in the
 // report window before and after) and the skipped changes.
 
+#include <cstddef>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
 #include "common/link/link_schedule.hpp"
 #include "common/scenario.hpp"
 #include "common/simulate.hpp"
 
 namespace piconet::leadership {
+
+/// "-" in the master column: no robot is master.
+inline const std::string kNoMaster = "-";
+
+/// One handover of a run (summary.json's leadership.handovers).
+struct HandoverRecord {
+  double t = 0.0;  ///< the new master's first step's time
+  long k = 0;
+  std::string from;
+  std::string to;                    ///< empty: no one was left to take over
+  std::string why;                   ///< "scheduled", "lost" or "silent"
+  std::optional<double> lost_at;     ///< a scheduled loss's time
+  std::optional<double> last_heard;  ///< the last t_k at which a follower received from the master
+  /// Its summary.json entry but the formation error around it (which needs
+  /// the rows of both masters: leadership_result() adds it).
+  nlohmann::json to_json() const;
+  /// The inverse of to_json(). Throws nlohmann::json::exception.
+  static HandoverRecord from_json(const nlohmann::json& j);
+};
+
+/// The whole run's result from every robot's rows (in the scenario's robot
+/// order, each in step order) and what its masters recorded: the periods
+/// (summary.json's leadership.masters), the handovers, the changes skipped
+/// and the collision episodes. simulate_leadership() ends with it, and so
+/// does the merge of a piconet of processes' periods
+/// (leader/leadership_merge.hpp), so both write the same summary.
+SimulationResult leadership_result(const Scenario& scenario,
+                                   std::vector<std::vector<TraceRow>> rows, nlohmann::json masters,
+                                   const std::vector<HandoverRecord>& handovers,
+                                   nlohmann::json skipped, std::vector<CollisionRecord> collisions);
+
+/// Where a new master's bookkeeping of leadership.changes and .losses goes
+/// on after a handover to it at step k: the first change and the first loss
+/// it has still to act on, as simulate_leadership() has them when it starts
+/// the formation at k. `scheduled`: the handover was a change (then the
+/// change that made it is the first one due in (t_{k-1}, t_k] that
+/// simulate_leadership() did not skip, from `old_master` of the formation
+/// `old_formation`); else the master was found lost or silent at step k - 1.
+struct ScheduleIndex {
+  std::size_t next_change = 0;
+  std::size_t next_loss = 0;
+};
+ScheduleIndex resume_schedule(const Scenario& scenario, long k, bool scheduled,
+                              const std::string& old_master,
+                              const std::set<std::string>& old_formation);
 
 /// The run of `scenario` (which has leadership). Throws ScenarioError when a
 /// handover's formation is not one (handover_formation()).

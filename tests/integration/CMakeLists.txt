@@ -57,6 +57,9 @@ foreach(model ideal faults bluetooth-br)                                   # 2b.
 endforeach()
 piconet_integration_test(bit_efficient bit_efficient)
 piconet_integration_test(leadership_local leadership_local)  # leadership that moves
+foreach(variant scheduled_lost silent_paged)
+  piconet_integration_test(leadership_lockstep.${variant} leadership_lockstep ${variant})
+endforeach()
 piconet_integration_test(collisions collisions)
 piconet_integration_test(realtime realtime)                                # 3.
 foreach(model faults bluetooth-br)                                         # 3b.

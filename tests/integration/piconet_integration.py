@@ -2037,7 +2037,8 @@ def test_leadership_local():
     shipped example (a scheduled change to f1 at 40 s, f1 lost at 80 s, f2 the
     next in line) writes traces that name the master of every step and a
     summary with both handovers; scripts/handover-study reads them; a piconet
-    of processes refuses the scenario (exit 2) until it can hand over."""
+    of processes in realtime refuses the scenario (exit 2): it does not hand
+    over yet."""
     scenario = Path(ARGS.source) / "scenarios" / "examples" / "handover_three_robots.json"
     out = work_dir("leadership_local")
     r = subprocess.run([leader_bin(), "--scenario", str(scenario), "--out", str(out / "run"),
@@ -2066,11 +2067,78 @@ def test_leadership_local():
     check(study.returncode == 0, f"handover-study exited {study.returncode}: {study.stderr}")
     check("| 0.5 | f1 -> f2 at 80.505 s | lost | 0.51 |" in study.stdout, study.stdout)
     check("| 2 | f1 -> f2 at 82.005 s | lost | 2.01 |" in study.stdout, study.stdout)
-    r = subprocess.run([leader_bin(), "--scenario", str(scenario), "--out", str(out / "net")],
-                       capture_output=True, text=True, timeout=60)
+    realtime = load_json(scenario)
+    realtime["clock"] = {"mode": "realtime", "rate_hz": 50}
+    (out / "realtime.json").write_text(json.dumps(realtime))
+    r = subprocess.run([leader_bin(), "--scenario", str(out / "realtime.json"), "--out",
+                        str(out / "net")], capture_output=True, text=True, timeout=60)
     check(r.returncode == 2 and "leadership" in r.stderr,
-          f"a piconet run of a leadership scenario: exit {r.returncode}: {r.stderr}")
-    log(f"handovers {got}; the piconet run refused: {r.stderr.strip()}")
+          f"a realtime piconet run of a leadership scenario: exit {r.returncode}: {r.stderr}")
+    log(f"handovers {got}; a realtime piconet run refused: {r.stderr.strip()}")
+
+
+def leadership_scenario(work, variant):
+    """A short run of the three-robot handover example (400 steps of 5 ms)
+    whose handovers fall inside it:
+      scheduled_lost: a change to f1 at 0.5 s (the leader follows f1), f1
+        lost at 1.2 s, f2 takes over after lost_after = 0.1 s (the leader
+        and f2 follow it; f1 stands still);
+      silent_paged: faults links whose disconnect from 0.6 s silences the
+        leader; f1 takes over after 0.1 s over its own faults link and pages
+        its robot (page_time 0.02 s, wait_for_robots), the leader stops."""
+    examples = Path(ARGS.source) / "scenarios" / "examples"
+    if variant == "scheduled_lost":
+        s = load_json(examples / "handover_three_robots.json")
+        s["leadership"] = {"succession": ["f1", "f2"], "changes": [{"t": 0.5, "to": "f1"}],
+                           "losses": [{"t": 1.2}], "lost_after": 0.1}
+    else:
+        s = load_json(examples / "handover_leader_silent.json")
+        s["link"]["disconnects"] = [{"from": 0.6, "to": 2.0}]
+        s["leadership"].update({"lost_after": 0.1, "page_time": 0.02, "wait_for_robots": True,
+                                "old_master": "stop"})
+    s["name"] = f"handover_{variant}"
+    s["duration"] = 2.0
+    path = Path(work) / f"{s['name']}.json"
+    path.write_text(json.dumps(s, indent=1))
+    return path
+
+
+def test_leadership_lockstep(variant):
+    """Leadership that moves among processes (PROTOCOL.md section 15), in
+    lockstep through scripts/piconet: the leader process masters the first
+    period, each robot of the line of succession runs as a candidate
+    (follower --scenario --listen), a handover sends every robot to the new
+    master's endpoint, and the periods merged (leader --merge-periods) give
+    every trace and summary.json of leader --local byte for byte. Each
+    follower's own trace holds its pose and inputs of every step it followed,
+    equal to simulate()'s."""
+    work = work_dir(f"leadership_lockstep_{variant}")
+    scenario = leadership_scenario(work, variant)
+    local, network = work / "local", work / "network"
+    run_local(scenario, local)
+    _, _, elapsed = launcher(scenario, network)
+    names = ["leader", "f1", "f2"]
+    compare_traces(local, network, names, what=f"leadership run ({variant})")
+    summary = compare_summaries(local, network)
+    periods = load_json(network / "summary.json")["network"]["periods"]
+    masters = [p["master"] for p in periods]
+    expected = {"scheduled_lost": ["leader", "f1", "f2"], "silent_paged": ["leader", "f1"]}[variant]
+    check(masters == expected, f"the periods' masters {masters}, expected {expected}")
+    got = [(h["from"], h["to"], h["why"]) for h in summary["leadership"]["handovers"]]
+    local_rows = {n: {int(r["k"]): r for r in read_csv(local / f"trace_{n}.csv")} for n in names}
+    own_rows = {}
+    for name in names:
+        own = sorted(f for f in (network / "followers" / name).rglob(f"trace_{name}.csv")
+                     if not any(p.name.startswith("master_from_") for p in f.parents))
+        rows = [r for f in own for r in read_csv(f)]
+        own_rows[name] = len(rows)
+        for r in rows:
+            ref = local_rows[name][int(r["k"])]
+            for c in OWN_LINK_COLUMNS:
+                check(r[c] == ref[c], f"{name}'s own trace at k = {r['k']}, column {c}: "
+                                      f"{r[c]} vs simulate()'s {ref[c]}")
+    log(f"{variant}: handovers {got}, periods {masters}, traces and summary equal to "
+        f"simulate() bit for bit; own rows {own_rows}; network run {elapsed:.2f} s")
 
 
 def main():

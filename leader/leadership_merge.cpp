@@ -1,0 +1,236 @@
+#include "leader/leadership_merge.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "common/leadership/leadership_run.hpp"
+#include "common/trace.hpp"
+
+namespace piconet::leader {
+
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+struct Period {
+  fs::path dir;
+  json summary;
+  long first = 0;
+  long end = 0;
+};
+
+[[noreturn]] void fail(const fs::path& file, const std::string& what) {
+  throw std::runtime_error(file.string() + ": " + what);
+}
+
+json read_json(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) fail(file, "cannot be read");
+  try {
+    return json::parse(in);
+  } catch (const json::exception& e) {
+    fail(file, std::string("not JSON: ") + e.what());
+  }
+}
+
+/// The rows of a trace with the master column, each number read back to
+/// the double it was written from (shortest round-trip text).
+std::vector<TraceRow> read_master_trace(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) fail(file, "cannot be read");
+  std::string line;
+  if (!std::getline(in, line) || line != trace_header_with_master()) {
+    fail(file, "line 1: not the header of a trace with the master column");
+  }
+  std::vector<TraceRow> rows;
+  std::vector<std::string_view> fields;
+  long number = 1;
+  while (std::getline(in, line)) {
+    ++number;
+    fields.clear();
+    std::string_view rest(line);
+    for (;;) {
+      const auto comma = rest.find(',');
+      fields.push_back(rest.substr(0, comma));
+      if (comma == std::string_view::npos) break;
+      rest.remove_prefix(comma + 1);
+    }
+    if (fields.size() != 21) {
+      fail(file, "line " + std::to_string(number) + ": " + std::to_string(fields.size()) +
+                     " fields, expected 21");
+    }
+    const auto where = [&](std::size_t i) {
+      return "line " + std::to_string(number) + ", field " + std::to_string(i + 1);
+    };
+    const auto number_at = [&](std::size_t i) -> std::optional<double> {
+      const std::string_view f = fields[i];
+      if (f.empty()) return std::nullopt;
+      double v = 0.0;
+      const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
+      if (ec != std::errc() || end != f.data() + f.size()) {
+        fail(file, where(i) + ": not a number: " + std::string(f));
+      }
+      return v;
+    };
+    const auto required = [&](std::size_t i) {
+      const auto v = number_at(i);
+      if (!v) fail(file, where(i) + ": empty");
+      return *v;
+    };
+    TraceRow row;
+    const std::string_view k = fields[0];
+    const auto [end, ec] = std::from_chars(k.data(), k.data() + k.size(), row.k);
+    if (ec != std::errc() || end != k.data() + k.size()) {
+      fail(file, where(0) + ": not a step: " + std::string(k));
+    }
+    row.t = required(1);
+    row.pose = {required(2), required(3), required(4)};
+    row.twist = {required(5), required(6)};
+    row.xi = number_at(7);
+    const auto ref_x = number_at(8);
+    const auto ref_y = number_at(9);
+    if (ref_x.has_value() != ref_y.has_value()) fail(file, where(8) + ": ref_x without ref_y");
+    if (ref_x) row.ref = Point{*ref_x, *ref_y};
+    row.position_error = number_at(10);
+    row.formation_error = number_at(11);
+    row.sep_1 = number_at(12);
+    row.bearing_1 = number_at(13);
+    row.sep_2 = number_at(14);
+    row.bearing_2 = number_at(15);
+    const auto v_cmd = number_at(16);
+    const auto omega_cmd = number_at(17);
+    if (v_cmd.has_value() != omega_cmd.has_value()) {
+      fail(file, where(16) + ": v_cmd without omega_cmd");
+    }
+    if (v_cmd) row.commanded = Twist{*v_cmd, *omega_cmd};
+    row.data_age = number_at(18);
+    row.stale_action = std::string(fields[19]);
+    row.master = std::string(fields[20]);
+    if (row.master.empty()) fail(file, where(20) + ": no master");
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+CollisionRecord collision_of(const json& c, double dt) {
+  CollisionRecord r;
+  r.t = c.at("t").get<double>();
+  r.k = std::lround(r.t / dt);
+  r.robot_a = c.at("robots").at(0).get<std::string>();
+  r.robot_b = c.at("robots").at(1).get<std::string>();
+  r.l = c.at("l").get<double>();
+  r.limit = c.at("limit").get<double>();
+  r.by = c.at("by").get<double>();
+  r.from = c.at("from").get<double>();
+  r.to = c.at("to").get<double>();
+  r.steps = c.at("steps").get<long>();
+  r.last_k = std::lround(r.to / dt);
+  return r;
+}
+
+}  // namespace
+
+json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
+  if (!scenario.leadership) {
+    throw std::runtime_error("scenario '" + scenario.name +
+                             "' has no leadership: nothing to merge");
+  }
+  std::vector<Period> periods;
+  std::error_code ec;
+  for (fs::recursive_directory_iterator it(run_dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (!it->is_directory() || it->path().filename().string().rfind("master_from_", 0) != 0) {
+      continue;
+    }
+    const fs::path file = it->path() / "summary.json";
+    if (!fs::exists(file)) continue;  // a master that could not finish its period
+    Period p;
+    p.dir = it->path();
+    p.summary = read_json(file);
+    try {
+      const json& l = p.summary.at("leadership");
+      p.first = l.at("first_step").get<long>();
+      p.end = l.at("end_step").get<long>();
+    } catch (const json::exception& e) {
+      fail(file, std::string("leadership.first_step / end_step: ") + e.what());
+    }
+    periods.push_back(std::move(p));
+  }
+  if (ec) throw std::runtime_error(run_dir.string() + ": cannot be read: " + ec.message());
+  if (periods.empty()) {
+    throw std::runtime_error(run_dir.string() +
+                             ": no master_from_<k>/summary.json of a period under it");
+  }
+  std::sort(periods.begin(), periods.end(),
+            [](const Period& a, const Period& b) { return a.first < b.first; });
+  long next = 0;
+  for (const Period& p : periods) {
+    if (p.first != next) {
+      fail(p.dir / "summary.json", "leadership.first_step = " + std::to_string(p.first) +
+                                       ", expected " + std::to_string(next) +
+                                       " (the step after the period before)");
+    }
+    next = p.end;
+  }
+  const long steps = scenario.steps();
+  if (next != steps + 1) {
+    throw std::runtime_error(run_dir.string() + ": the periods end at step " +
+                             std::to_string(next - 1) + ", the run at step " +
+                             std::to_string(steps) + " (a master failed; see its summary.json)");
+  }
+
+  std::vector<std::string> names{scenario.leader.name};
+  for (const auto& f : scenario.followers) names.push_back(f.name);
+  std::vector<std::vector<TraceRow>> rows(names.size());
+  json masters = json::array();
+  std::vector<leadership::HandoverRecord> handovers;
+  json skipped = json::array();
+  std::vector<CollisionRecord> collisions;
+  json listed = json::array();
+  for (const Period& p : periods) {
+    const fs::path file = p.dir / "summary.json";
+    try {
+      const json& l = p.summary.at("leadership");
+      masters.push_back(l.at("period"));
+      for (const auto& h : l.at("handovers"))
+        handovers.push_back(leadership::HandoverRecord::from_json(h));
+      for (const auto& s : l.at("skipped_changes")) skipped.push_back(s);
+      for (const auto& c : p.summary.at("collisions"))
+        collisions.push_back(collision_of(c, scenario.dt));
+      listed.push_back({{"dir", fs::relative(p.dir, run_dir).string()},
+                        {"master", l.at("period").at("robot")},
+                        {"first_step", p.first},
+                        {"end_step", p.end},
+                        {"network", p.summary.value("network", json::object())}});
+    } catch (const json::exception& e) {
+      fail(file, e.what());
+    }
+    for (std::size_t r = 0; r < names.size(); ++r) {
+      const fs::path trace = trace_file(p.dir, names[r], TraceFormat::kCsv);
+      std::vector<TraceRow> part = read_master_trace(trace);
+      if (static_cast<long>(part.size()) != p.end - p.first ||
+          (!part.empty() && (part.front().k != p.first || part.back().k != p.end - 1))) {
+        fail(trace, std::to_string(part.size()) + " rows, expected steps " +
+                        std::to_string(p.first) + " to " + std::to_string(p.end - 1));
+      }
+      rows[r].insert(rows[r].end(), std::make_move_iterator(part.begin()),
+                     std::make_move_iterator(part.end()));
+    }
+  }
+  SimulationResult result =
+      leadership::leadership_result(scenario, std::move(rows), std::move(masters), handovers,
+                                    std::move(skipped), std::move(collisions));
+  result.summary.extra["network"] = {{"periods", listed}};
+  write_run_directory(run_dir, result.traces(), result.summary);
+  return summary_to_json(result.summary);
+}
+
+}  // namespace piconet::leader
