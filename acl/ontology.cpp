@@ -234,7 +234,17 @@ struct WriteContent {
       const Succession& sc = *a.succession;
       w.key("succession").open("succession").string("digest", sc.digest);
       w.number("lost-after", sc.lost_after).number("deadline", sc.deadline);
-      w.names("line", sc.line).close();
+      w.names("line", sc.line);
+      if (!sc.endpoints.empty()) {
+        w.key("endpoints").raw('(');
+        for (std::size_t i = 0; i < sc.endpoints.size(); ++i) {
+          if (i > 0) w.space();
+          w.open("endpoint").name("robot", sc.endpoints[i].robot);
+          w.string("uri", sc.endpoints[i].uri).close();
+        }
+        w.raw(')');
+      }
+      w.close();
     }
     w.close();
   }
@@ -608,6 +618,23 @@ Succession read_succession(const Expression& e, const Path& path) {
   s.lost_after = read_positive(f, "lost-after");
   s.deadline = read_positive(f, "deadline");
   s.line = read_names(f, "line", 1);
+  if (f.find("endpoints")) {
+    const auto& items = f.list("endpoints");
+    const Path list = f.path("endpoints");
+    if (items.size() > s.line.size()) {
+      fail(list, std::to_string(items.size()) + " endpoints for a line of " +
+                     std::to_string(s.line.size()));
+    }
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      const Fields ef(items[i], "endpoint", list.element(i));
+      CandidateEndpoint c{ef.name("robot"), read_endpoint(ef.get("uri"), ef.path("uri"))};
+      if (std::find(s.line.begin(), s.line.end(), c.robot) == s.line.end()) {
+        fail(ef.path("robot"), c.robot + " is not in the line");
+      }
+      if (s.endpoint_of(c.robot)) fail(ef.path("robot"), c.robot + " is given twice");
+      s.endpoints.push_back(std::move(c));
+    }
+  }
   return s;
 }
 

@@ -82,8 +82,16 @@ struct Join {
   friend bool operator==(const Join&, const Join&) = default;
 };
 
+/// A candidate's endpoint in agree's :succession.
+struct CandidateEndpoint {
+  std::string robot;
+  std::string uri;  ///< at most 256 bytes
+  friend bool operator==(const CandidateEndpoint&, const CandidateEndpoint&) = default;
+};
+
 /// agree's :succession (PROTOCOL.md section 15):
-///   (succession :digest HEX :lost-after S :deadline D :line (NAME ...))
+///   (succession :digest HEX :lost-after S :deadline D :line (NAME ...)
+///      [:endpoints ((endpoint :robot NAME :uri "URI") ...)])
 struct Succession {
   /// SHA-256 of the scenario as the master read it (scenario_digest()):
   /// exactly 64 lowercase hex digits.
@@ -91,6 +99,18 @@ struct Succession {
   double lost_after = 0.5;        ///< [s], > 0
   double deadline = 30.0;         ///< [s], > 0: a handover's last join is due within it
   std::vector<std::string> line;  ///< the robots that can take over, in order; 1 or more
+  /// Where the candidates of the line listen (their joins' :listen), those
+  /// that said; each a robot of the line, at most once. The master sends
+  /// the agrees once every robot has joined, so every robot learns every
+  /// endpoint: where to go when the master falls silent.
+  std::vector<CandidateEndpoint> endpoints;
+  /// The endpoint of `robot`, or none.
+  const std::string* endpoint_of(const std::string& robot) const {
+    for (const auto& e : endpoints) {
+      if (e.robot == robot) return &e.uri;
+    }
+    return nullptr;
+  }
   friend bool operator==(const Succession&, const Succession&) = default;
 };
 

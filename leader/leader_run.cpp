@@ -32,6 +32,7 @@ std::optional<ont::Succession> succession_of(const MasterPeriod* period) {
   s.lost_after = spec.lost_after;
   s.deadline = period->run.transport.join_timeout;
   for (const auto& e : spec.succession) s.line.push_back(e.robot);
+  s.endpoints = period->endpoints;
   return s;
 }
 
@@ -55,46 +56,49 @@ LeaderRun::LeaderRun(const boost::asio::any_io_executor& executor, const Scenari
       shut_down_(std::move(shut_down)),
       plan_(scenario),
       recorder_(scenario, options.period ? options.period->first : 0, options.rows),
-      roster_(
-          executor, scenario, plan_, network,
-          RosterOptions{
-              options.handshake_timeout,
-              scenario.clock.mode == ClockSpec::Mode::kRealtime ? scenario.transport.rejoin_within
-                                                                : 0.0,
-              succession_of(options.period), options.period && options.period->after_handover},
-          Roster::Events{
-              .all_joined = [this] { start_run(); },
-              .reply =
-                  [this](std::size_t i, const ont::StepReply& reply,
-                         const ont::Envelope& envelope) {
-                    if (running_ && !finished_) clock_->on_reply(i, reply, envelope);
+      roster_(executor, scenario, plan_, network,
+              RosterOptions{options.handshake_timeout,
+                            scenario.clock.mode == ClockSpec::Mode::kRealtime
+                                ? scenario.transport.rejoin_within
+                                : 0.0,
+                            succession_of(options.period),
+                            options.period && options.period->after_handover &&
+                                scenario.clock.mode == ClockSpec::Mode::kLockstep,
+                            options.period != nullptr},
+              Roster::Events{
+                  .all_joined = [this] { start_run(); },
+                  .reply =
+                      [this](std::size_t i, const ont::StepReply& reply,
+                             const ont::Envelope& envelope) {
+                        if (running_ && !finished_) clock_->on_reply(i, reply, envelope);
+                      },
+                  .lost =
+                      [this](std::size_t i, const std::string& why) {
+                        if (running_ && !finished_) clock_->on_lost(i, why);
+                      },
+                  .away =
+                      [this](std::size_t i, const std::string& why) {
+                        if (running_ && !finished_) clock_->on_away(i, why);
+                      },
+                  .rejoin = [this](std::size_t i,
+                                   const std::optional<Pose>& pose) -> std::optional<Pose> {
+                    if (running_ && !finished_) return clock_->on_rejoin(i, pose);
+                    return std::nullopt;
                   },
-              .lost =
-                  [this](std::size_t i, const std::string& why) {
-                    if (running_ && !finished_) clock_->on_lost(i, why);
-                  },
-              .away =
-                  [this](std::size_t i, const std::string& why) {
-                    if (running_ && !finished_) clock_->on_away(i, why);
-                  },
-              .rejoin = [this](std::size_t i,
-                               const std::optional<Pose>& pose) -> std::optional<Pose> {
-                if (running_ && !finished_) return clock_->on_rejoin(i, pose);
-                return std::nullopt;
-              },
-              .rejoined =
-                  [this](std::size_t i) {
-                    // The new agree went unmodelled, as the first join did; the
-                    // rest of the run goes over the link's model again (its
-                    // generator and piconet slot carry on).
-                    const auto& links = options_.realtime_links;
-                    if (!running_ || finished_ || !links) return;
-                    if (const auto peer = roster_.peer(i); peer && !links->bind(*peer, i)) {
-                      spdlog::warn("leader: {}'s new session has no link layer: its link is ideal",
-                                   roster_.name(i));
-                    }
-                  },
-          }),
+                  .rejoined =
+                      [this](std::size_t i) {
+                        // The new agree went unmodelled, as the first join did; the
+                        // rest of the run goes over the link's model again (its
+                        // generator and piconet slot carry on).
+                        const auto& links = options_.realtime_links;
+                        if (!running_ || finished_ || !links) return;
+                        if (const auto peer = roster_.peer(i); peer && !links->bind(*peer, i)) {
+                          spdlog::warn(
+                              "leader: {}'s new session has no link layer: its link is ideal",
+                              roster_.name(i));
+                        }
+                      },
+              }),
       join_timer_(executor),
       progress_timer_(executor),
       linger_timer_(executor),

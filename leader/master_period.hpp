@@ -49,6 +49,9 @@ struct MasterPeriod {
   leadership::ScheduleIndex schedule;
   /// The robots out of the formation, standing still where they are.
   std::map<std::string, Pose> out;
+  /// Where the candidates listen, as far as known (from the agree this
+  /// master got as a follower; its robots' joins add theirs).
+  std::vector<acl::ontology::CandidateEndpoint> endpoints;
   /// The handover that started this period (none for the first).
   std::optional<leadership::HandoverRecord> started_by;
 };

@@ -278,13 +278,7 @@ void Roster::on_join(const net::Peer& peer, const acl::Message& message,
   m.envelope = reply_envelope(received.envelope);
   by_peer_[peer.id] = *found;
   m.budget_step.clear();
-  ont::Assignment assignment;
-  assignment.follower = scenario_.followers[*found];
-  assignment.dt = scenario_.dt;
-  assignment.steps = scenario_.steps();
-  assignment.duration = scenario_.duration;
-  assignment.clock = scenario_.clock;
-  assignment.succession = options_.succession;
+  ont::Assignment assignment = assignment_of(*found);
   if (rejoin) {
     // Taken back from where it is now (PROTOCOL.md section 5, "Rejoining").
     m.away = false;
@@ -294,24 +288,16 @@ void Roster::on_join(const net::Peer& peer, const acl::Message& message,
         assignment.follower.initial_pose = *now;
     }
   }
-  body_.clear();
   // The representation of the rest of the conversation: the follower's
   // offer decides; no offer, the agree is the one of PROTOCOL.md section 4.
-  const std::optional<acl::Representation> choice = acl::choose(message);
-  m.representation = choice.value_or(acl::Representation::kString);
+  m.offered = acl::choose(message);
+  m.representation = m.offered.value_or(acl::Representation::kString);
   m.budget = ReplyBudget(
       2 * largest_state_frame(received.envelope.sender, self_, received.envelope.conversation_id,
                               scenario_.steps(), m.representation, !peer.authenticated_as.empty()),
       held_steps(scenario_.clock.mode == ClockSpec::Mode::kRealtime, scenario_.clock.rate_hz));
-  if (choice) {
-    acl::Message agree = ont::make_message(m.envelope, ont::Content{assignment});
-    acl::add_choice(agree, *choice);
-    acl::encode_message(agree, body_);  // the agree itself: string form
-  } else {
-    ont::encode(m.envelope, ont::Content{assignment}, body_);  // :in-reply-to the subscribe
-  }
-  network_.send(peer.id, body_);
   if (rejoin) {
+    send_agree(*found, assignment);
     spdlog::warn("leader: {} rejoined from {} at pose ({}, {}, {}) from {} ({})", join.robot,
                  peer.address, format_number(assignment.follower.initial_pose.x),
                  format_number(assignment.follower.initial_pose.y),
@@ -321,10 +307,66 @@ void Roster::on_join(const net::Peer& peer, const acl::Message& message,
     if (events_.rejoined) events_.rejoined(*found);
     return;
   }
+  if (options_.defer_agrees) {
+    // Every agree carries every candidate's endpoint: they go out together.
+    m.agree_pending = true;
+  } else {
+    send_agree(*found, assignment);
+  }
   ++joined_;
   spdlog::info("leader: {} joined from {} ({}/{}, {})", join.robot, peer.address, joined_,
                members_.size(), acl::to_option(m.representation));
-  if (joined_ == members_.size() && events_.all_joined) events_.all_joined();
+  if (joined_ == members_.size()) {
+    for (std::size_t i = 0; i < members_.size(); ++i) {
+      if (!members_[i].agree_pending) continue;
+      members_[i].agree_pending = false;
+      send_agree(i, assignment_of(i));
+    }
+    if (events_.all_joined) events_.all_joined();
+  }
+}
+
+ont::Assignment Roster::assignment_of(std::size_t i) const {
+  ont::Assignment assignment;
+  assignment.follower = scenario_.followers[i];
+  assignment.dt = scenario_.dt;
+  assignment.steps = scenario_.steps();
+  assignment.duration = scenario_.duration;
+  assignment.clock = scenario_.clock;
+  assignment.succession = succession();
+  return assignment;
+}
+
+std::optional<ont::Succession> Roster::succession() const {
+  std::optional<ont::Succession> s = options_.succession;
+  if (!s) return s;
+  for (std::size_t i = 0; i < members_.size(); ++i) {
+    const Member& m = members_[i];
+    if (!m.listen) continue;
+    const std::string& robot = name(i);
+    auto it = std::find_if(s->endpoints.begin(), s->endpoints.end(),
+                           [&](const ont::CandidateEndpoint& e) { return e.robot == robot; });
+    if (it == s->endpoints.end()) {
+      s->endpoints.push_back({robot, *m.listen});
+    } else {
+      it->uri = *m.listen;
+    }
+  }
+  return s;
+}
+
+void Roster::send_agree(std::size_t i, const ont::Assignment& assignment) {
+  Member& m = members_[i];
+  if (!m.peer) return;
+  body_.clear();
+  if (m.offered) {
+    acl::Message agree = ont::make_message(m.envelope, ont::Content{assignment});
+    acl::add_choice(agree, *m.offered);
+    acl::encode_message(agree, body_);  // the agree itself: string form
+  } else {
+    ont::encode(m.envelope, ont::Content{assignment}, body_);  // :in-reply-to the subscribe
+  }
+  network_.send(*m.peer, body_);
 }
 
 void Roster::on_disconnect(const net::Peer& peer, const net::SessionEnd& why) {

@@ -59,6 +59,9 @@ struct RosterOptions {
   /// handover, which must be the formation's initial pose of it bit for
   /// bit (refused with bad-parameters otherwise, or without a pose).
   bool join_at_initial_pose = false;
+  /// The agrees go out once every follower has joined (a run with
+  /// leadership: each carries every candidate's endpoint).
+  bool defer_agrees = false;
 };
 
 class Roster {
@@ -120,6 +123,9 @@ class Roster {
   /// Where follower i listens once it takes over (its join's :listen; a
   /// robot of the line of succession), when it said.
   const std::optional<std::string>& listen(std::size_t i) const { return members_[i].listen; }
+  /// The agrees' :succession now: RosterOptions::succession with the
+  /// endpoints its members gave in their :listen. None without leadership.
+  std::optional<acl::ontology::Succession> succession() const;
 
   /// One message to follower i in its conversation: a content encoded
   /// beforehand (encode_content's text) with :reply-with.
@@ -165,7 +171,14 @@ class Roster {
     ReplyBudget budget;                 ///< bytes it may still send (PROTOCOL.md section 9)
     std::string budget_step;            ///< :reply-with of the last step sent to it
     std::optional<std::string> listen;  ///< its join's :listen
+    /// The representation it offered (none: the string form, no choice).
+    std::optional<acl::Representation> offered;
+    bool agree_pending = false;  ///< joined; its agree waits (defer_agrees)
   };
+  /// Follower i's agree: its spec in the scenario, the run's timing.
+  acl::ontology::Assignment assignment_of(std::size_t i) const;
+  /// Sends follower i its agree.
+  void send_agree(std::size_t i, const acl::ontology::Assignment& assignment);
 
   void on_join(const net::Peer& peer, const acl::Message& message,
                const acl::ontology::Received& received, const acl::ontology::Join& join);

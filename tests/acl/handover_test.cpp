@@ -184,7 +184,7 @@ Assignment document_agree() {
   law.phi_2d = -2.0943951023931957;
   a.follower.law = law;
   a.follower.schedule = {ScheduleEntry{10.0, std::nullopt, std::nullopt, 1.5, std::nullopt}};
-  a.succession = Succession{kDigest, 0.5, 10.0, {"f1"}};
+  a.succession = Succession{kDigest, 0.5, 10.0, {"f1"}, {}};
   return a;
 }
 
@@ -282,7 +282,7 @@ TEST(Handover, AgreeSuccessionComesAfterSensing) {
   sensing.accel_sigma = 0.5;
   sensing.angular_accel_sigma = 0.25;
   a.follower.sensing = sensing;
-  a.succession = Succession{kDigest, 0.25, 2.5, {"f1", "with space", "leader"}};
+  a.succession = Succession{kDigest, 0.25, 2.5, {"f1", "with space", "leader"}, {}};
   const std::string text = encode_content(a);
   EXPECT_THAT(text, ::testing::EndsWith(
                         ":angular-accel-sigma 0.25) :succession (succession :digest \"" + kDigest +
