@@ -688,7 +688,8 @@ Handover read_handover(const Fields& f) {
     // content, "PATH.x: VALUE must be ...".
     if (const std::string bad = check_robot(r, at.str()); !bad.empty()) {
       const std::size_t eq = bad.find(" = ");
-      const std::size_t colon = bad.find(": ", eq);
+      const std::size_t colon = eq == std::string::npos ? eq : bad.find(": ", eq);
+      if (colon == std::string::npos) fail(at, bad);  // not that form: as it is
       fail(bad.substr(0, eq), bad.substr(eq + 3, colon - eq - 3) + bad.substr(colon + 1));
     }
     for (std::size_t j = 0; j < h.robots.size(); ++j) {
