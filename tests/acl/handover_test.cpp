@@ -309,7 +309,7 @@ TEST(Handover, AgreeSuccessionErrorsNameThePath) {
   const auto good = std::get<Assignment>(decode_content(with(d, "0.5", "10", "(f1 f2)")));
   ASSERT_TRUE(good.succession.has_value());
   EXPECT_EQ(good.succession->line, (std::vector<std::string>{"f1", "f2"}));
-  // Only the digest of lowercase letters can be a word; it is read as one.
+  // A digest that starts with a letter may come as a word, and is read as one.
   EXPECT_EQ(
       std::get<Assignment>(decode_content(with(kDigest, "0.5", "10", "(f1)"))).succession->digest,
       kDigest);

@@ -118,7 +118,8 @@ class FakeFollower {
 
   void join(const std::string& as = "") {
     peer_ = network_.connect(this, authenticated_as).id;
-    const ont::Join join{as.empty() ? name_ : as, ont::kProtocolVersion, pose_at_join, std::nullopt};
+    const ont::Join join{as.empty() ? name_ : as, ont::kProtocolVersion, pose_at_join,
+                         std::nullopt};
     if (offer) {  // acl/PROTOCOL.md section 12.1
       acl::Message m = ont::make_message(envelope(ont::join_reply_with(name_), ""), join);
       acl::add_offer(m, {*offer, acl::Representation::kString});
