@@ -4,7 +4,8 @@
 // round trip: parse(encode(x)) == x, and encode is a fixed point. The
 // ontology's canonical reader (the per-step hot path) must agree with the
 // general path on whatever it takes (that it takes every step and state the
-// writer writes is a unit test).
+// writer writes is a unit test), and every content the ontology takes comes
+// back from its writer as text that decodes to the same content.
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -60,6 +61,13 @@ void check_canonical(std::string_view in) {
     general = ont::decode_message(parse_message(in));
   } catch (const ParseError&) {
   } catch (const ont::OntologyError&) {
+  }
+  if (general) {
+    // Whatever the ontology takes (a handover, an agree with its succession,
+    // ...) its writer writes back as text that reads to the same content:
+    // encode -> decode -> encode is a fixed point.
+    const std::string text = ont::encode_content(general->content);
+    if (ont::encode_content(ont::decode_content(text)) != text) std::abort();
   }
   if (fast) {
     if (!general) std::abort();  // took what the general path refuses
