@@ -44,7 +44,129 @@ FollowerRun::FollowerRun(const boost::asio::any_io_executor& executor, Options o
       stale_timer_(executor),
       flush_timer_(executor),
       retry_timer_(executor),
-      takeover_(std::move(takeover)) {}
+      takeover_(std::move(takeover)),
+      master_timer_(executor) {}
+
+bool FollowerRun::watches_master() const {
+  return step_ && step_->realtime() && step_->assignment().succession.has_value();
+}
+
+void FollowerRun::arm_master_timer() {
+  const double lost_after = step_->assignment().succession->lost_after;
+  const auto due = handing_over_ ? attempt_due_ : last_heard_ + net::steady_duration(lost_after);
+  master_timer_.expires_at(due);
+  master_timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (ec || finished_) return;
+    const double lost_after = step_->assignment().succession->lost_after;
+    if (handing_over_) {
+      if (Clock::now() < attempt_due_) return arm_master_timer();
+      return master_lost(trying_ + " sent no agree within " +
+                         format_number(step_->assignment().succession->deadline) + " s");
+    }
+    if (Clock::now() < last_heard_ + net::steady_duration(lost_after)) return arm_master_timer();
+    master_lost("nothing heard from the master " + master_ + " for " + format_number(lost_after) +
+                " s");
+  });
+}
+
+void FollowerRun::master_lost(const std::string& why) {
+  if (finished_) return;
+  const std::string lost = handing_over_ ? trying_ : master_;
+  lost_masters_.insert(lost);
+  spdlog::warn("{}: {} is lost ({})", options_.name, lost, why);
+  stream_rows();
+  try_next_candidate();
+}
+
+void FollowerRun::try_next_candidate() {
+  const ont::Succession& s = *step_->assignment().succession;
+  const std::string& self = options_.name;
+  for (const std::string& c : s.line) {
+    if (lost_masters_.contains(c)) continue;
+    if (c == self) {
+      if (!takeover_.take_over) continue;  // not started as a candidate
+      // Every robot before it in the line is lost: it takes over from its
+      // next step, from where it is (PROTOCOL.md section 15).
+      ont::Handover h;
+      h.k = step_->next_k();
+      h.to = self;
+      h.why = ont::HandoverReason::kLost;
+      h.robots.push_back({self, step_->pose(), Twist{}});
+      if (master_state_) h.robots.push_back(*master_state_);
+      for (const auto& m : lost_masters_) h.out.push_back(m);
+      spdlog::warn("{}: takes over as master (every robot before it in the line is lost)", self);
+      handing_over_ = false;
+      rejoining_ = false;
+      takeover_.take_over(h);  // before finish(): the owner knows its role goes on
+      finish(kExitOk, "");
+      return;
+    }
+    const std::string* endpoint = s.endpoint_of(c);
+    if (!endpoint) {
+      lost_masters_.insert(c);  // it gave no endpoint: it can not lead
+      continue;
+    }
+    try {
+      link_.redirect(*endpoint);
+    } catch (const std::exception& e) {
+      spdlog::warn("{}: {}'s endpoint {}: {}", self, c, *endpoint, e.what());
+      lost_masters_.insert(c);
+      continue;
+    }
+    trying_ = c;
+    handing_over_ = true;
+    rejoining_ = false;
+    retry_timer_.cancel();
+    ++handovers_;
+    attempt_due_ = Clock::now() + net::steady_duration(s.deadline);
+    spdlog::warn("{}: joining {}, next in the line of succession, at {}", self, c, *endpoint);
+    arm_master_timer();
+    boost::asio::post(executor_, [this] {
+      if (!finished_) link_.reconnect();
+    });
+    return;
+  }
+  finish(kExitLeaderLost,
+         "the master is lost and no one left in the line of succession can take over");
+}
+
+void FollowerRun::on_candidate_agree(const ont::Received& received, const ont::Assignment& a) {
+  const ont::Assignment& old = step_->assignment();
+  std::string bad;
+  try {
+    FollowerStep check(options_.name, a, step_->next_k());
+  } catch (const std::exception& e) {
+    bad = e.what();
+  }
+  if (bad.empty()) {
+    if (received.envelope.sender.name != trying_) {
+      bad = ":sender: got " + received.envelope.sender.name + ", expected " + trying_;
+    } else if (a.dt != old.dt || a.steps != old.steps || a.clock.mode != old.clock.mode) {
+      bad = "agree.dt/steps/clock: not the run it joined first";
+    } else if (!a.succession || a.succession->digest != old.succession->digest) {
+      bad = "agree.succession: not the run's";
+    } else if (!same_pose(a.follower.initial_pose, step_->pose())) {
+      bad = "agree.initial-pose: got " + pose_text(a.follower.initial_pose) +
+            ", expected its pose " + pose_text(step_->pose());
+    }
+  }
+  if (!bad.empty()) {
+    finish(kExitLeaderLost, "the new master's agree is not acceptable: " + bad,
+           ont::Cancellation{ont::CancelReason::kError, bad});
+    return;
+  }
+  stream_rows();
+  const std::int64_t next = step_->next_k();
+  step_.reset();
+  step_.emplace(options_.name, a, next);
+  handing_over_ = false;
+  master_ = trying_;
+  master_state_.reset();
+  link_.set_leader(received.envelope.sender);
+  spdlog::warn("{}: joined the new master {}: {} law following {}", options_.name, master_,
+               controller_name(a.follower), leaders_of(a.follower).front());
+  arm_master_timer();
+}
 
 void FollowerRun::start() {
   if (!options_.out.empty()) check_writable_directory(options_.out);
@@ -76,6 +198,7 @@ void FollowerRun::start() {
       .unreachable =
           [this](const std::string& why) {
             if (rejoining_) return retry(why);
+            if (handing_over_ && step_->realtime()) return master_lost(why);
             if (handing_over_ || (options_.join_pose && !step_)) {
               // The new master listens from before it joined; until the
               // deadline a failure is tried again.
@@ -98,6 +221,7 @@ void FollowerRun::on_link_ended(const std::string& why, bool refused) {
   if (finished_) return;
   // Lockstep cannot make a step good; a frame that failed authentication is
   // not a leader to go back to; before the agree there is nothing to resume.
+  if (handing_over_ && step_->realtime() && !refused) return master_lost(why);
   if (handing_over_ && !refused && Clock::now() < handover_due_) return retry(why);
   if (refused || !step_ || !step_->realtime()) return finish(kExitLeaderLost, why);
   if (!rejoining_) {
@@ -142,6 +266,7 @@ void FollowerRun::on_received(ont::Received received) {
   } else if (auto* h = std::get_if<ont::Handover>(&received.content)) {
     on_handover(received, std::move(*h));
   } else if (const auto* a = std::get_if<ont::Assignment>(&received.content)) {
+    if (handing_over_ && step_->realtime()) return on_candidate_agree(received, *a);
     if (handing_over_) return on_handover_agree(received, *a);
     on_assignment(received, *a);
   } else if (const auto* refusal = std::get_if<ont::Refusal>(&received.content)) {
@@ -247,6 +372,10 @@ void FollowerRun::on_assignment(const ont::Received& received, const ont::Assign
   }
   link_.set_leader(received.envelope.sender);
   cpu_at_agree_ = net::process_cpu_seconds();
+  if (watches_master()) {
+    master_ = received.envelope.sender.name;
+    arm_master_timer();
+  }
   spdlog::info("{}: joined: {} law following {}, dt {} s, {} steps, {} clock", options_.name,
                controller_name(a.follower), leaders_of(a.follower).front(), a.dt, a.steps,
                step_->realtime() ? "realtime" : "lockstep");
@@ -260,6 +389,11 @@ void FollowerRun::on_step(const ont::Received& received, ont::Step step) {
   if (braking_) {
     braking_ = false;
     spdlog::info("{}: commands again at step {}; tracking", options_.name, step.k);
+  }
+  if (!master_.empty()) {
+    for (const auto& r : step.robots) {
+      if (r.name == master_) master_state_ = r;
+    }
   }
   if (!step_->realtime()) {
     try {
@@ -471,6 +605,7 @@ void FollowerRun::finish(int code, const std::string& why, std::optional<ont::Ca
   finished_ = true;
   exit_code_ = code;
   silence_timer_.cancel();
+  master_timer_.cancel();
   stale_timer_.cancel();
   flush_timer_.cancel();
   retry_timer_.cancel();

@@ -27,6 +27,16 @@
 // on from the handover's step under the new agree's law, its trace the same
 // file. Connecting there is retried with backoff until the succession's
 // deadline.
+//
+// Realtime with a :succession, a master is lost when the follower has heard
+// nothing from it for the succession's lost-after: the follower then tries
+// the candidates of the line in order (those not known lost, with an
+// endpoint in the agree), joining each with its pose; a candidate that can
+// not be reached, closes the connection or sends no agree within the
+// deadline is lost too. Reaching itself in the line (a candidate), it takes
+// over (Takeover::take_over with a handover it makes: :k its next step,
+// :why lost, :robots its own state and the master's newest). The new
+// master's agree gives the law it goes on with from its pose.
 
 #include <boost/asio/any_io_executor.hpp>
 #include <boost/asio/steady_timer.hpp>
@@ -34,6 +44,7 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 
@@ -145,6 +156,16 @@ class FollowerRun {
   /// The handover's new agree: the law from the handover's step on.
   void on_handover_agree(const acl::ontology::Received& received,
                          const acl::ontology::Assignment& assignment);
+  /// Realtime with a succession: the master's silence is watched.
+  void arm_master_timer();
+  /// Realtime: the master (or the candidate tried) is lost; the next of
+  /// the line is tried, or this robot takes over.
+  void master_lost(const std::string& why);
+  void try_next_candidate();
+  /// Realtime: the agree of the candidate tried.
+  void on_candidate_agree(const acl::ontology::Received& received,
+                          const acl::ontology::Assignment& assignment);
+  bool watches_master() const;
   void act_realtime();
   /// A step that cannot be acted on (a value out of bounds, out of order,
   /// the law's input unusable): exit 4 with a cancel (error) naming why.
@@ -182,6 +203,14 @@ class FollowerRun {
   bool handing_over_ = false;                           ///< connecting to the new master
   std::chrono::steady_clock::time_point handover_due_;  ///< its deadline
   int handovers_ = 0;
+  // Realtime with a succession.
+  boost::asio::steady_timer master_timer_;
+  std::string master_;                  ///< the master followed (the agree's sender)
+  std::string trying_;                  ///< the candidate being joined
+  std::set<std::string> lost_masters_;  ///< masters and candidates known lost
+  std::chrono::steady_clock::time_point attempt_due_;
+  /// The master's newest state in a step (when this robot follows it).
+  std::optional<acl::ontology::RobotReport> master_state_;
   std::unique_ptr<TraceStream> trace_;  ///< trace_<name>.csv, written while the run goes
   std::size_t streamed_ = 0;            ///< rows appended to trace_
   std::optional<FollowerStep> step_;

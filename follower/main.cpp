@@ -132,8 +132,9 @@ int main(int argc, char** argv) {
     std::string bad;
     if (!s.leadership) {
       bad = "it has no leadership: a candidate is started for a run whose leadership moves";
-    } else if (s.clock.mode == piconet::ClockSpec::Mode::kRealtime) {
-      bad = "leadership: a realtime piconet of processes does not hand over yet";
+    } else if (const std::string refusal = piconet::leader::realtime_leadership_refusal(s);
+               !refusal.empty()) {
+      bad = refusal;
     } else if (std::none_of(
                    s.leadership->succession.begin(), s.leadership->succession.end(),
                    [&](const piconet::SuccessorSpec& e) { return e.robot == options.name; })) {

@@ -6,7 +6,7 @@
 # and the real network (network_run.cpp: the hub and signals).
 add_library(piconet_leader_units STATIC
   formation_plan.cpp roster.cpp reply_budget.cpp lockstep_clock.cpp realtime_clock.cpp leader_run.cpp
-  terminal_progress.cpp view_feed.cpp leadership_merge.cpp network_run.cpp)
+  terminal_progress.cpp view_feed.cpp leadership_merge.cpp network_run.cpp master_period.cpp)
 target_include_directories(piconet_leader_units PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(piconet_leader_units PUBLIC piconet::view piconet::net piconet::acl piconet::common
                                                   spdlog::spdlog)

@@ -16,6 +16,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <boost/asio/any_io_executor.hpp>
 #include <nlohmann/json.hpp>
@@ -87,6 +88,15 @@ class ClockPolicy {
   virtual std::string_view clock() const = 0;
   /// The policy's own sections of summary.json (realtime: "realtime").
   virtual void summarize(nlohmann::json& extra) const { (void)extra; }
+  /// A master's period that handed over: what it sent (lockstep).
+  virtual std::optional<HandoverOutcome> handover() const { return std::nullopt; }
+  /// A master's period: the rows of a robot out of the formation over the
+  /// steps run (its pose, the master column), as simulate_leadership()
+  /// writes them.
+  virtual std::vector<TraceRow> standing_rows(const std::string& robot) const {
+    (void)robot;
+    return {};
+  }
 };
 
 /// The policy of the scenario's clock mode.

@@ -110,12 +110,7 @@ LeaderRun::LeaderRun(const boost::asio::any_io_executor& executor, const Scenari
                                         options.reply_timeout, options.period});
 }
 
-std::optional<HandoverOutcome> LeaderRun::handover() const {
-  if (const auto* lockstep = dynamic_cast<const LockstepClock*>(clock_.get())) {
-    return lockstep->handover();
-  }
-  return std::nullopt;
-}
+std::optional<HandoverOutcome> LeaderRun::handover() const { return clock_->handover(); }
 
 void LeaderRun::start() {
   if (!options_.out.empty()) {
@@ -324,11 +319,9 @@ void LeaderRun::write_outputs() {
   try {
     recorder_.set_sink(nullptr);
     if (trace_files_) trace_files_->close();
-    if (const auto* lockstep = dynamic_cast<const LockstepClock*>(clock_.get())) {
-      for (auto& [name, stream] : standing_files_) {
-        for (const TraceRow& row : lockstep->standing_rows(name)) stream->append(row);
-        stream->close();
-      }
+    for (auto& [name, stream] : standing_files_) {
+      for (const TraceRow& row : clock_->standing_rows(name)) stream->append(row);
+      stream->close();
     }
     if (!write_error_.empty()) throw std::runtime_error(write_error_);
     write_file_atomically(options_.out / "summary.json", summary_.dump(2) + "\n");

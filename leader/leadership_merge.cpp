@@ -4,8 +4,10 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -26,6 +28,8 @@ struct Period {
   json summary;
   long first = 0;
   long end = 0;
+  bool killed = false;                      ///< no summary.json: the master was killed
+  std::vector<std::vector<TraceRow>> rows;  ///< per robot, in the scenario's order
 };
 
 [[noreturn]] void fail(const fs::path& file, const std::string& what) {
@@ -45,16 +49,20 @@ json read_json(const fs::path& file) {
 /// The rows of a trace with the master column, each number read back to
 /// the double it was written from (shortest round-trip text).
 std::vector<TraceRow> read_master_trace(const fs::path& file) {
-  std::ifstream in(file);
+  std::ifstream in(file, std::ios::binary);
   if (!in) fail(file, "cannot be read");
-  std::string line;
-  if (!std::getline(in, line) || line != trace_header_with_master()) {
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::size_t at = text.find('\n');
+  if (at == std::string::npos || text.compare(0, at, trace_header_with_master()) != 0) {
     fail(file, "line 1: not the header of a trace with the master column");
   }
   std::vector<TraceRow> rows;
   std::vector<std::string_view> fields;
   long number = 1;
-  while (std::getline(in, line)) {
+  // A last line without its '\n' is a write cut short (a master killed
+  // while it wrote): not a row.
+  for (std::size_t next; (next = text.find('\n', at + 1)) != std::string::npos; at = next) {
+    const std::string_view line(text.data() + at + 1, next - at - 1);
     ++number;
     fields.clear();
     std::string_view rest(line);
@@ -144,6 +152,9 @@ json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
     throw std::runtime_error("scenario '" + scenario.name +
                              "' has no leadership: nothing to merge");
   }
+  const bool realtime = scenario.clock.mode == ClockSpec::Mode::kRealtime;
+  std::vector<std::string> names{scenario.leader.name};
+  for (const auto& f : scenario.followers) names.push_back(f.name);
   std::vector<Period> periods;
   std::error_code ec;
   for (fs::recursive_directory_iterator it(run_dir, ec), end; !ec && it != end; it.increment(ec)) {
@@ -151,9 +162,16 @@ json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
       continue;
     }
     const fs::path file = it->path() / "summary.json";
-    if (!fs::exists(file)) continue;  // a master that could not finish its period
     Period p;
     p.dir = it->path();
+    if (!fs::exists(file)) {
+      // A master killed in its period (realtime: its robots took the role
+      // over): what its traces hold.
+      if (!realtime) continue;
+      p.killed = true;
+      periods.push_back(std::move(p));
+      continue;
+    }
     p.summary = read_json(file);
     try {
       const json& l = p.summary.at("leadership");
@@ -169,11 +187,41 @@ json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
     throw std::runtime_error(run_dir.string() +
                              ": no master_from_<k>/summary.json of a period under it");
   }
+  for (Period& p : periods) {
+    for (const auto& name : names) {
+      p.rows.push_back(read_master_trace(trace_file(p.dir, name, TraceFormat::kCsv)));
+    }
+    if (!p.killed) continue;
+    // Its steps: those of its robots' rows; what it recorded of the period.
+    bool any = false;
+    for (const auto& rows : p.rows) {
+      if (rows.empty()) continue;
+      p.first = any ? std::min(p.first, rows.front().k) : rows.front().k;
+      p.end = any ? std::max(p.end, rows.back().k + 1) : rows.back().k + 1;
+      any = true;
+    }
+    const auto& leader_rows = p.rows.front();
+    const std::string master = leader_rows.empty() ? "?" : leader_rows.front().master;
+    p.summary = {{"leadership",
+                  {{"period",
+                    {{"robot", master},
+                     {"from", scenario.time(p.first)},
+                     {"to", scenario.time(std::max(p.first, p.end - 1))},
+                     {"steps", p.end - p.first},
+                     {"killed", true}}},
+                   {"first_step", p.first},
+                   {"end_step", p.end},
+                   {"started_by", nullptr},
+                   {"handovers", json::array()},
+                   {"skipped_changes", json::array()}}},
+                 {"collisions", json::array()}};
+  }
   std::sort(periods.begin(), periods.end(),
             [](const Period& a, const Period& b) { return a.first < b.first; });
   long next = 0;
   for (const Period& p : periods) {
-    if (p.first != next) {
+    // Realtime: a gap between two masters is the time the handover took.
+    if (realtime ? p.first < next : p.first != next) {
       fail(p.dir / "summary.json", "leadership.first_step = " + std::to_string(p.first) +
                                        ", expected " + std::to_string(next) +
                                        " (the step after the period before)");
@@ -187,21 +235,28 @@ json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
                              std::to_string(steps) + " (a master failed; see its summary.json)");
   }
 
-  std::vector<std::string> names{scenario.leader.name};
-  for (const auto& f : scenario.followers) names.push_back(f.name);
   std::vector<std::vector<TraceRow>> rows(names.size());
   json masters = json::array();
   std::vector<leadership::HandoverRecord> handovers;
   json skipped = json::array();
   std::vector<CollisionRecord> collisions;
   json listed = json::array();
-  for (const Period& p : periods) {
+  for (Period& p : periods) {
     const fs::path file = p.dir / "summary.json";
     try {
       const json& l = p.summary.at("leadership");
       masters.push_back(l.at("period"));
-      for (const auto& h : l.at("handovers"))
+      for (const auto& h : l.at("handovers")) {
         handovers.push_back(leadership::HandoverRecord::from_json(h));
+      }
+      // A takeover from a master that was killed is recorded by the new one.
+      if (const json& by = l.at("started_by"); !by.is_null()) {
+        const auto record = leadership::HandoverRecord::from_json(by);
+        if (std::none_of(handovers.begin(), handovers.end(),
+                         [&](const leadership::HandoverRecord& h) { return h.k == record.k; })) {
+          handovers.push_back(record);
+        }
+      }
       for (const auto& s : l.at("skipped_changes")) skipped.push_back(s);
       for (const auto& c : p.summary.at("collisions"))
         collisions.push_back(collision_of(c, scenario.dt));
@@ -215,9 +270,14 @@ json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
     }
     for (std::size_t r = 0; r < names.size(); ++r) {
       const fs::path trace = trace_file(p.dir, names[r], TraceFormat::kCsv);
-      std::vector<TraceRow> part = read_master_trace(trace);
-      if (static_cast<long>(part.size()) != p.end - p.first ||
-          (!part.empty() && (part.front().k != p.first || part.back().k != p.end - 1))) {
+      std::vector<TraceRow> part = std::move(p.rows[r]);
+      const bool whole =
+          static_cast<long>(part.size()) == p.end - p.first &&
+          (part.empty() || (part.front().k == p.first && part.back().k == p.end - 1));
+      // A killed master's robots may have rows up to different steps.
+      const bool cut =
+          p.killed && (part.empty() || (part.front().k >= p.first && part.back().k < p.end));
+      if (!whole && !cut) {
         fail(trace, std::to_string(part.size()) + " rows, expected steps " +
                         std::to_string(p.first) + " to " + std::to_string(p.end - 1));
       }
@@ -229,6 +289,7 @@ json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
       leadership::leadership_result(scenario, std::move(rows), std::move(masters), handovers,
                                     std::move(skipped), std::move(collisions));
   result.summary.extra["network"] = {{"periods", listed}};
+  if (realtime) result.summary.clock = "realtime";
   write_run_directory(run_dir, result.traces(), result.summary);
   return summary_to_json(result.summary);
 }

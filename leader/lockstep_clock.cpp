@@ -90,44 +90,21 @@ void LockstepClock::summarize(nlohmann::json& extra) const {
   }
   // This period as simulate_leadership() lists it in leadership.masters,
   // and what it recorded, for the merge of the run's periods.
-  const long first = period_->first;
-  const long end = first + static_cast<long>(context_.recorder.leader_rows());
-  json period = {{"robot", context_.scenario.leader.name},
-                 {"from", context_.scenario.time(first)},
-                 {"to", context_.scenario.time(std::max(first, end - 1))},
-                 {"steps", end - first}};
-  if (link::has_link_model(context_.scenario)) period["links"] = links_->summary();
+  const long end = period_->first + static_cast<long>(context_.recorder.leader_rows());
   json handovers = json::array();
   for (const auto& h : orphan_records_) handovers.push_back(h.to_json());
   if (handover_) handovers.push_back(handover_->record.to_json());
-  json out = json::array();
-  for (const auto& [name, pose] : period_->out) out.push_back(name);
-  extra["leadership"] = {
-      {"period", period},
-      {"first_step", first},
-      {"end_step", end},
-      {"started_by", period_->started_by ? period_->started_by->to_json() : json(nullptr)},
-      {"handovers", handovers},
-      {"skipped_changes", skipped_},
-      {"out", out}};
+  extra["leadership"] =
+      period_section(*period_, context_.scenario, end,
+                     link::has_link_model(context_.scenario) ? links_->summary() : json(nullptr),
+                     handovers, skipped_);
 }
 
 std::vector<TraceRow> LockstepClock::standing_rows(const std::string& robot) const {
-  std::vector<TraceRow> rows;
-  if (!period_) return rows;
-  const Pose& pose = period_->out.at(robot);
-  const long first = period_->first;
-  const long end = first + static_cast<long>(context_.recorder.leader_rows());
-  for (long k = first; k < end; ++k) {
-    TraceRow row;
-    row.k = k;
-    row.t = context_.scenario.time(k);
-    row.pose = pose;
-    row.master =
-        lost_from_ && k >= *lost_from_ ? leadership::kNoMaster : context_.scenario.leader.name;
-    rows.push_back(std::move(row));
-  }
-  return rows;
+  if (!period_) return {};
+  return leader::standing_rows(*period_, robot, context_.scenario.leader.name,
+                               period_->first + static_cast<long>(context_.recorder.leader_rows()),
+                               lost_from_);
 }
 
 bool LockstepClock::leadership_before_step() {

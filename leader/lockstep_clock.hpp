@@ -60,10 +60,10 @@ class LockstepClock final : public ClockPolicy {
   void summarize(nlohmann::json& extra) const override;
 
   /// A period that handed over: what it sent.
-  const std::optional<HandoverOutcome>& handover() const { return handover_; }
+  std::optional<HandoverOutcome> handover() const override { return handover_; }
   /// A period: the rows of a robot out of the formation over the steps run
   /// (its pose, the master column), as simulate_leadership() writes them.
-  std::vector<TraceRow> standing_rows(const std::string& robot) const;
+  std::vector<TraceRow> standing_rows(const std::string& robot) const override;
 
  private:
   using Clock = std::chrono::steady_clock;

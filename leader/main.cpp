@@ -190,13 +190,12 @@ int main(int argc, char** argv) {
                    scenario_file.c_str());
       return 2;
     }
-    if (!local && scenario.leadership &&
-        scenario.clock.mode == piconet::ClockSpec::Mode::kRealtime) {
-      std::fprintf(stderr,
-                   "leader: bad scenario %s: leadership: a realtime piconet of processes does not "
-                   "hand over yet (lockstep does; leader --local simulates the handovers)\n",
-                   scenario_file.c_str());
-      return 2;
+    if (!local && scenario.leadership) {
+      if (const std::string bad = piconet::leader::realtime_leadership_refusal(scenario);
+          !bad.empty()) {
+        std::fprintf(stderr, "leader: bad scenario %s: %s\n", scenario_file.c_str(), bad.c_str());
+        return 2;
+      }
     }
     if (!local) {
       try {

@@ -26,11 +26,14 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "acl/ontology.hpp"
 #include "common/leadership/handover.hpp"
 #include "common/leadership/leadership_run.hpp"
 #include "common/pose.hpp"
 #include "common/scenario.hpp"
+#include "common/trace.hpp"
 
 namespace piconet::leader {
 
@@ -55,6 +58,21 @@ struct MasterPeriod {
   /// The handover that started this period (none for the first).
   std::optional<leadership::HandoverRecord> started_by;
 };
+
+/// summary.json's "leadership" of a period that ran steps first .. end - 1
+/// of `formation` (its leader the master): the period as simulate_leadership()
+/// lists it in leadership.masters ("links": its links' summary, when given),
+/// the steps, the handover that started it, the handovers it made and the
+/// changes it skipped, the robots out; what leader/leadership_merge.hpp reads.
+nlohmann::json period_section(const MasterPeriod& period, const Scenario& formation, long end,
+                              const nlohmann::json& links, const nlohmann::json& handovers,
+                              const nlohmann::json& skipped);
+
+/// The rows of `robot`, out of the formation, over steps first .. end - 1:
+/// its pose and the master column (`master` before `lost_from`, "-" from it).
+std::vector<TraceRow> standing_rows(const MasterPeriod& period, const std::string& robot,
+                                    const std::string& master, long end,
+                                    std::optional<long> lost_from);
 
 /// What a period ended with when it handed over: the message every robot
 /// of its formation was sent, and the record of summary.json.

@@ -31,11 +31,23 @@ constexpr std::int64_t kSentWindow = 256;
 
 }  // namespace
 
+namespace {
+
+LeaderModel first_leader(const RunContext& context) {
+  if (context.period) {
+    return LeaderModel(context.scenario.leader, context.scenario.dt, context.period->first);
+  }
+  return LeaderModel(context.scenario.leader, context.scenario.dt);
+}
+
+}  // namespace
+
 RealtimeClock::RealtimeClock(const RunContext& context)
     : context_(context),
-      leader_(context.scenario.leader, context.scenario.dt),
+      leader_(first_leader(context)),
       followers_(context.scenario.followers.size()),
       tick_timer_(context.executor),
+      leadership_(context.period),
       round_trip_by_(context.scenario.followers.size()) {
   const Scenario& scenario = context.scenario;
   for (const auto& f : scenario.followers) {
@@ -44,6 +56,21 @@ RealtimeClock::RealtimeClock(const RunContext& context)
     stale_after_.push_back(
         f.stale_after.value_or(scenario.stale_after.value_or(scenario.clock.stale_after)));
   }
+  if (leadership_) {
+    first_ = leadership_->first;
+    k_ = first_;
+    for (std::size_t i = 0; i < observers_.size(); ++i) {
+      observers_[i].restart(static_cast<long>(first_), scenario.followers[i].initial_pose);
+    }
+    context.recorder.set_master(scenario.leader.name);
+  }
+}
+
+std::vector<TraceRow> RealtimeClock::standing_rows(const std::string& robot) const {
+  if (!leadership_) return {};
+  return leader::standing_rows(
+      *leadership_, robot, context_.scenario.leader.name,
+      leadership_->first + static_cast<long>(context_.recorder.leader_rows()), std::nullopt);
 }
 
 void RealtimeClock::start() {
@@ -84,7 +111,7 @@ formation::RobotState RealtimeClock::state_of(std::size_t robot) const {
 
 void RealtimeClock::on_tick() {
   if (stopped_) return;
-  const auto scheduled = started_ + period_ * k_;
+  const auto scheduled = started_ + period_ * (k_ - first_);
   const auto now = Clock::now();
   if (now - scheduled > period_) {
     ++leader_overruns_;
@@ -92,7 +119,7 @@ void RealtimeClock::on_tick() {
                   std::chrono::duration<double, std::milli>(now - scheduled).count());
   }
   // Replies to the previous tick that are not in by now missed their deadline.
-  if (k_ > 0) {
+  if (k_ > first_) {
     for (std::size_t i = 0; i < followers_.size(); ++i) {
       const Follower& f = followers_[i];
       if (context_.roster.active(i) && f.sent.contains(k_ - 1) && f.replied_k < k_ - 1) {
@@ -177,7 +204,7 @@ void RealtimeClock::on_tick() {
   ++ticks_;
   ++k_;
   tick_work_.push_back(std::chrono::duration<double>(Clock::now() - now).count());
-  tick_timer_.expires_at(started_ + period_ * k_);
+  tick_timer_.expires_at(started_ + period_ * (k_ - first_));
   tick_timer_.async_wait([this](const boost::system::error_code& ec) {
     if (!ec) on_tick();
   });
@@ -346,6 +373,12 @@ void RealtimeClock::summarize(nlohmann::json& extra) const {
   }
   extra["network"]["rejoins"] = rejoins;
   extra["network"]["rejoin_within"] = context_.scenario.transport.rejoin_within;
+  if (leadership_) {
+    extra["leadership"] =
+        period_section(*leadership_, context_.scenario,
+                       leadership_->first + static_cast<long>(context_.recorder.leader_rows()),
+                       nullptr, nlohmann::json::array(), nlohmann::json::array());
+  }
 }
 
 }  // namespace piconet::leader

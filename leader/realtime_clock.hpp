@@ -21,6 +21,12 @@
 // time, it is lost and its followers are released. summary.json's
 // network.rejoins lists every gap.
 //
+// A master's period of a run whose leadership moves (RunContext::period,
+// leader/master_period.hpp; in realtime a robot takes over when its master
+// falls silent): the ticks count from the period's first step, every row
+// has the master column, the robots out of the formation stand still, and
+// summary.json has the period's "leadership".
+//
 // A reply is taken only for a step sent to its follower and not answered yet
 // (a newer one than its last reply): :t and :in-reply-to must be that step's.
 // A braking state (no :in-reply-to) says where the follower stopped.
@@ -52,6 +58,7 @@ class RealtimeClock final : public ClockPolicy {
   long step() const override { return static_cast<long>(k_); }
   std::string_view clock() const override { return "realtime"; }
   void summarize(nlohmann::json& extra) const override;
+  std::vector<TraceRow> standing_rows(const std::string& robot) const override;
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -102,6 +109,8 @@ class RealtimeClock final : public ClockPolicy {
   Clock::time_point started_;
   Clock::duration period_{};
   std::int64_t k_ = 0;
+  const MasterPeriod* leadership_ = nullptr;  ///< a master's period, or none
+  std::int64_t first_ = 0;                    ///< the first step (a period's)
   long ticks_ = 0;
   long leader_overruns_ = 0;
   long late_replies_ = 0;

@@ -6,20 +6,26 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/signal_set.hpp>
+#include <chrono>
+#include <cmath>
 #include <csignal>
 #include <map>
 #include <memory>
 #include <set>
 #include <utility>
 
+#include "acl/bit_efficient.hpp"
+#include "acl/bounds.hpp"
 #include "common/leadership/handover.hpp"
 #include "common/leadership/leadership_run.hpp"
+#include "common/link/lockstep_links.hpp"
 #include "common/trace_stream.hpp"
 #include "follower/leader_link.hpp"
 #include "leader/master_period.hpp"
 #include "net/auth.hpp"
 #include "net/endpoint.hpp"
 #include "net/hub.hpp"
+#include "net/timestamp.hpp"
 
 namespace piconet::leader {
 
@@ -91,12 +97,34 @@ class SuccessionRun {
     hub_ = std::make_unique<net::Hub>(io_.get_executor(), net::Endpoint::parse(uri),
                                       hub_options_of(options_.scenario, options_.network));
     bound_ = hub_->local_endpoint().to_string();
+    hub_started_ = false;
   }
 
   bool in_line(const std::string& robot) const {
     const auto& line = options_.scenario.leadership->succession;
     return std::any_of(line.begin(), line.end(),
                        [&](const SuccessorSpec& s) { return s.robot == robot; });
+  }
+
+  /// The hub's events go to the master's run, or while a realtime
+  /// candidate gathers its robots, to collect().
+  void start_hub() {
+    if (hub_started_) return;
+    hub_started_ = true;
+    hub_->start({.on_connect =
+                     [this](const net::Peer& p) {
+                       if (leader_run_) leader_run_->on_connect(p);
+                     },
+                 .on_frame =
+                     [this](const net::Peer& p, std::string body) {
+                       if (leader_run_) return leader_run_->on_frame(p, std::move(body));
+                       collect(p, std::move(body));
+                     },
+                 .on_disconnect =
+                     [this](const net::Peer& p, const net::SessionEnd& why) {
+                       if (leader_run_) return leader_run_->on_disconnect(p, why);
+                       collected_.erase(p.id);
+                     }});
   }
 
   void master(std::unique_ptr<Scenario> formation, std::unique_ptr<MasterPeriod> period) {
@@ -110,16 +138,18 @@ class SuccessionRun {
           hub_->stop();
           boost::asio::post(io_, [this] { after_master(); });
         });
-    hub_->start(
-        {.on_connect = [this](const net::Peer& p) { leader_run_->on_connect(p); },
-         .on_frame = [this](const net::Peer& p,
-                            std::string body) { leader_run_->on_frame(p, std::move(body)); },
-         .on_disconnect = [this](
-                              const net::Peer& p,
-                              const net::SessionEnd& why) { leader_run_->on_disconnect(p, why); }});
+    start_hub();
     spdlog::info("{}: master from step {} ({} followers)", formation_->leader.name, period_->first,
                  formation_->followers.size());
     leader_run_->start();
+    // A realtime candidate's robots joined while it gathered them: their
+    // subscribes go to the run as if they came now.
+    auto joins = std::move(collected_);
+    collected_.clear();
+    for (auto& [id, join] : joins) {
+      leader_run_->on_connect(join.peer);
+      leader_run_->on_frame(join.peer, std::move(join.body));
+    }
   }
 
   void after_master() {
@@ -242,6 +272,10 @@ class SuccessionRun {
   /// starts from the executor).
   void take_over(const ont::Handover& h) {
     taking_over_ = true;
+    if (options_.scenario.clock.mode == ClockSpec::Mode::kRealtime) {
+      boost::asio::post(io_, [this, h] { gather(h); });
+      return;
+    }
     auto period = std::make_unique<MasterPeriod>();
     period->run = options_.scenario;
     period->digest = options_.digest;
@@ -255,6 +289,151 @@ class SuccessionRun {
       taking_over_ = false;
       master(std::move(f), std::move(p));
     });
+  }
+
+  /// A robot that joins a realtime candidate before it leads: its
+  /// subscribe, kept until the formation can be made.
+  struct Collected {
+    net::Peer peer;
+    std::string body;
+    std::string robot;
+    Pose pose;
+  };
+
+  /// Realtime: the master fell silent and this robot is next in line. The
+  /// robots of the formation join it with their poses; once all have (or
+  /// the join timeout passed), the formation after the handover is made
+  /// from those poses as every candidate makes it (common/leadership/
+  /// handover.hpp), and the master's run starts at the step the mission is
+  /// at by then.
+  void gather(ont::Handover h) {
+    taking_over_ = false;
+    const std::string self = options_.follower.name;
+    silent_since_ = std::chrono::steady_clock::now() -
+                    net::steady_duration(options_.scenario.leadership->lost_after);
+    silent_k_ = h.k;
+    gathering_ = h;
+    expected_.clear();
+    for (const auto& f : current_.followers) {
+      if (f.name != self && !out_.contains(f.name)) expected_.insert(f.name);
+    }
+    spdlog::warn("{}: {} is silent; gathering {} robot(s) on {} before it leads", self,
+                 current_.leader.name, expected_.size(), bound_);
+    start_hub();
+    gather_timer_ = std::make_unique<boost::asio::steady_timer>(io_);
+    gather_timer_->expires_after(net::steady_duration(options_.scenario.transport.join_timeout));
+    gather_timer_->async_wait([this](const boost::system::error_code& ec) {
+      if (!ec) gathered();
+    });
+    if (expected_.empty()) boost::asio::post(io_, [this] { gathered(); });
+  }
+
+  /// A frame on the hub while gathering: only a subscribe with a pose from
+  /// a robot of the formation (authenticated as it, with a key) is kept.
+  void collect(const net::Peer& peer, std::string body) {
+    if (!gathering_) {
+      hub_->close(peer.id);  // nothing is read before a takeover
+      return;
+    }
+    std::string robot;
+    Pose pose;
+    try {
+      const ont::Received r = ont::decode_message(acl::decode_any(body));
+      const auto* join = std::get_if<ont::Join>(&r.content);
+      if (!join || !join->pose) throw std::runtime_error("not a subscribe with :pose");
+      if (const std::string bad = ont::check_join(*join); !bad.empty()) {
+        throw std::runtime_error(bad);
+      }
+      if (!expected_.contains(join->robot)) {
+        throw std::runtime_error(join->robot + " is not a robot of this formation");
+      }
+      if (!peer.authenticated_as.empty() && peer.authenticated_as != join->robot) {
+        throw std::runtime_error("authenticated as " + peer.authenticated_as);
+      }
+      robot = join->robot;
+      pose = *join->pose;
+    } catch (const std::exception& e) {
+      spdlog::warn("{}: {} while gathering: {}; closing it", options_.follower.name, peer.address,
+                   e.what());
+      hub_->close(peer.id);
+      return;
+    }
+    for (const auto& [id, c] : collected_) {
+      if (c.robot == robot) {
+        hub_->close(peer.id);  // one connection per robot
+        return;
+      }
+    }
+    collected_[peer.id] = Collected{peer, std::move(body), robot, pose};
+    if (collected_.size() == expected_.size()) boost::asio::post(io_, [this] { gathered(); });
+  }
+
+  void gathered() {
+    if (!gathering_) return;
+    const ont::Handover h = *gathering_;
+    gathering_.reset();
+    if (gather_timer_) gather_timer_->cancel();
+    const std::string silent_master = current_.leader.name;
+    const long steps = options_.scenario.steps();
+    // The mission goes on from the step it is at now, counted from the
+    // last step this robot acted on.
+    const double silent =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - silent_since_).count();
+    const long k = std::min<long>(
+        static_cast<long>(silent_k_) + static_cast<long>(std::floor(silent / options_.scenario.dt)),
+        steps);
+    std::map<std::string, Pose> poses;
+    for (const auto& r : h.robots) poses[r.name] = r.pose;
+    std::set<std::string> joined;
+    for (const auto& [id, c] : collected_) {
+      poses[c.robot] = c.pose;
+      joined.insert(c.robot);
+    }
+    // A robot that did not come is out, standing where the formation
+    // started it (its newest pose is not known here).
+    std::set<std::string> out{silent_master};
+    for (const auto& [name, pose] : out_) out.insert(name);
+    for (const auto& name : expected_) {
+      if (joined.contains(name)) continue;
+      out.insert(name);
+      spdlog::warn("{}: {} did not join within {} s; it is out of the formation",
+                   options_.follower.name, name,
+                   format_number(options_.scenario.transport.join_timeout));
+    }
+    const auto start_of = [&](const std::string& name) {
+      if (out_.contains(name)) return out_.at(name);
+      if (current_.leader.name == name) return current_.leader.initial_pose;
+      for (const auto& f : current_.followers) {
+        if (f.name == name) return f.initial_pose;
+      }
+      return Pose{};
+    };
+    for (const auto& name : out) {
+      if (!poses.contains(name)) poses[name] = start_of(name);
+    }
+    ont::Handover next;
+    next.k = k;
+    next.to = options_.follower.name;
+    next.endpoint = bound_;
+    next.why = ont::HandoverReason::kLost;
+    next.out.assign(out.begin(), out.end());
+    for (const auto& [name, pose] : poses) next.robots.push_back({name, pose, Twist{}});
+    if (const std::string bad = told(next, silent_master); !bad.empty()) {
+      spdlog::error("{}: can not lead: {}", options_.follower.name, bad);
+      return done(kExitRunFailed);
+    }
+    started_by_->last_heard = options_.scenario.time(static_cast<long>(silent_k_) - 1);
+    spdlog::warn("{}: leads from step {} ({} s after {} fell silent), {} robot(s) joined",
+                 options_.follower.name, k, format_number(silent), silent_master, joined.size());
+    auto period = std::make_unique<MasterPeriod>();
+    period->run = options_.scenario;
+    period->digest = options_.digest;
+    period->first = k;
+    period->after_handover = true;
+    period->schedule = schedule_;
+    period->out = out_;
+    period->started_by = started_by_;
+    master(std::make_unique<Scenario>(current_), std::move(period));
   }
 
   void done(int code) {
@@ -281,11 +460,37 @@ class SuccessionRun {
   boost::asio::signal_set signals_;
   int follower_periods_ = 0;
   bool taking_over_ = false;
+  bool hub_started_ = false;
+  // A realtime candidate gathering its robots.
+  std::optional<ont::Handover> gathering_;
+  std::set<std::string> expected_;
+  std::map<net::PeerId, Collected> collected_;
+  std::unique_ptr<boost::asio::steady_timer> gather_timer_;
+  std::chrono::steady_clock::time_point silent_since_;
+  std::int64_t silent_k_ = 0;
   bool done_ = false;
   int exit_code_ = 0;
 };
 
 }  // namespace
+
+std::string realtime_leadership_refusal(const Scenario& scenario) {
+  if (!scenario.leadership || scenario.clock.mode != ClockSpec::Mode::kRealtime) return "";
+  const LeadershipSpec& spec = *scenario.leadership;
+  const std::string why =
+      ": a realtime piconet of processes hands over when its master falls silent (its process "
+      "killed); scheduled changes, losses and link models of a leadership run are lockstep's "
+      "(leader --local simulates them)";
+  if (!spec.changes.empty()) return "leadership.changes" + why;
+  if (!spec.losses.empty()) return "leadership.losses" + why;
+  if (link::has_link_model(scenario)) return "link" + why;
+  for (std::size_t j = 0; j < spec.succession.size(); ++j) {
+    if (spec.succession[j].link) {
+      return "leadership.succession[" + std::to_string(j) + "].link" + why;
+    }
+  }
+  return "";
+}
 
 int run_leader_with_succession(const SuccessionOptions& options) {
   SuccessionRun run(options);

@@ -51,6 +51,13 @@ struct SuccessionOptions {
   std::string listen;
 };
 
+/// Why a piconet of processes can not run `scenario`'s leadership (empty:
+/// it can). Realtime, a master hands over when it falls silent (its
+/// process killed, its links gone): the scheduled changes and losses and the
+/// link models of a leadership run are lockstep's (leader --local simulates
+/// them in either mode).
+std::string realtime_leadership_refusal(const Scenario& scenario);
+
 /// The leader process of a run with leadership: master of the first
 /// period. Returns the process's exit code (its last role's). Throws what
 /// run_network() throws when it cannot listen.

@@ -2141,6 +2141,74 @@ def test_leadership_lockstep(variant):
         f"simulate() bit for bit; own rows {own_rows}; network run {elapsed:.2f} s")
 
 
+def test_leadership_killed_realtime():
+    """Leadership that moves in realtime (PROTOCOL.md section 15, "A lost
+    master (realtime)"): the three-robot handover example at 50 Hz for 8 s
+    through scripts/piconet, the leader's process killed (SIGKILL) 3 s in.
+    Every follower hears nothing for lost_after = 0.3 s, goes to the first
+    of the line of succession (f1, which gathers its robots before it
+    leads), f2 joins it, and the run completes under f1: the merged
+    summary.json records the handover (from the leader to f1, lost), its gap
+    and who led when, and the traces carry on after it to the last step."""
+    work = work_dir("leadership_killed_realtime")
+    s = load_json(Path(ARGS.source) / "scenarios" / "examples" / "handover_three_robots.json")
+    s["name"] = "handover_killed_realtime"
+    s["duration"] = 8.0
+    s["dt"] = 0.02
+    s["clock"] = {"mode": "realtime", "rate_hz": 50, "stale_after": 0.2}
+    s["leadership"] = {"succession": ["f1", "f2"], "lost_after": 0.3}
+    scenario = work / "handover_killed_realtime.json"
+    scenario.write_text(json.dumps(s, indent=1))
+    network = work / "network"
+    argv = [sys.executable, ARGS.launcher, "run", str(scenario), "--out", str(network), "--bin",
+            ARGS.bin, "--no-progress", "--no-plot"]
+    launch = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    try:
+        leader_log = network / "logs" / "leader.log"
+        wait_for(lambda: leader_log.is_file() and "run started" in leader_log.read_text(), 60,
+                 "the realtime run to start")
+        time.sleep(3.0)
+        pid = load_json(network / "processes.json")["leader"]["pid"]
+        os.kill(pid, signal.SIGKILL)
+        killed = time.monotonic()
+        out, _ = launch.communicate(timeout=120)
+    finally:
+        if launch.poll() is None:
+            launch.kill()
+    text = out.decode(errors="replace")
+    summary_path = network / "summary.json"
+    check(summary_path.is_file(), f"no merged summary.json:\n{text}\n{logs_of(network)}")
+    summary = load_json(summary_path)
+    check(summary["clock"] == "realtime", f"clock {summary['clock']}")
+    h = summary["leadership"]["handovers"]
+    got = [(e["from"], e["to"], e["why"]) for e in h]
+    check(got == [("leader", "f1", "lost")], f"handovers {got}\n{logs_of(network)}")
+    gap = h[0]["gap"]
+    # lost_after (0.3 s) + the gathering of one robot on loopback; the bound
+    # leaves room for a loaded machine.
+    check(0.3 <= gap <= 3.0, f"the handover's gap is {gap} s, expected 0.3 to 3 s")
+    periods = summary["network"]["periods"]
+    check([p["master"] for p in periods] == ["leader", "f1"], f"periods {periods}")
+    steps = round(s["duration"] / s["dt"])
+    check(periods[-1]["end_step"] == steps + 1,
+          f"f1's period ends at step {periods[-1]['end_step'] - 1}, the run at {steps}")
+    records = load_json(network / "processes.json")
+    for name in ("f1", "f2"):
+        check(records[name]["exit_code"] == 0,
+              f"{name} exited {records[name]['exit_code']}:\n{logs_of(network)}")
+    f2_log = (network / "logs" / "f2.log").read_text(errors="replace")
+    check("joined the new master f1" in f2_log, f"f2 did not join f1:\n{f2_log}")
+    rows = read_csv(network / "trace_f2.csv")
+    after = [r for r in rows if r["master"] == "f1"]
+    check(after and int(after[-1]["k"]) == steps, f"f2's trace under f1 ends at "
+          f"{after[-1]['k'] if after else None}, expected {steps}")
+    fe = h[0]["formation_error"]
+    log(f"leader killed at 3 s; {got}: gap {gap:.3f} s (k {h[0]['k']}), f1 led "
+        f"{periods[-1]['end_step'] - periods[-1]['first_step']} steps to the end; formation "
+        f"error before {fe['before']}, after {fe['after']}; "
+        f"{time.monotonic() - killed:.1f} s from the kill to the launcher's end")
+
+
 def main():
     global ARGS
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
