@@ -413,8 +413,8 @@ void FollowerRun::on_step(const ont::Received& received, ont::Step step) {
 }
 
 void FollowerRun::on_handover(const ont::Received& received, ont::Handover h) {
-  if (!step_ || step_->realtime()) {
-    unexpected(received, "a handover");  // realtime piconets do not hand over (yet)
+  if (!step_) {
+    unexpected(received, "a handover before the agree");
     return;
   }
   // Every field checked before anything is acted on (PROTOCOL.md section 15):
@@ -424,6 +424,18 @@ void FollowerRun::on_handover(const ont::Received& received, ont::Handover h) {
   const std::string& self = options_.name;
   const std::string& master = received.envelope.sender.name;
   std::string bad;
+  if (step_->realtime() && succession && h.to == master && master == master_ &&
+      h.why == ont::HandoverReason::kLost) {
+    // Realtime: the new master says how it took over from the silent one
+    // (the poses it gathered), so that every candidate follows the
+    // formation it leads (PROTOCOL.md section 15).
+    if (takeover_.told) bad = takeover_.told(h, master);
+    if (!bad.empty()) {
+      finish(kExitLeaderLost, "the new master's handover can not be followed: " + bad,
+             ont::Cancellation{ont::CancelReason::kError, bad});
+    }
+    return;
+  }
   const auto in = [](const std::vector<std::string>& names, const std::string& name) {
     return std::find(names.begin(), names.end(), name) != names.end();
   };

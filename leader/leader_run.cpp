@@ -194,6 +194,12 @@ void LeaderRun::on_join_timeout() {
           " followers have joined; missing: " + roster_.missing());
 }
 
+void LeaderRun::inform_all(const std::string& content_text) {
+  for (std::size_t i = 0; i < roster_.size(); ++i) {
+    roster_.send(i, acl::Performative::kInform, content_text, "");
+  }
+}
+
 void LeaderRun::interrupt(int signo) {
   const char* name = signo == SIGINT ? "SIGINT" : "SIGTERM";
   end(kExitInterrupted, ont::CancelReason::kShutdown,

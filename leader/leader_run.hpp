@@ -97,6 +97,10 @@ class LeaderRun {
   void on_frame(const net::Peer& peer, std::string body);
   void on_disconnect(const net::Peer& peer, const net::SessionEnd& why);
 
+  /// An inform with `content_text` to every joined follower (a realtime
+  /// master's handover of the robots it gathered, PROTOCOL.md section 15).
+  void inform_all(const std::string& content_text);
+
   /// SIGINT or SIGTERM: the run ends with every completed step written.
   void interrupt(int signo);
 

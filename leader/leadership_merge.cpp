@@ -200,8 +200,15 @@ json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
       p.end = any ? std::max(p.end, rows.back().k + 1) : rows.back().k + 1;
       any = true;
     }
-    const auto& leader_rows = p.rows.front();
-    const std::string master = leader_rows.empty() ? "?" : leader_rows.front().master;
+    // The master column of its rows names it (the robots out of the
+    // formation have none: their rows are written at a period's end).
+    std::string master = "?";
+    for (const auto& rows : p.rows) {
+      if (!rows.empty()) {
+        master = rows.front().master;
+        break;
+      }
+    }
     p.summary = {{"leadership",
                   {{"period",
                     {{"robot", master},
@@ -218,6 +225,25 @@ json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
   }
   std::sort(periods.begin(), periods.end(),
             [](const Period& a, const Period& b) { return a.first < b.first; });
+  // A period whose master was killed has no summary of its own: the
+  // handover that started it, as the masters before and after saw it.
+  for (std::size_t i = 1; i < periods.size(); ++i) {
+    Period& p = periods[i];
+    if (!p.killed) continue;
+    if (const fs::path file = p.dir / "takeover.json"; fs::exists(file)) {
+      p.summary["leadership"]["started_by"] = read_json(file);  // its own record
+      continue;
+    }
+    const Period& before = periods[i - 1];
+    leadership::HandoverRecord h;
+    h.t = scenario.time(p.first);
+    h.k = p.first;
+    h.from = before.summary["leadership"]["period"]["robot"].get<std::string>();
+    h.to = p.summary["leadership"]["period"]["robot"].get<std::string>();
+    h.why = "lost";
+    h.last_heard = scenario.time(std::max(before.end - 1, 0L));
+    p.summary["leadership"]["started_by"] = h.to_json();
+  }
   long next = 0;
   for (const Period& p : periods) {
     // Realtime: a gap between two masters is the time the handover took.

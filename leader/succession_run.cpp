@@ -217,7 +217,9 @@ class SuccessionRun {
 
   /// A handover this robot is told of (or made): the formation after it,
   /// computed as simulate() computes it. Returns why it can not be followed.
-  std::string told(const ont::Handover& h, const std::string& master) {
+  std::string told(const ont::Handover& h, const std::string& from) {
+    // A realtime master that took over from a silent one says so itself.
+    const std::string master = h.to == from ? current_.leader.name : from;
     if (master != current_.leader.name) {
       return "handover: from " + master + ", but the formation in force is led by " +
              current_.leader.name;
@@ -434,6 +436,14 @@ class SuccessionRun {
     period->out = out_;
     period->started_by = started_by_;
     master(std::make_unique<Scenario>(current_), std::move(period));
+    // Every robot learns the formation it now follows: the handover made
+    // from the gathered poses (a candidate follows it to lead later).
+    leader_run_->inform_all(ont::encode_content(ont::Content{next}));
+    // The takeover's record, at once: a master killed in its period leaves
+    // no summary.json, and the merge takes the record from here.
+    if (const auto dir = period_dir(options_.masters_out, k); !dir.empty()) {
+      write_file_atomically(dir / "takeover.json", started_by_->to_json().dump(2) + "\n");
+    }
   }
 
   void done(int code) {

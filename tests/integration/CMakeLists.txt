@@ -60,7 +60,10 @@ piconet_integration_test(leadership_local leadership_local)  # leadership that m
 foreach(variant scheduled_lost silent_paged)
   piconet_integration_test(leadership_lockstep.${variant} leadership_lockstep ${variant})
 endforeach()
-piconet_integration_test(leadership_killed_realtime leadership_killed_realtime)
+foreach(variant leader successor)
+  piconet_integration_test(leadership_killed_realtime.${variant} leadership_killed_realtime
+                           ${variant})
+endforeach()
 piconet_integration_test(collisions collisions)
 piconet_integration_test(realtime realtime)                                # 3.
 foreach(model faults bluetooth-br)                                         # 3b.

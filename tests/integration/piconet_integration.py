@@ -2141,7 +2141,7 @@ def test_leadership_lockstep(variant):
         f"simulate() bit for bit; own rows {own_rows}; network run {elapsed:.2f} s")
 
 
-def test_leadership_killed_realtime():
+def test_leadership_killed_realtime(variant):
     """Leadership that moves in realtime (PROTOCOL.md section 15, "A lost
     master (realtime)"): the three-robot handover example at 50 Hz for 8 s
     through scripts/piconet, the leader's process killed (SIGKILL) 3 s in.
@@ -2149,8 +2149,10 @@ def test_leadership_killed_realtime():
     of the line of succession (f1, which gathers its robots before it
     leads), f2 joins it, and the run completes under f1: the merged
     summary.json records the handover (from the leader to f1, lost), its gap
-    and who led when, and the traces carry on after it to the last step."""
-    work = work_dir("leadership_killed_realtime")
+    and who led when, and the traces carry on after it to the last step.
+    Variant `successor`: f1 too is killed 1.5 s after it took over, and f2,
+    the next in line, leads alone to the end."""
+    work = work_dir(f"leadership_killed_realtime_{variant}")
     s = load_json(Path(ARGS.source) / "scenarios" / "examples" / "handover_three_robots.json")
     s["name"] = "handover_killed_realtime"
     s["duration"] = 8.0
@@ -2171,6 +2173,12 @@ def test_leadership_killed_realtime():
         pid = load_json(network / "processes.json")["leader"]["pid"]
         os.kill(pid, signal.SIGKILL)
         killed = time.monotonic()
+        if variant == "successor":
+            f1_log = network / "logs" / "f1.log"
+            wait_for(lambda: "leads from step" in f1_log.read_text(errors="replace"), 60,
+                     "f1 to take over")
+            time.sleep(1.5)
+            os.kill(load_json(network / "processes.json")["f1"]["pid"], signal.SIGKILL)
         out, _ = launch.communicate(timeout=120)
     finally:
         if launch.poll() is None:
@@ -2182,28 +2190,34 @@ def test_leadership_killed_realtime():
     check(summary["clock"] == "realtime", f"clock {summary['clock']}")
     h = summary["leadership"]["handovers"]
     got = [(e["from"], e["to"], e["why"]) for e in h]
-    check(got == [("leader", "f1", "lost")], f"handovers {got}\n{logs_of(network)}")
+    expected = [("leader", "f1", "lost")] + ([("f1", "f2", "lost")] if variant == "successor"
+                                             else [])
+    check(got == expected, f"handovers {got}, expected {expected}\n{logs_of(network)}")
+    for e in h:
+        # lost_after (0.3 s) + the gathering of the robots on loopback; the
+        # bound leaves room for a loaded machine.
+        check(0.3 <= e["gap"] <= 3.0, f"a handover's gap is {e['gap']} s, expected 0.3 to 3 s")
     gap = h[0]["gap"]
-    # lost_after (0.3 s) + the gathering of one robot on loopback; the bound
-    # leaves room for a loaded machine.
-    check(0.3 <= gap <= 3.0, f"the handover's gap is {gap} s, expected 0.3 to 3 s")
     periods = summary["network"]["periods"]
-    check([p["master"] for p in periods] == ["leader", "f1"], f"periods {periods}")
+    masters = [p["master"] for p in periods]
+    check(masters == [m for _, m, _ in [("", "leader", "")] + expected],
+          f"periods {masters}")
     steps = round(s["duration"] / s["dt"])
     check(periods[-1]["end_step"] == steps + 1,
           f"f1's period ends at step {periods[-1]['end_step'] - 1}, the run at {steps}")
     records = load_json(network / "processes.json")
-    for name in ("f1", "f2"):
+    for name in ("f1", "f2") if variant == "leader" else ("f2",):
         check(records[name]["exit_code"] == 0,
               f"{name} exited {records[name]['exit_code']}:\n{logs_of(network)}")
     f2_log = (network / "logs" / "f2.log").read_text(errors="replace")
     check("joined the new master f1" in f2_log, f"f2 did not join f1:\n{f2_log}")
-    rows = read_csv(network / "trace_f2.csv")
-    after = [r for r in rows if r["master"] == "f1"]
+    last = expected[-1][1]
+    rows = read_csv(network / f"trace_{'f2' if last == 'f1' else 'f2'}.csv")
+    after = [r for r in rows if r["master"] == last]
     check(after and int(after[-1]["k"]) == steps, f"f2's trace under f1 ends at "
           f"{after[-1]['k'] if after else None}, expected {steps}")
     fe = h[0]["formation_error"]
-    log(f"leader killed at 3 s; {got}: gap {gap:.3f} s (k {h[0]['k']}), f1 led "
+    log(f"{variant}: leader killed at 3 s; {got}: gap {gap:.3f} s (k {h[0]['k']}), {last} led "
         f"{periods[-1]['end_step'] - periods[-1]['first_step']} steps to the end; formation "
         f"error before {fe['before']}, after {fe['after']}; "
         f"{time.monotonic() - killed:.1f} s from the kill to the launcher's end")
