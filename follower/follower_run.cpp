@@ -456,6 +456,14 @@ void FollowerRun::on_handover(const ont::Received& received, ont::Handover h) {
           "--listen URI)";
   } else if (in(h.out, h.to)) {
     bad = "handover.out: names " + h.to + ", the new master";
+  } else if (h.to != self && !in(h.out, self) && succession->endpoint_of(h.to) == nullptr) {
+    bad = "handover.to: the agree gave no endpoint of " + h.to;
+  } else if (h.to != self && !in(h.out, self) && *succession->endpoint_of(h.to) != h.endpoint) {
+    // The endpoint is the agree's, never one the handover names (PROTOCOL.md
+    // section 15): a frame that could redirect the formation anywhere is not
+    // followed, whoever sealed it.
+    bad = "handover.endpoint: " + h.endpoint + ", but the agree gave " + h.to + "'s as " +
+          *succession->endpoint_of(h.to);
   } else {
     const auto it = std::find_if(h.robots.begin(), h.robots.end(),
                                  [&](const ont::RobotReport& r) { return r.name == self; });

@@ -88,7 +88,7 @@ piconet_integration_test(rfcomm rfcomm)                                    # 8.
 # Hostile peers against an authenticated piconet (issue 12): label hostile.
 foreach(test hostile_fake_f1 hostile_replayed_join hostile_cancel hostile_idle_connections
              insecure_listen hostile_padded_replies hostile_bad_values hostile_one_byte_frames
-             stalled_follower_lockstep)
+             stalled_follower_lockstep hostile_claim_leadership)
   piconet_integration_test(${test} ${test})
   set_tests_properties(integration.${test} PROPERTIES LABELS "integration;hostile" TIMEOUT 300)
 endforeach()

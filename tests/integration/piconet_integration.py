@@ -1741,11 +1741,17 @@ class MemberProxy:
 
     STATE_K = re.compile(rb'\(state :k (\d+) ')
 
-    def __init__(self, leader_address, rewrite=None, flood_from=None, key=None):
+    STEP_K = re.compile(rb'\(step :k (\d+) ')
+
+    def __init__(self, leader_address, rewrite=None, flood_from=None, key=None, inject=None):
         self.leader_address = leader_address
         self.rewrite = rewrite
         self.flood_from = flood_from
         self.key = key
+        # (k0, body): before the leader's first step with k >= k0 reaches
+        # the follower, `body` does (sealed with the proxy's own session key
+        # when it has the key, bare otherwise).
+        self.inject = inject
         self.changed = 0
         self.first_change_at = None
         self.flooding = False
@@ -1789,6 +1795,11 @@ class MemberProxy:
                     break
                 if self.seal_down is not None:
                     body = body[:-40]
+                m = self.STEP_K.search(body)
+                if self.inject is not None and m and int(m.group(1)) >= self.inject[0]:
+                    follower.sendall(self._frame(self.seal_down, self.inject[1]))
+                    self._changed()
+                    self.inject = None
                 follower.sendall(self._frame(self.seal_down, body))
         except OSError:
             pass
@@ -2075,6 +2086,71 @@ def test_leadership_local():
     check(r.returncode == 2 and "leadership" in r.stderr,
           f"a realtime piconet run of a leadership scenario: exit {r.returncode}: {r.stderr}")
     log(f"handovers {got}; a realtime piconet run refused: {r.stderr.strip()}")
+
+
+def test_hostile_claim_leadership():
+    """A peer in the middle of f2's link to the master of an authenticated
+    lockstep run whose leadership moves (scheduled_lost, the change to f1 due
+    at step 100) slips f2, before step 50, a handover naming f1 as the master
+    at the peer's own endpoint:
+      - without the key the frame has no valid MAC: f2 refuses it unread
+        (PROTOCOL.md section 13) and leaves;
+      - with the key (a key holder in the middle, sealing afresh) the frame
+        is read, but its endpoint is not the one the agree gave for f1: f2
+        leaves naming handover.endpoint (section 15: the endpoint is the
+        agree's, never one a handover names).
+    Either way f2 never connects to the peer's endpoint, the leader ends the
+    lockstep run (f2 lost, exit 1) and no one takes over."""
+    for keyed in (False, True):
+        work = work_dir("hostile_claim_leadership" + ("_keyed" if keyed else ""))
+        key = work / "piconet.key"
+        key.write_text(os.urandom(32).hex() + "\n")
+        scenario = leadership_scenario(work, "scheduled_lost")
+        rogue = socket.create_server(("127.0.0.1", 0))
+        rogue.settimeout(0)
+        port = rogue.getsockname()[1]
+        content = (f'(handover :k 50 :to f1 :endpoint "tcp://127.0.0.1:{port}" :why scheduled '
+                   f':out () :robots ((robot :name f2 :x 0 :y 0 :theta 0 :v 0 :omega 0)))')
+        forged = ("(inform :sender (agent-identifier :name leader) :receiver (set "
+                  f"(agent-identifier :name f2)) :content #{len(content)}\"{content} "
+                  ":language fipa-sl :ontology piconet-formation :protocol fipa-subscribe "
+                  ":conversation-id formation-f2)").encode()
+        leader = Leader(scenario, work / "network", "--key", str(key))
+        proxy = MemberProxy(leader.address, inject=(50, forged),
+                            key=bytes.fromhex(key.read_text().strip()) if keyed else None)
+        followers = work / "network" / "followers"
+        candidate = ("--key", str(key), "--scenario", str(scenario), "--listen",
+                     "tcp://127.0.0.1:0")
+        procs = {}
+        try:
+            procs = {"f1": start_follower("f1", leader.uri, followers, *candidate),
+                     "f2": start_follower("f2", proxy.uri, followers, *candidate)}
+            code = leader.wait(120)
+            check(code == 1, f"leader exited {code}, expected 1\n{leader.text()}")
+            rc = {n: p.wait(60) for n, p in procs.items()}
+        finally:
+            for p in procs.values():
+                if p.poll() is None:
+                    p.kill()
+            leader.kill()
+            proxy.close()
+        check(proxy.changed == 1, "the forged handover was never sent")
+        said = (followers / "f2.log").read_text(errors="replace")
+        told = "handover.endpoint" if keyed else "refused what came from the leader"
+        check(rc["f2"] == 4 and told in said,
+              f"f2 exited {rc['f2']}, expected 4 with '{told}':\n{said[-3000:]}")
+        check(rc["f1"] == 0, f"f1 exited {rc['f1']} after the leader's cancel")
+        try:
+            rogue.accept()
+            raise TestFailure("a robot connected to the endpoint the forged handover named")
+        except BlockingIOError:
+            pass
+        finally:
+            rogue.close()
+        check(not list((followers / "f1").glob("master_from_*")), "f1 took over")
+        line = [l for l in said.splitlines() if told in l][0]
+        log(f"{'with' if keyed else 'without'} the key: f2 left: {line.split(' ', 3)[-1][:200]}; "
+            "no connection to the forged endpoint; the leader ended the run (exit 1)")
 
 
 def leadership_scenario(work, variant):
