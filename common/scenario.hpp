@@ -237,8 +237,11 @@ std::vector<std::size_t> formation_order(const Scenario& scenario);
 /// Throws ScenarioError.
 void validate(const FollowerSpec& follower, const std::string& path);
 
+/// The longest robot name [bytes] (binary traces size their master field by
+/// it: common/trace_stream.hpp).
+inline constexpr std::size_t kMaxRobotNameBytes = 32;
 /// The rule of a robot's name, which names files and agents: 1 to 32
-/// characters of A-Z a-z 0-9 _ -, starting with a letter. Throws
+/// (kMaxRobotNameBytes) characters of A-Z a-z 0-9 _ -, starting with a letter. Throws
 /// ScenarioError naming `path` (`path = "f 1": must be 1 to 32 ...`).
 void validate_robot_name(const std::string& name, const std::string& path);
 

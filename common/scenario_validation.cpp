@@ -97,7 +97,7 @@ void validate_schedule(const FollowerSpec& f, const std::string& path) {
 }  // namespace
 
 void validate_robot_name(const std::string& name, const std::string& path) {
-  const bool ok = !name.empty() && name.size() <= 32 &&
+  const bool ok = !name.empty() && name.size() <= kMaxRobotNameBytes &&
                   std::isalpha(static_cast<unsigned char>(name[0])) &&
                   std::all_of(name.begin(), name.end(), [](char c) {
                     return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';

@@ -225,20 +225,15 @@ void write_run_directory(const std::filesystem::path& dir, std::span<const Robot
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::runtime_error(dir.string() + ": cannot create directory: " + ec.message());
   for (const auto& trace : traces) {
-    if (format == TraceFormat::kBinary && !trace.rows.empty() &&
-        !trace.rows.front().master.empty()) {
-      // A run with handovers has the master column and the link columns on
-      // every robot's rows (the masters' empty); the binary records do not
-      // hold them yet.
-      throw std::invalid_argument("trace_" + trace.name +
-                                  ": a run with leadership has a master column, which binary "
-                                  "traces do not hold yet: write it as csv");
-    }
     if (format == TraceFormat::kBinary) {
       // The processes' own writer, so that a --local trace and a process's
-      // are the same bytes.
+      // are the same bytes. A run with handovers has the master column and
+      // the link columns on every robot's rows (a master's link fields
+      // empty), as its CSV has.
+      const bool master = !trace.rows.empty() && !trace.rows.front().master.empty();
       TraceStream stream(trace_file(dir, trace.name, format),
-                         !trace.rows.empty() && !trace.rows.front().stale_action.empty(), format);
+                         !trace.rows.empty() && !trace.rows.front().stale_action.empty(), format,
+                         master);
       for (const auto& row : trace.rows) stream.append(row);
       stream.close();
       continue;

@@ -177,7 +177,8 @@ struct RobotTrace {
   std::span<const TraceRow> rows;
 };
 /// In TraceFormat::kBinary the traces are trace_<name>.npy, written by
-/// TraceStream (common/trace_stream.hpp) as a process writes them.
+/// TraceStream (common/trace_stream.hpp) as a process writes them; the rows
+/// of a run with leadership (TraceRow::master set) with the master field.
 void write_run_directory(const std::filesystem::path& dir, std::span<const RobotTrace> traces,
                          const RunSummary& summary, TraceFormat format = TraceFormat::kCsv);
 

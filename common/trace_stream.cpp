@@ -14,6 +14,7 @@
 #include <limits>
 #include <stdexcept>
 #include <system_error>
+#include <utility>
 
 namespace piconet {
 namespace {
@@ -48,18 +49,23 @@ constexpr std::size_t kNpyPreamble = 10;   // magic, version, uint16 header leng
 constexpr std::size_t kNumberCount = 17;   // t .. omega_cmd
 constexpr double kMissing = std::numeric_limits<double>::quiet_NaN();
 
-std::size_t record_bytes(bool link_columns) {
-  return 8 + 8 * kNumberCount + (link_columns ? 8 + kBinaryStaleActionBytes : 0);
+std::size_t record_bytes(bool link_columns, bool master_column) {
+  return 8 + 8 * kNumberCount + (link_columns || master_column ? 8 + kBinaryStaleActionBytes : 0) +
+         (master_column ? kBinaryMasterBytes : 0);
 }
 
 /// The dict literal of the header, without padding, for `rows` rows.
-std::string npy_dict(bool link_columns, std::uint64_t rows) {
+std::string npy_dict(bool link_columns, std::uint64_t rows, bool master_column) {
   std::string d = "{'descr': [";
   bool first = true;
-  for (const auto& column : trace_columns(link_columns)) {
+  for (const auto& column : trace_columns(link_columns, master_column)) {
     if (!first) d += ", ";
     first = false;
-    const char* type = column == "k" ? "<i8" : column == "stale_action" ? "|S11" : "<f8";
+    const std::string type = column == "k" ? "<i8"
+                             : column == "stale_action"
+                                 ? "|S" + std::to_string(kBinaryStaleActionBytes)
+                             : column == "master" ? "|S" + std::to_string(kBinaryMasterBytes)
+                                                  : "<f8";
     d += "('" + column + "', '" + type + "')";
   }
   d += "], 'fortran_order': False, 'shape': (" + std::to_string(rows) + ",), }";
@@ -68,9 +74,10 @@ std::string npy_dict(bool link_columns, std::uint64_t rows) {
 
 /// Length of the whole header (preamble + dict + padding + '\n'): the
 /// longest dict (a 20-digit ROWS) rounded up to NumPy's 64-byte alignment.
-std::size_t header_bytes(bool link_columns) {
+std::size_t header_bytes(bool link_columns, bool master_column) {
   const std::size_t longest =
-      kNpyPreamble + npy_dict(link_columns, std::numeric_limits<std::uint64_t>::max()).size() + 1;
+      kNpyPreamble +
+      npy_dict(link_columns, std::numeric_limits<std::uint64_t>::max(), master_column).size() + 1;
   return (longest + 63) / 64 * 64;
 }
 
@@ -81,6 +88,13 @@ void put_double(char*& out, double value) {
 
 void put_optional(char*& out, const std::optional<double>& value) {
   put_double(out, value ? *value : kMissing);
+}
+
+/// `text` NUL-padded to `width` bytes at `out` (the caller checked its length).
+void put_text(char*& out, const std::string& text, std::size_t width) {
+  std::memset(out, 0, width);
+  std::memcpy(out, text.data(), text.size());
+  out += width;
 }
 
 double get_double(const char*& in) {
@@ -102,9 +116,11 @@ std::optional<double> get_optional(const char*& in) {
 
 }  // namespace
 
-std::vector<std::string> trace_columns(bool link_columns) {
+std::vector<std::string> trace_columns(bool link_columns, bool master_column) {
   std::vector<std::string> columns(1);
-  for (const char c : link_columns ? trace_header_with_link() : trace_header()) {
+  for (const char c : master_column  ? trace_header_with_master()
+                      : link_columns ? trace_header_with_link()
+                                     : trace_header()) {
     if (c == ',') {
       columns.emplace_back();
     } else {
@@ -114,22 +130,23 @@ std::vector<std::string> trace_columns(bool link_columns) {
   return columns;
 }
 
-std::string binary_trace_header(bool link_columns, std::uint64_t rows) {
-  const std::size_t total = header_bytes(link_columns);
+std::string binary_trace_header(bool link_columns, std::uint64_t rows, bool master_column) {
+  const std::size_t total = header_bytes(link_columns, master_column);
   std::string header(kNpyMagic, 6);
   header += '\x01';
   header += '\x00';
   const auto length = static_cast<std::uint16_t>(total - kNpyPreamble);
   header += static_cast<char>(length & 0xff);
   header += static_cast<char>(length >> 8);
-  header += npy_dict(link_columns, rows);
+  header += npy_dict(link_columns, rows, master_column);
   header.resize(total - 1, ' ');
   header += '\n';
   return header;
 }
 
-void append_binary_row(std::string& out, const TraceRow& row, bool link_columns) {
-  char record[8 + 8 * kNumberCount + 8 + kBinaryStaleActionBytes];
+void append_binary_row(std::string& out, const TraceRow& row, bool link_columns,
+                       bool master_column) {
+  char record[8 + 8 * kNumberCount + 8 + kBinaryStaleActionBytes + kBinaryMasterBytes];
   char* p = record;
   const std::int64_t k = row.k;
   std::memcpy(p, &k, 8);
@@ -149,15 +166,22 @@ void append_binary_row(std::string& out, const TraceRow& row, bool link_columns)
   put_optional(p, row.bearing_2);
   put_double(p, row.commanded ? row.commanded->v : kMissing);
   put_double(p, row.commanded ? row.commanded->omega : kMissing);
-  if (link_columns) {
+  if (link_columns || master_column) {
     if (row.stale_action.size() > kBinaryStaleActionBytes) {
       throw std::logic_error("stale_action '" + row.stale_action + "' is longer than " +
                              std::to_string(kBinaryStaleActionBytes) + " bytes");
     }
     put_optional(p, row.data_age);
-    std::memset(p, 0, kBinaryStaleActionBytes);
-    std::memcpy(p, row.stale_action.data(), row.stale_action.size());
-    p += kBinaryStaleActionBytes;
+    put_text(p, row.stale_action, kBinaryStaleActionBytes);
+  }
+  if (master_column) {
+    // Names are validated to kMaxRobotNameBytes (scenario and wire alike);
+    // a longer one here is a broken invariant, not outside input.
+    if (row.master.empty() || row.master.size() > kBinaryMasterBytes) {
+      throw std::logic_error("master '" + row.master + "': must be 1 to " +
+                             std::to_string(kBinaryMasterBytes) + " bytes");
+    }
+    put_text(p, row.master, kBinaryMasterBytes);
   }
   out.append(record, p);
 }
@@ -197,20 +221,25 @@ BinaryTrace read_binary_trace(const std::filesystem::path& path) {
       rows = rows * 10 + static_cast<std::uint64_t>(header[i++] - '0');
       digits = true;
     }
-    for (const bool link : {false, true}) {
-      if (digits && header == binary_trace_header(link, rows)) {
+    // The three headers a trace can have: plain, with the link columns,
+    // with the link columns and the master column.
+    constexpr std::pair<bool, bool> kKinds[] = {{false, false}, {true, false}, {true, true}};
+    for (const auto& [link, master] : kKinds) {
+      if (digits && header == binary_trace_header(link, rows, master)) {
         trace.link_columns = link;
+        trace.master_column = master;
         trace.header_rows = rows;
-        trace.columns = trace_columns(link);
+        trace.columns = trace_columns(link, master);
         break;
       }
     }
   }
   if (trace.columns.empty()) {
     bad_trace(path, "header is not a trace's: expected the fields " + trace_header() +
-                        " (or with ,data_age,stale_action) as written by a piconet process");
+                        " (or with ,data_age,stale_action, or with ,data_age,stale_action,master)"
+                        " as written by a piconet process");
   }
-  const std::size_t record = record_bytes(trace.link_columns);
+  const std::size_t record = record_bytes(trace.link_columns, trace.master_column);
   const std::size_t whole = (bytes.size() - total) / record;
   trace.partial_row = (bytes.size() - total) % record != 0;
   if (trace.header_rows > whole) {
@@ -250,6 +279,15 @@ BinaryTrace read_binary_trace(const std::filesystem::path& path) {
       row.stale_action.assign(p, strnlen(p, kBinaryStaleActionBytes));
       p += kBinaryStaleActionBytes;
     }
+    if (trace.master_column) {
+      row.master.assign(p, strnlen(p, kBinaryMasterBytes));
+      if (row.master.empty()) {
+        bad_trace(path, "record " + std::to_string(r) + " (byte offset " +
+                            std::to_string(static_cast<std::size_t>(p - bytes.data())) +
+                            "): master is empty: it names the master at t_k, or \"-\"");
+      }
+      p += kBinaryMasterBytes;
+    }
     trace.rows.push_back(std::move(row));
   }
   return trace;
@@ -272,15 +310,14 @@ std::filesystem::path trace_file(const std::filesystem::path& dir, const std::st
 
 TraceStream::TraceStream(const std::filesystem::path& path, bool link_columns, TraceFormat format,
                          bool master_column)
-    : path_(path), format_(format), link_columns_(link_columns) {
-  if (master_column && format_ == TraceFormat::kBinary) {
-    throw std::invalid_argument(path.string() +
-                                ": a binary trace does not hold the master column (use csv)");
-  }
+    : path_(path),
+      format_(format),
+      link_columns_(link_columns || master_column),
+      master_column_(master_column) {
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd_ < 0) fail(path_, errno);
   if (format_ == TraceFormat::kBinary) {
-    buffer_ = binary_trace_header(link_columns, 0);
+    buffer_ = binary_trace_header(link_columns_, 0, master_column_);
   } else {
     buffer_ = master_column  ? trace_header_with_master()
               : link_columns ? trace_header_with_link()
@@ -300,7 +337,7 @@ TraceStream::~TraceStream() {
 
 void TraceStream::append(const TraceRow& row) {
   if (format_ == TraceFormat::kBinary) {
-    append_binary_row(buffer_, row, link_columns_);
+    append_binary_row(buffer_, row, link_columns_, master_column_);
     ++rows_buffered_;
   } else {
     append_trace_line(buffer_, row);
@@ -318,7 +355,7 @@ void TraceStream::flush() {
     // every time, so the rewrite touches the header's bytes only.
     rows_written_ += rows_buffered_;
     rows_buffered_ = 0;
-    const std::string header = binary_trace_header(link_columns_, rows_written_);
+    const std::string header = binary_trace_header(link_columns_, rows_written_, master_column_);
     std::size_t done = 0;
     while (done < header.size()) {
       const ssize_t n =

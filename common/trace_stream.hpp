@@ -20,6 +20,15 @@
 // IEEE-754 float64 (little-endian, the same bits as the run's double; NaN
 // where the CSV leaves the field empty) and, for a follower under a link
 // model, data_age (float64) and stale_action ('|S11', the text NUL-padded).
+// A run with leadership that moves has the link columns on every robot's
+// trace (a master's data_age NaN, its stale_action all NUL) and then master
+// ('|S32': the robot that is master at t_k, or "-" while none is,
+// NUL-padded). 32 bytes is the longest robot name a scenario allows
+// (kMaxRobotNameBytes, common/scenario.hpp); a fixed width rather than one
+// computed from the run's names keeps the header a function of the columns
+// alone, so every process of a run (each master writes the traces of its
+// period) writes the same header and the reader knows a trace's header by
+// its columns.
 // The columns and their order are the CSV header's. A row is written as
 // its bytes: no formatting, so writing costs a copy.
 //   The header's ROWS is rewritten in place (pwrite, the header's length
@@ -41,24 +50,31 @@
 #include <vector>
 
 #include "common/recorder.hpp"
+#include "common/scenario.hpp"
 #include "common/trace.hpp"
 
 namespace piconet {
 
 /// The column names of a trace (the CSV header's, split at the commas).
-std::vector<std::string> trace_columns(bool link_columns);
+/// `master_column` (a run with leadership) implies the link columns.
+std::vector<std::string> trace_columns(bool link_columns, bool master_column = false);
 /// The .npy header of a binary trace of `rows` rows, magic to '\n' (its
 /// length is the same for every `rows`).
-std::string binary_trace_header(bool link_columns, std::uint64_t rows);
+std::string binary_trace_header(bool link_columns, std::uint64_t rows, bool master_column = false);
 /// Appends one row's record (binary_trace_header()'s fields) to `out`.
-void append_binary_row(std::string& out, const TraceRow& row, bool link_columns);
+/// Throws std::logic_error for a stale_action or master longer than its field.
+void append_binary_row(std::string& out, const TraceRow& row, bool link_columns,
+                       bool master_column = false);
 /// The longest stale_action a binary trace holds ("extrapolate").
 inline constexpr std::size_t kBinaryStaleActionBytes = 11;
+/// The width of the master field: the longest robot name a scenario allows.
+inline constexpr std::size_t kBinaryMasterBytes = kMaxRobotNameBytes;
 
 /// A binary trace read back.
 struct BinaryTrace {
   std::vector<std::string> columns;
   bool link_columns = false;
+  bool master_column = false;     ///< a run with leadership (link_columns too)
   std::uint64_t header_rows = 0;  ///< the header's ROWS
   std::vector<TraceRow> rows;     ///< every whole record in the file
   bool partial_row = false;       ///< a partial last record was cut
@@ -66,7 +82,8 @@ struct BinaryTrace {
 /// Reads a binary trace written by TraceStream. Throws std::runtime_error
 /// "PATH: ..." naming what is wrong: not a .npy file (wrong magic), a
 /// version or header this writer does not write, a truncated header,
-/// fields other than a trace's, more rows in the header than in the file.
+/// fields other than a trace's, more rows in the header than in the file,
+/// an empty master field (a master row always names one, or "-").
 BinaryTrace read_binary_trace(const std::filesystem::path& path);
 
 class TraceStream {
@@ -74,9 +91,9 @@ class TraceStream {
   /// Creates (truncates) `path` and writes the header (trace_header(), or
   /// trace_header_with_link() for rows with link columns; in kBinary the
   /// .npy header of 0 rows; trace_header_with_master() for the rows of a
-  /// run with leadership, `master_column`, CSV only). Throws
-  /// std::runtime_error "PATH: cannot be written: <strerror>", or
-  /// std::invalid_argument for a binary trace with a master column.
+  /// run with leadership, `master_column`, which implies the link columns;
+  /// in kBinary the master field after them). Throws std::runtime_error
+  /// "PATH: cannot be written: <strerror>".
   explicit TraceStream(const std::filesystem::path& path, bool link_columns = false,
                        TraceFormat format = TraceFormat::kCsv, bool master_column = false);
   ~TraceStream();
@@ -96,6 +113,7 @@ class TraceStream {
   int fd_ = -1;
   TraceFormat format_ = TraceFormat::kCsv;
   bool link_columns_ = false;
+  bool master_column_ = false;
   std::uint64_t rows_buffered_ = 0;  ///< binary: rows in buffer_
   std::uint64_t rows_written_ = 0;   ///< binary: rows in the file
   std::string buffer_;

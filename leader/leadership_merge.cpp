@@ -13,6 +13,7 @@
 
 #include "common/leadership/leadership_run.hpp"
 #include "common/trace.hpp"
+#include "common/trace_stream.hpp"
 
 namespace piconet::leader {
 
@@ -121,6 +122,29 @@ std::vector<TraceRow> read_master_trace(const fs::path& file) {
   return rows;
 }
 
+/// A period's trace in either format: trace_<name>.npy (--trace-format
+/// binary, with the master field) or trace_<name>.csv; `format` is set by
+/// the first trace read and every later one must be of it.
+std::vector<TraceRow> read_period_trace(const fs::path& dir, const std::string& name,
+                                        std::optional<TraceFormat>& format) {
+  const fs::path npy = trace_file(dir, name, TraceFormat::kBinary);
+  const fs::path csv = trace_file(dir, name, TraceFormat::kCsv);
+  const bool binary = fs::exists(npy);
+  if (binary && fs::exists(csv))
+    fail(dir, "both " + npy.filename().string() + " and " + csv.filename().string() +
+                  ": a period is written in one format");
+  const TraceFormat here = binary ? TraceFormat::kBinary : TraceFormat::kCsv;
+  if (format && *format != here) {
+    fail(binary ? npy : csv, std::string("a ") + trace_format_name(here) +
+                                 " trace, the periods before are " + trace_format_name(*format));
+  }
+  format = here;
+  if (!binary) return read_master_trace(csv);
+  BinaryTrace trace = read_binary_trace(npy);  // throws "PATH: ..." itself
+  if (!trace.master_column) fail(npy, "not a trace with the master field");
+  return std::move(trace.rows);
+}
+
 CollisionRecord collision_of(const json& c, double dt) {
   CollisionRecord r;
   r.t = c.at("t").get<double>();
@@ -195,6 +219,7 @@ json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
   json skipped = json::array();
   std::vector<CollisionRecord> collisions;
   json listed = json::array();
+  std::optional<TraceFormat> format;
   for (const Period& p : periods) {
     const fs::path file = p.dir / "summary.json";
     try {
@@ -214,8 +239,8 @@ json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
       fail(file, e.what());
     }
     for (std::size_t r = 0; r < names.size(); ++r) {
-      const fs::path trace = trace_file(p.dir, names[r], TraceFormat::kCsv);
-      std::vector<TraceRow> part = read_master_trace(trace);
+      std::vector<TraceRow> part = read_period_trace(p.dir, names[r], format);
+      const fs::path trace = trace_file(p.dir, names[r], *format);
       if (static_cast<long>(part.size()) != p.end - p.first ||
           (!part.empty() && (part.front().k != p.first || part.back().k != p.end - 1))) {
         fail(trace, std::to_string(part.size()) + " rows, expected steps " +
@@ -229,7 +254,8 @@ json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
       leadership::leadership_result(scenario, std::move(rows), std::move(masters), handovers,
                                     std::move(skipped), std::move(collisions));
   result.summary.extra["network"] = {{"periods", listed}};
-  write_run_directory(run_dir, result.traces(), result.summary);
+  // In the periods' format: binary periods give the run's trace_<robot>.npy.
+  write_run_directory(run_dir, result.traces(), result.summary, format.value_or(TraceFormat::kCsv));
   return summary_to_json(result.summary);
 }
 

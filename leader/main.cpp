@@ -183,13 +183,6 @@ int main(int argc, char** argv) {
       if (view && view_hold > 0)
         std::this_thread::sleep_for(std::chrono::duration<double>(view_hold));
     };
-    if (scenario.leadership && trace_format == "binary") {
-      std::fprintf(stderr,
-                   "leader: bad scenario %s: leadership: its traces have a master column, which "
-                   "--trace-format binary does not hold yet (use csv)\n",
-                   scenario_file.c_str());
-      return 2;
-    }
     if (!local && scenario.leadership &&
         scenario.clock.mode == piconet::ClockSpec::Mode::kRealtime) {
       std::fprintf(stderr,

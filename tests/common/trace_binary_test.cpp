@@ -1,6 +1,7 @@
 // Binary traces (--trace-format binary, common/trace_stream.hpp): NumPy .npy
-// records holding the CSV's numbers bit for bit, readable after a kill, and
-// refused with a clear error when the file is not one.
+// records holding the CSV's numbers bit for bit (a run with leadership's
+// master column too), readable after a kill, and refused with a clear error
+// when the file is not one.
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -106,6 +107,15 @@ std::vector<double> csv_numbers(const std::string& line, bool text_last, std::st
   return out;
 }
 
+std::string error_of(const fs::path& file) {
+  try {
+    read_binary_trace(file);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
 TEST(BinaryTrace, FormatNamesAndFiles) {
   EXPECT_EQ(parse_trace_format("csv"), TraceFormat::kCsv);
   EXPECT_EQ(parse_trace_format("binary"), TraceFormat::kBinary);
@@ -130,6 +140,14 @@ TEST(BinaryTrace, HeaderIsNpyVersionOneAlignedAndOfFixedLength) {
     EXPECT_THAT(h, HasSubstr("{'descr': [('k', '<i8'), ('t', '<f8'), ('x', '<f8')"));
     EXPECT_EQ(h.find("stale_action', '|S11')") != std::string::npos, link);
   }
+  // With the master field: the same rules, one field more.
+  const std::string m0 = binary_trace_header(true, 0, true);
+  const std::string m = binary_trace_header(true, 123456789, true);
+  ASSERT_EQ(m0.size(), m.size());
+  EXPECT_EQ(m.size() % 64, 0u);
+  EXPECT_THAT(m, HasSubstr("('stale_action', '|S11'), ('master', '|S32')], 'fortran_order'"));
+  // A master trace implies the link columns.
+  EXPECT_EQ(binary_trace_header(false, 7, true), binary_trace_header(true, 7, true));
 }
 
 // The acceptance test of the format: a run with link models (hold, brake,
@@ -219,26 +237,151 @@ TEST(BinaryTrace, StreamedEqualsWrittenAndCountsEveryFlushedRow) {
             read_bytes(trace_file(dir.path, follower.name, TraceFormat::kBinary)));
 }
 
-TEST(BinaryTrace, ARunWithLeadershipIsRefusedNotWrittenWithoutItsMasterColumn) {
-  // A handover run's rows carry `master` (and link columns on every robot),
-  // which the binary records do not hold: refused, naming the trace, rather
-  // than written without them.
-  const Scenario s = scenario_from_json(json::parse(
-      read_bytes(fs::path(PICONET_SCENARIO_DIR) / "examples" / "handover_three_robots.json")));
+/// handover_three_robots.json shortened to 2 s with its handovers inside:
+/// a change to f1 at 0.5 s, f1 lost at 1.2 s and f2 master after
+/// lost_after = 0.1 s (no master in between: "-").
+Scenario handover_run() {
+  json j = json::parse(
+      read_bytes(fs::path(PICONET_SCENARIO_DIR) / "examples" / "handover_three_robots.json"));
+  j["duration"] = 2.0;
+  j["leadership"] = {{"succession", {"f1", "f2"}},
+                     {"changes", {{{"t", 0.5}, {"to", "f1"}}}},
+                     {"losses", {{{"t", 1.2}}}},
+                     {"lost_after", 0.1}};
+  return scenario_from_json(j);
+}
+
+// A run with leadership: every robot's trace has the link columns and the
+// master field ('|S32', the longest robot name), in binary as in CSV. The
+// rows read back equal simulate()'s (master and stale_action included), and
+// every CSV number has the record's bits.
+TEST(BinaryTrace, ARunWithLeadershipHoldsItsMasterColumnBitForBit) {
+  const Scenario s = handover_run();
   ASSERT_TRUE(s.leadership);
-  Scenario shorter = s;
-  shorter.duration = 1.0;
-  const SimulationResult r = simulate(shorter);
-  const TemporaryDirectory dir("leadership");
-  try {
-    write_run_directory(dir.path, r.traces(), r.summary, TraceFormat::kBinary);
-    FAIL() << "a leadership run was written as binary traces";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("trace_leader: a run with leadership has a master column"));
+  const SimulationResult r = simulate(s);
+  const TemporaryDirectory csv("leadership_csv"), bin("leadership_bin");
+  write_run_directory(csv.path, r.traces(), r.summary, TraceFormat::kCsv);
+  write_run_directory(bin.path, r.traces(), r.summary, TraceFormat::kBinary);
+  EXPECT_EQ(read_bytes(csv.path / "summary.json"), read_bytes(bin.path / "summary.json"));
+  std::set<std::string> masters;
+  std::size_t compared = 0, empty_master_links = 0;
+  for (const auto& trace : r.traces()) {
+    const fs::path file = trace_file(bin.path, trace.name, TraceFormat::kBinary);
+    const BinaryTrace b = read_binary_trace(file);
+    EXPECT_TRUE(b.master_column) << trace.name;
+    EXPECT_TRUE(b.link_columns) << trace.name;
+    EXPECT_EQ(b.columns, trace_columns(true, true));
+    EXPECT_EQ(b.columns.back(), "master");
+    const std::string header = binary_trace_header(true, trace.rows.size(), true);
+    EXPECT_THAT(header, HasSubstr("('stale_action', '|S11'), ('master', '|S32')]"));
+    ASSERT_EQ(b.rows.size(), trace.rows.size()) << trace.name;
+    EXPECT_EQ(b.header_rows, trace.rows.size());
+    EXPECT_FALSE(b.partial_row);
+    EXPECT_EQ(b.rows, std::vector<TraceRow>(trace.rows.begin(), trace.rows.end())) << trace.name;
+    // The raw records against the CSV's lines.
+    const std::string bytes = read_bytes(file);
+    ASSERT_EQ(bytes.compare(0, header.size(), header), 0) << trace.name;
+    const std::size_t record = 8 + 17 * 8 + 8 + 11 + 32;
+    ASSERT_EQ(bytes.size(), header.size() + record * trace.rows.size());
+    std::ifstream in(trace_file(csv.path, trace.name, TraceFormat::kCsv));
+    std::string line;
+    std::getline(in, line);
+    EXPECT_EQ(line, trace_header_with_master());
+    const char* p = bytes.data() + header.size();
+    for (std::size_t i = 0; i < trace.rows.size(); ++i, p += record) {
+      ASSERT_TRUE(std::getline(in, line)) << trace.name << " row " << i;
+      const auto comma = line.rfind(',');
+      const std::string master = line.substr(comma + 1);
+      std::string action;
+      const auto numbers = csv_numbers(line.substr(0, comma), true, &action);
+      ASSERT_EQ(numbers.size(), 19u) << line;
+      std::int64_t k = 0;
+      std::memcpy(&k, p, 8);
+      EXPECT_EQ(static_cast<double>(k), numbers[0]);
+      for (std::size_t c = 1; c < numbers.size(); ++c, ++compared) {
+        std::uint64_t bits = 0;
+        std::memcpy(&bits, p + 8 * c, 8);
+        if (std::isnan(numbers[c])) {
+          EXPECT_TRUE(std::isnan(std::bit_cast<double>(bits))) << trace.name << " row " << i;
+        } else {
+          EXPECT_EQ(bits, std::bit_cast<std::uint64_t>(numbers[c]))
+              << trace.name << " row " << i << " column " << b.columns[c];
+        }
+      }
+      EXPECT_EQ(std::string(p + 8 * 19, strnlen(p + 8 * 19, 11)), action);
+      const char* m = p + 8 * 19 + 11;
+      EXPECT_EQ(std::string(m, strnlen(m, 32)), master) << trace.name << " row " << i;
+      // NUL-padded to the field's width.
+      EXPECT_EQ(std::string(m + master.size(), 32 - master.size()),
+                std::string(32 - master.size(), '\0'));
+      if (master == trace.name) {
+        // A master's own rows: its link fields are empty.
+        EXPECT_TRUE(std::isnan(numbers[18])) << trace.name << " row " << i;
+        EXPECT_EQ(action, "");
+        ++empty_master_links;
+      }
+      masters.insert(master);
+    }
+    EXPECT_FALSE(std::getline(in, line)) << trace.name << ": more CSV lines than records";
   }
-  EXPECT_FALSE(fs::exists(dir.path / "trace_leader.npy"));
-  write_run_directory(dir.path, r.traces(), r.summary, TraceFormat::kCsv);  // CSV holds it
-  EXPECT_THAT(read_bytes(dir.path / "trace_leader.csv"), HasSubstr(",master\n"));
+  EXPECT_EQ(compared, 3u * 401 * 18);  // 3 robots x 401 rows x 18 numbers after k
+  EXPECT_GT(empty_master_links, 0u);
+  // The master moves: the leader, f1, nobody, then f2.
+  EXPECT_EQ(masters, (std::set<std::string>{"-", "f1", "f2", "leader"}));
+
+  // Streamed row by row (as a master process writes its period) equals the
+  // written file byte for byte; a flushed, unclosed stream is readable.
+  const auto traces = r.traces();
+  const fs::path streamed = bin.path / "streamed.npy";
+  {
+    TraceStream stream(streamed, false, TraceFormat::kBinary, true);
+    for (std::size_t i = 0; i < 10; ++i) stream.append(traces[1].rows[i]);
+    stream.flush();
+    const BinaryTrace b = read_binary_trace(streamed);
+    EXPECT_TRUE(b.master_column);
+    EXPECT_EQ(b.header_rows, 10u);
+    for (std::size_t i = 10; i < traces[1].rows.size(); ++i) stream.append(traces[1].rows[i]);
+  }
+  EXPECT_EQ(read_bytes(streamed),
+            read_bytes(trace_file(bin.path, traces[1].name, TraceFormat::kBinary)));
+  // TraceFiles (the processes' writer) gives the same files.
+  const TemporaryDirectory files("leadership_files");
+  {
+    std::vector<std::string> names;
+    for (const auto& t : traces) names.push_back(t.name);
+    TraceFiles sink(files.path, names, false, TraceFormat::kBinary, true);
+    for (std::size_t robot = 0; robot < traces.size(); ++robot) {
+      for (const auto& row : traces[robot].rows) sink.row(robot, row);
+    }
+    sink.close();
+  }
+  for (const auto& t : traces) {
+    EXPECT_EQ(read_bytes(trace_file(files.path, t.name, TraceFormat::kBinary)),
+              read_bytes(trace_file(bin.path, t.name, TraceFormat::kBinary)))
+        << t.name;
+  }
+}
+
+TEST(BinaryTrace, AMasterLongerThanTheFieldOrEmptyIsRefused) {
+  TraceRow row;
+  row.master = std::string(kMaxRobotNameBytes, 'm');  // the longest name a scenario allows
+  std::string out;
+  append_binary_row(out, row, true, true);
+  EXPECT_EQ(out.size(), 8u + 17 * 8 + 8 + 11 + 32);
+  const TemporaryDirectory dir("long_master");
+  const fs::path file = dir.path / "trace_m.npy";
+  write_bytes(file, binary_trace_header(true, 1, true) + out);
+  EXPECT_EQ(read_binary_trace(file).rows.at(0).master, row.master);
+  row.master += "m";
+  EXPECT_THROW(append_binary_row(out, row, true, true), std::logic_error);
+  row.master.clear();
+  EXPECT_THROW(append_binary_row(out, row, true, true), std::logic_error);
+  // A record whose master field is all NUL is not a trace's.
+  std::string blank = out.substr(0, 8 + 17 * 8 + 8 + 11) + std::string(32, '\0');
+  write_bytes(file, binary_trace_header(true, 1, true) + blank);
+  EXPECT_EQ(error_of(file), file.string() + ": record 0 (byte offset " +
+                                std::to_string(binary_trace_header(true, 0, true).size() + 163) +
+                                "): master is empty: it names the master at t_k, or \"-\"");
 }
 
 TEST(BinaryTrace, ReaderCutsAPartialLastRecordAndCountsRowsPastTheHeader) {
@@ -269,15 +412,6 @@ TEST(BinaryTrace, ReaderCutsAPartialLastRecordAndCountsRowsPastTheHeader) {
   EXPECT_EQ(b.rows.size(), 6u);
   EXPECT_FALSE(b.partial_row);
   EXPECT_EQ(b.rows.back(), rows[5]);
-}
-
-std::string error_of(const fs::path& file) {
-  try {
-    read_binary_trace(file);
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TEST(BinaryTrace, BadFilesGetAClearError) {
