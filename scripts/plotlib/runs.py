@@ -183,12 +183,13 @@ def _read_binary_trace(path):
         t = tracefile.read_npy(path)
     except tracefile.TraceFileError as e:
         raise RunError(str(e)) from None
-    if tuple(t.columns) not in (COLUMNS, COLUMNS_WITH_LINK):
+    if tuple(t.columns) not in (COLUMNS, COLUMNS_WITH_LINK, COLUMNS_WITH_MASTER):
         raise RunError(f"{base}: fields '{','.join(t.columns)}' must be '{','.join(COLUMNS)}' "
-                       f"(or with ,data_age,stale_action)")
+                       f"(or with ,data_age,stale_action, or with ,data_age,stale_action,master)")
     if not t.records:
         raise RunError(f"{base}: no rows after the header")
-    schema = [c for c in t.columns if c != "stale_action"]
+    # The text fields (stale_action, master) are the last ones, and not kept.
+    schema = [c for c in t.columns if c not in ("stale_action", "master")]
     data = np.array([r[:len(schema)] for r in t.records], dtype=float)
     columns = {c: data[:, i] for i, c in enumerate(schema)}
     for column in REQUIRED:

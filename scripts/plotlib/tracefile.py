@@ -6,8 +6,11 @@ version bytes 1 0, a little-endian uint16 header length, a header that is a
 Python dict literal ({'descr': [(column, type), ...], 'fortran_order': False,
 'shape': (ROWS,), }), then ROWS packed records: k an int64 ('<i8'), every
 number a little-endian IEEE-754 float64 ('<f8', NaN where the CSV leaves the
-field empty), and under a link model stale_action as '|S11' (NUL-padded
-text). The columns are the CSV header's, in its order. numpy.load reads such a
+field empty), under a link model stale_action as '|S11' (NUL-padded
+text), and in a run with leadership that moves the link columns on every
+robot's trace and then master as '|S32' (the master at t_k, "-" while none
+is; 32 bytes, the longest robot name). The columns are the CSV header's, in
+its order; text fields are read as str, NUL padding stripped. numpy.load reads such a
 file as it is; this module reads it without numpy (plain struct), so scripts
 and tests that do not have numpy read it too.
 

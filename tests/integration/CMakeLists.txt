@@ -106,7 +106,9 @@ set_tests_properties(integration.plot_and_report PROPERTIES
 # leader --local both ways with a link model and sensing: the same doubles bit
 # for bit, numpy.load and the plots read both; a lockstep run of processes in
 # binary equal to leader --local byte for byte; kill -9 of the leader while it
-# writes; bad files named by scripts/plot. Needs Debian's python3-matplotlib.
+# writes; bad files named by scripts/plot; a run with leadership in binary
+# (the master field; --local, and processes whose periods are merged) read by
+# numpy.load and drawn by scripts/plot. Needs Debian's python3-matplotlib.
 add_test(NAME integration.binary_traces
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/binary_traces_test.py
                  --bin ${PROJECT_BINARY_DIR}

@@ -17,6 +17,16 @@
 5. Bad files (wrong magic, truncated header, a header counting rows that are
    not there) make scripts/plot fail with a message naming the file and what
    is wrong.
+6. Leadership that moves (scenarios/examples/handover_three_robots.json):
+   `leader --local --trace-format binary` writes every robot's trace with
+   the link columns and the master field; its numbers have the CSV's bits,
+   its master the CSV's text; numpy.load shows the field ('|S32'); the
+   master column agrees with summary.json's periods; scripts/plot draws it,
+   and the path figure's lines (each master's reference while it led, the
+   labels naming the masters) are the same drawn from binary as from CSV.
+   A lockstep run of processes through scripts/piconet --trace-format
+   binary, its handovers inside 2 s: the merged trace_*.npy equal leader
+   --local's byte for byte.
 
 usage: binary_traces_test.py --bin BUILD_DIR --source SOURCE_DIR --work DIR
 """
@@ -62,8 +72,10 @@ def bits(x):
     return struct.pack("<d", x)
 
 
-def compare_csv_and_binary(tracefile, csv_dir, bin_dir, names):
-    """Every CSV field against the binary record's value, bit for bit."""
+def compare_csv_and_binary(tracefile, csv_dir, bin_dir, names, min_compared=50000,
+                           min_actions=3):
+    """Every CSV field against the binary record's value, bit for bit (the
+    text fields, stale_action and master, as the same text)."""
     compared = empty = 0
     actions = set()
     for name in names:
@@ -86,6 +98,8 @@ def compare_csv_and_binary(tracefile, csv_dir, bin_dir, names):
                 elif column == "stale_action":
                     ok = value == text
                     actions.add(value)
+                elif column == "master":
+                    ok = value == text and text != ""
                 elif text == "":
                     ok = math.isnan(value)
                     empty += 1
@@ -96,8 +110,9 @@ def compare_csv_and_binary(tracefile, csv_dir, bin_dir, names):
                     check(False, f"{name} row {i} column {column}: CSV '{text}', "
                                  f"binary {value!r}")
                     return
-    check(compared > 50000, f"compared {compared} values")
-    check(empty > 0 and len(actions) >= 3, f"empty fields {empty}, stale actions {actions}")
+    check(compared > min_compared, f"compared {compared} values")
+    check(empty > 0 and len(actions) >= min_actions,
+          f"empty fields {empty}, stale actions {actions}")
     print(f"{compared} values equal bit for bit ({empty} empty), stale actions "
           f"{sorted(actions)}", flush=True)
 
@@ -108,7 +123,7 @@ def check_numpy_reads(np, csv_dir, bin_dir, names):
         with open(os.path.join(csv_dir, f"trace_{name}.csv")) as f:
             header = f.readline().rstrip("\n").split(",")
         check(list(a.dtype.names) == header, f"{name}: np.load field names {a.dtype.names}")
-        numbers = [c for c in header if c != "stale_action"]
+        numbers = [c for c in header if c not in ("stale_action", "master")]
         table = np.genfromtxt(os.path.join(csv_dir, f"trace_{name}.csv"), delimiter=",",
                               skip_header=1, usecols=range(len(numbers)))
         for i, c in enumerate(numbers):
@@ -322,11 +337,141 @@ def main():
               f"bad file ({case}): scripts/plot exits 1 naming the file and '{expect}': "
               f"{r.returncode} {r.stderr.strip()}")
 
+    check_leadership(args, leader, tracefile, np, work)
+
     if failures:
         print(f"{len(failures)} failures", flush=True)
         return 1
     print("binary traces: all checks passed", flush=True)
     return 0
+
+
+def path_lines(run):
+    """The path figure's lines (label, style, points) as scripts/plot draws them."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from plotlib import figures  # noqa: E402
+    fig, ax = plt.subplots()
+    figures.draw_paths(ax, run)
+    lines = [(line.get_label(), line.get_linestyle(), line.get_xydata().tolist())
+             for line in ax.lines]
+    plt.close(fig)
+    return lines
+
+
+def check_leadership(args, leader, tracefile, np, work):
+    """6. Leadership that moves, in binary."""
+    from plotlib.runs import load_run  # noqa: E402
+    example = os.path.join(args.source, "scenarios", "examples", "handover_three_robots.json")
+    names = ["leader", "f1", "f2"]
+    dirs = {}
+    for fmt in ("csv", "binary"):
+        dirs[fmt] = os.path.join(work, "handover_" + fmt)
+        r = run([leader, "--scenario", example, "--out", dirs[fmt], "--local",
+                 "--trace-format", fmt])
+        check(r.returncode == 0,
+              f"leader --local --trace-format {fmt} of a leadership scenario: {r.stderr[-2000:]}")
+    if failures:
+        return
+    with open(os.path.join(dirs["csv"], "summary.json"), "rb") as a, \
+            open(os.path.join(dirs["binary"], "summary.json"), "rb") as b:
+        check(a.read() == b.read(), "leadership: summary.json is the same bytes in both formats")
+    # Ideal links: the followers are "fresh", the masters' own rows empty.
+    compare_csv_and_binary(tracefile, dirs["csv"], dirs["binary"], names,
+                           min_compared=3 * 24001 * 20, min_actions=2)
+    check_numpy_reads(np, dirs["csv"], dirs["binary"], names)
+    with open(os.path.join(dirs["binary"], "summary.json")) as f:
+        periods = json.load(f)["leadership"]["masters"]
+    seen = set()
+    for name in names:
+        a = np.load(os.path.join(dirs["binary"], f"trace_{name}.npy"))
+        check(a.dtype.names[-1] == "master" and a.dtype["master"] == np.dtype("S32"),
+              f"{name}: numpy.load shows the master field: {a.dtype.descr[-3:]}")
+        csv_masters = [r["master"] for r in
+                       tracefile.read_rows(os.path.join(dirs["csv"], f"trace_{name}.csv"))]
+        got = [m.decode() for m in a["master"]]
+        check(got == csv_masters, f"{name}: numpy's master column equals the CSV's")
+        seen |= set(got)
+        # Each period of summary.json: its rows name its master, or "-"
+        # once it is lost and until the next takes over (that is in its
+        # period too); its first row names it.
+        for p in periods:
+            keep = (a["t"] >= p["from"] - 1e-9) & (a["t"] <= p["to"] + 1e-9)
+            inside = [m.decode() for m in a["master"][keep]]
+            check(set(inside) - {"-"} == {p["robot"]} and inside[0] == p["robot"],
+                  f"{name}: rows {p['from']}-{p['to']} s name {sorted(set(inside))}, "
+                  f"summary {p['robot']}")
+        # A master's rows have empty link fields.
+        own = a["master"] == name.encode()
+        check(own.any() and bool(np.all(np.isnan(a["data_age"][own])))
+              and bool(np.all(a["stale_action"][own] == b"")),
+              f"{name}: its rows as master have empty link fields")
+    check(seen == {"leader", "f1", "f2", "-"}, f"the masters of the run: {sorted(seen)}")
+    print(f"leadership: masters {[(p['robot'], p['from'], p['to']) for p in periods]}",
+          flush=True)
+
+    runs = {fmt: load_run(d) for fmt, d in dirs.items()}
+    a, b = runs["csv"], runs["binary"]
+    check(a.masters() == b.masters() and len(b.masters()) == 3,
+          f"the same masters: {a.masters()} / {b.masters()}")
+    check([a.label(t.name) for t in a.traces] == [b.label(t.name) for t in b.traces]
+          and all("master" in b.label(t.name) for t in b.traces),
+          f"labels name the masters: {[b.label(t.name) for t in b.traces]}")
+    for ta, tb in zip(a.traces, b.traces):
+        check(sorted(ta.columns) == sorted(tb.columns), f"{ta.name}: the same columns")
+        for c in ta.columns:
+            check(np.array_equal(ta[c], tb[c], equal_nan=True), f"{ta.name}: column {c}")
+    lines = {fmt: path_lines(r) for fmt, r in runs.items()}
+    refs = [ln for ln in lines["binary"] if ln[1] == "--"]
+    check(len(refs) == 3 and refs[0][0] == "desired path (each master's while it led)",
+          f"the path figure draws each master's reference: {[(ln[0], len(ln[2])) for ln in refs]}")
+    check(lines["csv"] == lines["binary"],
+          "the path figure's lines are the same drawn from binary as from CSV")
+    for fmt, d in dirs.items():
+        r = run([os.path.join(args.source, "scripts", "plot"), d])
+        check(r.returncode == 0, f"scripts/plot of the {fmt} leadership run: {r.stderr[-2000:]}")
+        for stem in ("path", "error"):
+            check(os.path.getsize(os.path.join(d, f"{stem}.png")) > 1000,
+                  f"scripts/plot drew {stem}.png of the {fmt} leadership run")
+
+    # A lockstep run of processes (its periods written and merged in binary).
+    with open(example) as f:
+        short = json.load(f)
+    short["leadership"] = {"succession": ["f1", "f2"], "changes": [{"t": 0.5, "to": "f1"}],
+                           "losses": [{"t": 1.2}], "lost_after": 0.1}
+    short["name"] = "handover_binary"
+    short["duration"] = 2.0
+    spath = os.path.join(work, "handover_binary.json")
+    with open(spath, "w") as f:
+        json.dump(short, f)
+    local = os.path.join(work, "handover_binary_local")
+    network = os.path.join(work, "handover_binary_network")
+    r = run([leader, "--scenario", spath, "--out", local, "--local", "--trace-format", "binary"])
+    check(r.returncode == 0, f"leader --local: {r.stderr[-2000:]}")
+    r = run([sys.executable, os.path.join(args.source, "scripts", "piconet"), "run", spath,
+             "--out", network, "--bin", args.bin, "--no-progress", "--no-plot",
+             "--trace-format", "binary"])
+    check(r.returncode == 0,
+          f"scripts/piconet --trace-format binary (leadership): {r.stdout[-3000:]}"
+          f"{r.stderr[-3000:]}")
+    for name in names:
+        got_path = os.path.join(network, f"trace_{name}.npy")
+        if not check(os.path.exists(got_path), f"{got_path} written (merged)"):
+            continue
+        with open(got_path, "rb") as f, \
+                open(os.path.join(local, f"trace_{name}.npy"), "rb") as g:
+            check(f.read() == g.read(), f"the leadership network run's trace_{name}.npy equals "
+                                        f"leader --local's byte for byte")
+    with open(os.path.join(network, "summary.json")) as f:
+        merged = json.load(f)
+    with open(os.path.join(local, "summary.json")) as f:
+        want = json.load(f)
+    masters = [p["master"] for p in merged.get("network", {}).get("periods", [])]
+    check(masters == ["leader", "f1", "f2"], f"the network run's periods' masters {masters}")
+    merged.pop("network", None)
+    check(merged == want, "the leadership network run's summary.json is leader --local's "
+                          "(but for its network section)")
 
 
 def tracefile_header(data):
