@@ -473,6 +473,25 @@ def check_leadership(args, leader, tracefile, np, work):
     check(merged == want, "the leadership network run's summary.json is leader --local's "
                           "(but for its network section)")
 
+    # leader --merge-periods refuses periods of two formats, naming the file.
+    csv_network = os.path.join(work, "handover_csv_network")
+    r = run([sys.executable, os.path.join(args.source, "scripts", "piconet"), "run", spath,
+             "--out", csv_network, "--bin", args.bin, "--no-progress", "--no-plot"])
+    check(r.returncode == 0, f"scripts/piconet (leadership, csv): {r.stdout[-3000:]}")
+    first = os.path.join(network, "master_from_0")
+    for name in names:
+        shutil.copy(os.path.join(csv_network, "master_from_0", f"trace_{name}.csv"), first)
+    merge = [leader, "--scenario", spath, "--out", network, "--merge-periods"]
+    r = run(merge)
+    check(r.returncode == 1 and "master_from_0: both trace_leader.npy and trace_leader.csv: "
+          "a period is written in one format" in r.stderr,
+          f"a period in both formats is refused: {r.returncode} {r.stderr.strip()}")
+    for name in names:
+        os.remove(os.path.join(first, f"trace_{name}.npy"))
+    r = run(merge)
+    check(r.returncode == 1 and "trace_leader.npy: a binary trace, the periods before are csv"
+          in r.stderr, f"periods of two formats are refused: {r.returncode} {r.stderr.strip()}")
+
 
 def tracefile_header(data):
     return data[:10 + struct.unpack_from("<H", data, 8)[0]]
