@@ -175,8 +175,9 @@ void append_binary_row(std::string& out, const TraceRow& row, bool link_columns,
     put_text(p, row.stale_action, kBinaryStaleActionBytes);
   }
   if (master_column) {
-    // Names are validated to kMaxRobotNameBytes (scenario and wire alike);
-    // a longer one here is a broken invariant, not outside input.
+    // A master is a robot of the scenario (or "-"), whose names are
+    // validated to kMaxRobotNameBytes when it is read: a longer or empty
+    // one here is a broken invariant, not outside input.
     if (row.master.empty() || row.master.size() > kBinaryMasterBytes) {
       throw std::logic_error("master '" + row.master + "': must be 1 to " +
                              std::to_string(kBinaryMasterBytes) + " bytes");

@@ -122,7 +122,8 @@ int main(int argc, char** argv) {
   bool merge_periods = false;
   app.add_flag("--merge-periods", merge_periods,
                "a run whose leadership moves: put the periods its masters wrote under --out "
-               "(master_from_<k>/) together into --out's traces and summary.json")
+               "(master_from_<k>/) together into --out's traces (in the periods' format, csv or "
+               "binary) and summary.json")
       ->excludes(local_flag);
   CLI11_PARSE(app, argc, argv);
   // Log lines go to stderr: stdout carries the bound address and progress.
