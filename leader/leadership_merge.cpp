@@ -15,6 +15,7 @@
 
 #include "common/leadership/leadership_run.hpp"
 #include "common/trace.hpp"
+#include "common/trace_stream.hpp"
 
 namespace piconet::leader {
 
@@ -129,6 +130,29 @@ std::vector<TraceRow> read_master_trace(const fs::path& file) {
   return rows;
 }
 
+/// A period's trace in either format: trace_<name>.npy (--trace-format
+/// binary, with the master field) or trace_<name>.csv; `format` is set by
+/// the first trace read and every later one must be of it.
+std::vector<TraceRow> read_period_trace(const fs::path& dir, const std::string& name,
+                                        std::optional<TraceFormat>& format) {
+  const fs::path npy = trace_file(dir, name, TraceFormat::kBinary);
+  const fs::path csv = trace_file(dir, name, TraceFormat::kCsv);
+  const bool binary = fs::exists(npy);
+  if (binary && fs::exists(csv))
+    fail(dir, "both " + npy.filename().string() + " and " + csv.filename().string() +
+                  ": a period is written in one format");
+  const TraceFormat here = binary ? TraceFormat::kBinary : TraceFormat::kCsv;
+  if (format && *format != here) {
+    fail(binary ? npy : csv, std::string("a ") + trace_format_name(here) +
+                                 " trace, the periods before are " + trace_format_name(*format));
+  }
+  format = here;
+  if (!binary) return read_master_trace(csv);
+  BinaryTrace trace = read_binary_trace(npy);  // throws "PATH: ..." itself
+  if (!trace.master_column) fail(npy, "not a trace with the master field");
+  return std::move(trace.rows);
+}
+
 CollisionRecord collision_of(const json& c, double dt) {
   CollisionRecord r;
   r.t = c.at("t").get<double>();
@@ -187,10 +211,9 @@ json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
     throw std::runtime_error(run_dir.string() +
                              ": no master_from_<k>/summary.json of a period under it");
   }
+  std::optional<TraceFormat> read_format;
   for (Period& p : periods) {
-    for (const auto& name : names) {
-      p.rows.push_back(read_master_trace(trace_file(p.dir, name, TraceFormat::kCsv)));
-    }
+    for (const auto& name : names) p.rows.push_back(read_period_trace(p.dir, name, read_format));
     if (!p.killed) continue;
     // Its steps: those of its robots' rows; what it recorded of the period.
     bool any = false;
@@ -267,6 +290,7 @@ json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
   json skipped = json::array();
   std::vector<CollisionRecord> collisions;
   json listed = json::array();
+  const std::optional<TraceFormat> format = read_format;
   for (Period& p : periods) {
     const fs::path file = p.dir / "summary.json";
     try {
@@ -295,7 +319,7 @@ json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
       fail(file, e.what());
     }
     for (std::size_t r = 0; r < names.size(); ++r) {
-      const fs::path trace = trace_file(p.dir, names[r], TraceFormat::kCsv);
+      const fs::path trace = trace_file(p.dir, names[r], format.value_or(TraceFormat::kCsv));
       std::vector<TraceRow> part = std::move(p.rows[r]);
       const bool whole =
           static_cast<long>(part.size()) == p.end - p.first &&
@@ -316,7 +340,8 @@ json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
                                     std::move(skipped), std::move(collisions));
   result.summary.extra["network"] = {{"periods", listed}};
   if (realtime) result.summary.clock = "realtime";
-  write_run_directory(run_dir, result.traces(), result.summary);
+  // In the periods' format: binary periods give the run's trace_<robot>.npy.
+  write_run_directory(run_dir, result.traces(), result.summary, format.value_or(TraceFormat::kCsv));
   return summary_to_json(result.summary);
 }
 

@@ -122,7 +122,8 @@ int main(int argc, char** argv) {
   bool merge_periods = false;
   app.add_flag("--merge-periods", merge_periods,
                "a run whose leadership moves: put the periods its masters wrote under --out "
-               "(master_from_<k>/) together into --out's traces and summary.json")
+               "(master_from_<k>/) together into --out's traces (in the periods' format, csv or "
+               "binary) and summary.json")
       ->excludes(local_flag);
   CLI11_PARSE(app, argc, argv);
   // Log lines go to stderr: stdout carries the bound address and progress.
@@ -183,13 +184,6 @@ int main(int argc, char** argv) {
       if (view && view_hold > 0)
         std::this_thread::sleep_for(std::chrono::duration<double>(view_hold));
     };
-    if (scenario.leadership && trace_format == "binary") {
-      std::fprintf(stderr,
-                   "leader: bad scenario %s: leadership: its traces have a master column, which "
-                   "--trace-format binary does not hold yet (use csv)\n",
-                   scenario_file.c_str());
-      return 2;
-    }
     if (!local && scenario.leadership) {
       if (const std::string bad = piconet::leader::realtime_leadership_refusal(scenario);
           !bad.empty()) {
