@@ -267,6 +267,7 @@ class FakeLink final : public LeaderLink {
  public:
   void start(Events events) override { events_ = std::move(events); }
   void reconnect() override { ++reconnects; }
+  void redirect(const std::string& connect) override { redirected = connect; }
   void send(const ont::Content& content, const std::string& reply_with,
             const std::string& in_reply_to) override {
     sent.push_back({content, reply_with, in_reply_to});
@@ -278,9 +279,10 @@ class FakeLink final : public LeaderLink {
   void set_leader(const acl::AgentIdentifier& l) override { leader = l.name; }
   void stop() override { closed = true; }
 
-  void deliver(ont::Content content, const std::string& reply_with = "") {
+  void deliver(ont::Content content, const std::string& reply_with = "",
+               const std::string& sender = "boss") {
     ont::Received r;
-    r.envelope.sender.name = "boss";
+    r.envelope.sender.name = sender;
     r.envelope.reply_with = reply_with;
     r.content = std::move(content);
     events_.received(std::move(r));
@@ -294,6 +296,7 @@ class FakeLink final : public LeaderLink {
   std::string leader;
   bool closed = false;
   int reconnects = 0;
+  std::string redirected;
 };
 
 class FollowerRunTest : public ::testing::Test {
@@ -579,6 +582,128 @@ TEST_F(FollowerRunTest, RealtimeGivesUpConnectingAgainAfterTheLeaderTimeout) {
   EXPECT_TRUE(run.finished());
   EXPECT_EQ(run.exit_code(), kExitLeaderLost);
   EXPECT_GE(link_.reconnects, 1);
+}
+
+/// A run whose leadership moves: the agree's succession names "c" (at
+/// tcp://127.0.0.1:5601) after f1; "boss" is the master.
+ont::Assignment succession_agree(const Scenario& s) {
+  ont::Assignment a = assignment_of(s);
+  a.succession = ont::Succession{
+      std::string(64, 'a'), 0.5, 10.0, {"c", "f1"}, {{"c", "tcp://127.0.0.1:5601"}}};
+  return a;
+}
+
+/// A handover to "c" before step k, with f1's pose `at`.
+ont::Handover handover_to_c(std::int64_t k, const Pose& at) {
+  ont::Handover h;
+  h.k = k;
+  h.to = "c";
+  h.endpoint = "tcp://127.0.0.1:5601";
+  h.robots = {{"boss", Pose{}, Twist{}}, {"f1", at, Twist{}}};
+  return h;
+}
+
+TEST_F(FollowerRunTest, AHandoverIsCheckedFieldByFieldBeforeItIsFollowed) {
+  const Scenario s = two_robots();
+  const SimulationResult sim = simulate(s);
+  struct Case {
+    std::function<void(ont::Handover&)> change;
+    std::string named;
+  };
+  const std::vector<Case> cases = {
+      {[](ont::Handover& h) { h.k = 7; }, "handover.k: got 7, expected 5 (the next step)"},
+      {[](ont::Handover& h) { h.to = "x"; }, "handover.to: x is not in the line of succession"},
+      {[](ont::Handover& h) { h.to = "boss"; }, "is not in the line of succession"},
+      {[](ont::Handover& h) { h.to = "f1"; },
+       "f1 is this robot, which was not started as a "
+       "candidate"},
+      {[](ont::Handover& h) { h.endpoint = "tcp://10.9.9.9:1"; },
+       "handover.endpoint: tcp://10.9.9.9:1, but the agree gave c's as tcp://127.0.0.1:5601"},
+      {[](ont::Handover& h) { h.robots[1].pose.x += 1e-9; }, "handover.robots[1]: f1 at"},
+      {[](ont::Handover& h) { h.robots.pop_back(); }, "handover.robots: no state of f1"},
+  };
+  for (const auto& c : cases) {
+    FakeLink link;
+    FollowerRun run(io_.get_executor(), options_, link);
+    run.start();
+    link.events_.connected();
+    link.deliver(succession_agree(s));
+    for (std::int64_t k = 0; k < 5; ++k) link.deliver(step_of(sim, k), ont::step_reply_with(k));
+    ont::Handover h = handover_to_c(5, run.step()->pose());
+    c.change(h);
+    link.deliver(h);
+    EXPECT_TRUE(run.finished()) << c.named;
+    EXPECT_EQ(run.exit_code(), kExitLeaderLost) << c.named;
+    const auto& cancel = std::get<ont::Cancellation>(link.sent.back().content);
+    EXPECT_THAT(cancel.text, HasSubstr(c.named));
+    EXPECT_TRUE(link.redirected.empty());
+  }
+  // Without a succession in the agree there is no handover to follow.
+  FakeLink link;
+  FollowerRun run(io_.get_executor(), options_, link);
+  run.start();
+  link.events_.connected();
+  link.deliver(assignment_of(s));
+  link.deliver(handover_to_c(0, s.followers[0].initial_pose));
+  EXPECT_EQ(run.exit_code(), kExitLeaderLost);
+  EXPECT_THAT(std::get<ont::Cancellation>(link.sent.back().content).text,
+              HasSubstr("this run has no leadership"));
+}
+
+TEST_F(FollowerRunTest, AHandoverTakesItToTheNewMasterAtItsPoseUnderTheNewLaw) {
+  const Scenario s = two_robots();
+  const SimulationResult sim = simulate(s);
+  FollowerRun run(io_.get_executor(), options_, link_);
+  run.start();
+  link_.events_.connected();
+  link_.deliver(succession_agree(s));
+  for (std::int64_t k = 0; k < 5; ++k) link_.deliver(step_of(sim, k), ont::step_reply_with(k));
+  const Pose at = run.step()->pose();
+  link_.deliver(handover_to_c(5, at));
+  link_.deliver(ont::Cancellation{ont::CancelReason::kHandover, "c leads from step 5"});
+  EXPECT_FALSE(run.finished());
+  io_.poll();
+  EXPECT_EQ(link_.redirected, "tcp://127.0.0.1:5601");
+  EXPECT_EQ(link_.reconnects, 1);
+  link_.events_.connected();
+  const auto& join = std::get<ont::Join>(link_.sent.back().content);
+  ASSERT_TRUE(join.pose.has_value());
+  EXPECT_EQ(*join.pose, at);  // its pose at t_5, bit for bit
+  // A step before the new agree is not acted on; an agree from another
+  // robot, or from another pose, is not taken.
+  {
+    FakeLink other;
+    FollowerRun second(io_.get_executor(), options_, other);
+    second.start();
+    other.events_.connected();
+    other.deliver(succession_agree(s));
+    for (std::int64_t k = 0; k < 5; ++k) other.deliver(step_of(sim, k), ont::step_reply_with(k));
+    other.deliver(handover_to_c(5, second.step()->pose()));
+    other.deliver(ont::Cancellation{ont::CancelReason::kHandover, ""});
+    io_.poll();
+    other.events_.connected();
+    ont::Assignment moved = succession_agree(s);
+    moved.follower.initial_pose = Pose{1, 2, 3};
+    other.deliver(moved, "", "c");
+    EXPECT_EQ(second.exit_code(), kExitLeaderLost);
+    EXPECT_THAT(std::get<ont::Cancellation>(other.sent.back().content).text,
+                HasSubstr("agree.initial-pose: got (1, 2, 3)"));
+  }
+  // The new master's agree: a new target, from its pose; the steps go on from 5.
+  ont::Assignment next = succession_agree(s);
+  next.follower.initial_pose = at;
+  std::get<SbcLaw>(next.follower.law).target.l_d = 3.0;
+  link_.deliver(next, "", "c");
+  EXPECT_FALSE(run.finished());
+  EXPECT_EQ(link_.leader, "c");
+  EXPECT_EQ(run.handovers(), 1);
+  EXPECT_EQ(run.step()->next_k(), 5);
+  link_.deliver(step_of(sim, 5), ont::step_reply_with(5), "c");
+  const auto& reply = std::get<ont::StepReply>(link_.sent.back().content);
+  EXPECT_EQ(reply.k, 5);
+  EXPECT_EQ(reply.robot.pose, at);
+  // Its law is the new agree's: l_d = 3 gives another input than the old one.
+  EXPECT_NE(reply.robot.twist, sim.robots[1].rows[5].twist);
 }
 
 }  // namespace
