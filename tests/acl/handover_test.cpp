@@ -184,8 +184,41 @@ Assignment document_agree() {
   law.phi_2d = -2.0943951023931957;
   a.follower.law = law;
   a.follower.schedule = {ScheduleEntry{10.0, std::nullopt, std::nullopt, 1.5, std::nullopt}};
-  a.succession = Succession{kDigest, 0.5, 10.0, {"f1"}, {}};
+  a.succession = Succession{kDigest, 0.5, 10.0, {"f1"}, {{"f1", "tcp://10.0.0.11:5601"}}};
   return a;
+}
+
+// ------------------------------------------------- agree :succession :endpoints
+
+TEST(Handover, TheCandidatesEndpointsRoundTripAndNameRobotsOfTheLine) {
+  Assignment a = document_agree();
+  a.succession->line = {"f1", "f2"};
+  a.succession->endpoints = {{"f2", "rfcomm://hci0/3"}, {"f1", "tcp://10.0.0.11:5601"}};
+  const std::string text = encode_content(a);
+  EXPECT_THAT(text, ::testing::HasSubstr(
+                        ":line (f1 f2) :endpoints ((endpoint :robot f2 :uri \"rfcomm://hci0/3\") "
+                        "(endpoint :robot f1 :uri \"tcp://10.0.0.11:5601\"))"));
+  const auto back = std::get<Assignment>(decode_content(text));
+  ASSERT_TRUE(back.succession);
+  EXPECT_EQ(back.succession->endpoints, a.succession->endpoints);
+  EXPECT_EQ(*back.succession->endpoint_of("f2"), "rfcomm://hci0/3");
+  EXPECT_EQ(back.succession->endpoint_of("leader"), nullptr);
+  const auto error_of = [&](const std::string& from, const std::string& to) {
+    std::string t = text;
+    t.replace(t.find(from), from.size(), to);
+    try {
+      (void)decode_content(t);
+    } catch (const OntologyError& e) {
+      return std::string(e.what());
+    }
+    return std::string("decoded");
+  };
+  EXPECT_THAT(error_of("(endpoint :robot f2", "(endpoint :robot f9"),
+              ::testing::HasSubstr("succession.endpoints[0].robot: f9 is not in the line"));
+  EXPECT_THAT(error_of("(endpoint :robot f2", "(endpoint :robot f1"),
+              ::testing::HasSubstr("succession.endpoints[1].robot: f1 is given twice"));
+  EXPECT_THAT(error_of("\"rfcomm://hci0/3\"", "\"rfcomm://hci0 3\""),
+              ::testing::HasSubstr("succession.endpoints[0].uri: byte 13 is 0x20"));
 }
 
 // ------------------------------------------------------------ join :listen
@@ -434,13 +467,14 @@ TEST(Handover, AgreeWithSuccessionWireTextIsPinned) {
   EXPECT_EQ(
       encode_message(make_message(e, document_agree())),
       "(agree :sender (agent-identifier :name leader) :receiver (set (agent-identifier :name "
-      "f2)) :content #488\"(assignment :robot f2 :dt 0.01 :steps 2000 :duration 20 :clock "
+      "f2)) :content #550\"(assignment :robot f2 :dt 0.01 :steps 2000 :duration 20 :clock "
       "(clock :mode lockstep :rate-hz 50 :stale-after 0.2) :initial-pose (pose :x -1.5 :y -2 "
       ":theta 0) :law (ssc :leader-1 leader :leader-2 f1 :l-1d 2 :l-2d 2.5 :d 0.3 :min-sin "
       "0.001 :k-1 1 :k-2 1.5 :phi-1d 2.0943951023931957 :phi-2d -2.0943951023931957) :schedule "
       "((change :t 10 :l-1d 1.5)) :succession (succession :digest "
       "\"aa073fb1520ac69192df83fcbc1d65edee0c3d497de713b8e01c4a2203256e2a\" :lost-after 0.5 "
-      ":deadline 10 :line (f1))) :language fipa-sl :ontology piconet-formation :protocol "
+      ":deadline 10 :line (f1) :endpoints ((endpoint :robot f1 :uri \"tcp://10.0.0.11:5601\"))))"
+      " :language fipa-sl :ontology piconet-formation :protocol "
       "fipa-subscribe :conversation-id formation-f2 :in-reply-to join-f2)");
 }
 
