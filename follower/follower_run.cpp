@@ -130,35 +130,40 @@ void FollowerRun::try_next_candidate() {
          "the master is lost and no one left in the line of succession can take over");
 }
 
-void FollowerRun::on_candidate_agree(const ont::Received& received, const ont::Assignment& a) {
+bool FollowerRun::take_new_master_agree(const ont::Received& received, const ont::Assignment& a,
+                                        const std::string& master, std::int64_t first) {
   const ont::Assignment& old = step_->assignment();
   std::string bad;
   try {
-    FollowerStep check(options_.name, a, step_->next_k());
+    FollowerStep check(options_.name, a, first);
   } catch (const std::exception& e) {
     bad = e.what();
   }
   if (bad.empty()) {
-    if (received.envelope.sender.name != trying_) {
-      bad = ":sender: got " + received.envelope.sender.name + ", expected " + trying_;
+    if (received.envelope.sender.name != master) {
+      bad = ":sender: got " + received.envelope.sender.name + ", expected " + master;
     } else if (a.dt != old.dt || a.steps != old.steps || a.clock.mode != old.clock.mode) {
       bad = "agree.dt/steps/clock: not the run it joined first";
     } else if (!a.succession || a.succession->digest != old.succession->digest) {
       bad = "agree.succession: not the run's";
     } else if (!same_pose(a.follower.initial_pose, step_->pose())) {
       bad = "agree.initial-pose: got " + pose_text(a.follower.initial_pose) +
-            ", expected its pose " + pose_text(step_->pose());
+            ", expected its pose at the handover " + pose_text(step_->pose());
     }
   }
   if (!bad.empty()) {
     finish(kExitLeaderLost, "the new master's agree is not acceptable: " + bad,
            ont::Cancellation{ont::CancelReason::kError, bad});
-    return;
+    return false;
   }
   stream_rows();
-  const std::int64_t next = step_->next_k();
   step_.reset();
-  step_.emplace(options_.name, a, next);
+  step_.emplace(options_.name, a, first);
+  return true;
+}
+
+void FollowerRun::on_candidate_agree(const ont::Received& received, const ont::Assignment& a) {
+  if (!take_new_master_agree(received, a, trying_, step_->next_k())) return;
   handing_over_ = false;
   master_ = trying_;
   master_state_.reset();
@@ -521,34 +526,7 @@ void FollowerRun::follow_handover() {
 }
 
 void FollowerRun::on_handover_agree(const ont::Received& received, const ont::Assignment& a) {
-  const ont::Handover& h = *handover_;
-  const ont::Assignment& old = step_->assignment();
-  std::string bad;
-  try {
-    FollowerStep check(options_.name, a, h.k);
-  } catch (const std::exception& e) {
-    bad = e.what();
-  }
-  if (bad.empty()) {
-    if (received.envelope.sender.name != h.to) {
-      bad = ":sender: got " + received.envelope.sender.name + ", expected " + h.to;
-    } else if (a.dt != old.dt || a.steps != old.steps || a.clock.mode != old.clock.mode) {
-      bad = "agree.dt/steps/clock: not the run it joined first";
-    } else if (!a.succession || a.succession->digest != old.succession->digest) {
-      bad = "agree.succession: not the run's";
-    } else if (!same_pose(a.follower.initial_pose, step_->pose())) {
-      bad = "agree.initial-pose: got " + pose_text(a.follower.initial_pose) +
-            ", expected its pose at the handover " + pose_text(step_->pose());
-    }
-  }
-  if (!bad.empty()) {
-    finish(kExitLeaderLost, "the new master's agree is not acceptable: " + bad,
-           ont::Cancellation{ont::CancelReason::kError, bad});
-    return;
-  }
-  stream_rows();
-  step_.reset();
-  step_.emplace(options_.name, a, h.k);
+  if (!take_new_master_agree(received, a, handover_->to, handover_->k)) return;
   handing_over_ = false;
   handover_.reset();
   link_.set_leader(received.envelope.sender);

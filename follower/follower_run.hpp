@@ -165,6 +165,12 @@ class FollowerRun {
   /// Realtime: the agree of the candidate tried.
   void on_candidate_agree(const acl::ontology::Received& received,
                           const acl::ontology::Assignment& assignment);
+  /// The agree of a new master (`master`): checked against the run it
+  /// joined first and its own pose, then its law from step `first` on.
+  /// False when it is not taken (the follower has left).
+  bool take_new_master_agree(const acl::ontology::Received& received,
+                             const acl::ontology::Assignment& assignment, const std::string& master,
+                             std::int64_t first);
   bool watches_master() const;
   void act_realtime();
   /// A step that cannot be acted on (a value out of bounds, out of order,

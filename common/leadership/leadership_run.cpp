@@ -49,13 +49,7 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
 
   // Robots in the scenario's order: the leader, then the followers.
   std::vector<std::string> names{scenario.leader.name};
-  std::vector<std::string> controllers{controller_name(scenario.leader)};
-  std::vector<InputLimits> limits{scenario.leader.limits};
-  for (const auto& f : scenario.followers) {
-    names.push_back(f.name);
-    controllers.push_back(controller_name(f));
-    limits.push_back(f.limits);
-  }
+  for (const auto& f : scenario.followers) names.push_back(f.name);
   std::map<std::string, std::size_t> index;
   for (std::size_t r = 0; r < names.size(); ++r) index[names[r]] = r;
   std::map<std::string, Pose> poses;
