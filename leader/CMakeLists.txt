@@ -18,6 +18,9 @@ add_library(piconet_succession STATIC succession_run.cpp)
 target_include_directories(piconet_succession PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(piconet_succession PUBLIC piconet_leader_units piconet_follower_units)
 piconet_target_options(piconet_succession)
+# The role changes, the periods' summaries and their merge run once a
+# handover or once a run: their speed does not matter.
+piconet_compile_lightly(succession_run.cpp master_period.cpp leadership_merge.cpp)
 add_executable(leader main.cpp local_run.cpp)
 target_include_directories(leader PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(leader PRIVATE piconet_succession piconet_leader_units piconet::view piconet::net piconet::acl piconet::common

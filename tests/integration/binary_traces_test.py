@@ -17,7 +17,8 @@
 5. Bad files (wrong magic, truncated header, a header counting rows that are
    not there) make scripts/plot fail with a message naming the file and what
    is wrong.
-6. Leadership that moves (scenarios/examples/handover_three_robots.json):
+6. Leadership that moves (scenarios/examples/handover_three_robots.json,
+   its handovers in 12 s):
    `leader --local --trace-format binary` writes every robot's trace with
    the link columns and the master field; its numbers have the CSV's bits,
    its master the CSV's text; numpy.load shows the field ('|S32'); the
@@ -364,6 +365,18 @@ def check_leadership(args, leader, tracefile, np, work):
     """6. Leadership that moves, in binary."""
     from plotlib.runs import load_run  # noqa: E402
     example = os.path.join(args.source, "scenarios", "examples", "handover_three_robots.json")
+    # The example's handovers (a change to f1, f1 lost, nobody leading for
+    # lost_after, f2 taking over) in 12 s instead of 120 s: the same periods,
+    # a tenth of the rows to compare and to plot.
+    with open(example) as f:
+        cut = json.load(f)
+    cut["duration"] = 12
+    cut["leadership"]["changes"] = [{"t": 4, "to": "f1"}]
+    cut["leadership"]["losses"] = [{"t": 8}]
+    example = os.path.join(work, "handover_12s.json")
+    with open(example, "w") as f:
+        json.dump(cut, f)
+    rows = round(12 / cut["dt"]) + 1
     names = ["leader", "f1", "f2"]
     dirs = {}
     for fmt in ("csv", "binary"):
@@ -379,7 +392,7 @@ def check_leadership(args, leader, tracefile, np, work):
         check(a.read() == b.read(), "leadership: summary.json is the same bytes in both formats")
     # Ideal links: the followers are "fresh", the masters' own rows empty.
     compare_csv_and_binary(tracefile, dirs["csv"], dirs["binary"], names,
-                           min_compared=3 * 24001 * 20, min_actions=2)
+                           min_compared=3 * rows * 20, min_actions=2)
     check_numpy_reads(np, dirs["csv"], dirs["binary"], names)
     with open(os.path.join(dirs["binary"], "summary.json")) as f:
         periods = json.load(f)["leadership"]["masters"]

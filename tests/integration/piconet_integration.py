@@ -2219,19 +2219,19 @@ def test_leadership_lockstep(variant):
 
 def test_leadership_killed_realtime(variant):
     """Leadership that moves in realtime (PROTOCOL.md section 15, "A lost
-    master (realtime)"): the three-robot handover example at 50 Hz for 8 s
-    through scripts/piconet, the leader's process killed (SIGKILL) 3 s in.
+    master (realtime)"): the three-robot handover example at 50 Hz for 5 s
+    through scripts/piconet, the leader's process killed (SIGKILL) 2 s in.
     Every follower hears nothing for lost_after = 0.3 s, goes to the first
     of the line of succession (f1, which gathers its robots before it
     leads), f2 joins it, and the run completes under f1: the merged
     summary.json records the handover (from the leader to f1, lost), its gap
     and who led when, and the traces carry on after it to the last step.
-    Variant `successor`: f1 too is killed 1.5 s after it took over, and f2,
+    Variant `successor`: f1 too is killed 1 s after it took over, and f2,
     the next in line, leads alone to the end."""
     work = work_dir(f"leadership_killed_realtime_{variant}")
     s = load_json(Path(ARGS.source) / "scenarios" / "examples" / "handover_three_robots.json")
     s["name"] = "handover_killed_realtime"
-    s["duration"] = 8.0
+    s["duration"] = 5.0
     s["dt"] = 0.02
     s["clock"] = {"mode": "realtime", "rate_hz": 50, "stale_after": 0.2}
     s["leadership"] = {"succession": ["f1", "f2"], "lost_after": 0.3}
@@ -2245,7 +2245,7 @@ def test_leadership_killed_realtime(variant):
         leader_log = network / "logs" / "leader.log"
         wait_for(lambda: leader_log.is_file() and "run started" in leader_log.read_text(), 60,
                  "the realtime run to start")
-        time.sleep(3.0)
+        time.sleep(2.0)
         pid = load_json(network / "processes.json")["leader"]["pid"]
         os.kill(pid, signal.SIGKILL)
         killed = time.monotonic()
@@ -2253,7 +2253,7 @@ def test_leadership_killed_realtime(variant):
             f1_log = network / "logs" / "f1.log"
             wait_for(lambda: "leads from step" in f1_log.read_text(errors="replace"), 60,
                      "f1 to take over")
-            time.sleep(1.5)
+            time.sleep(1.0)
             os.kill(load_json(network / "processes.json")["f1"]["pid"], signal.SIGKILL)
         out, _ = launch.communicate(timeout=120)
     finally:
@@ -2293,7 +2293,7 @@ def test_leadership_killed_realtime(variant):
     check(after and int(after[-1]["k"]) == steps, f"f2's trace under f1 ends at "
           f"{after[-1]['k'] if after else None}, expected {steps}")
     fe = h[0]["formation_error"]
-    log(f"{variant}: leader killed at 3 s; {got}: gap {gap:.3f} s (k {h[0]['k']}), {last} led "
+    log(f"{variant}: leader killed at 2 s; {got}: gap {gap:.3f} s (k {h[0]['k']}), {last} led "
         f"{periods[-1]['end_step'] - periods[-1]['first_step']} steps to the end; formation "
         f"error before {fe['before']}, after {fe['after']}; "
         f"{time.monotonic() - killed:.1f} s from the kill to the launcher's end")
