@@ -267,6 +267,26 @@ json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
     h.last_heard = scenario.time(std::max(before.end - 1, 0L));
     p.summary["leadership"]["started_by"] = h.to_json();
   }
+  // Realtime: a master that was only slow (stopped, not killed) ran on
+  // beside its successor, its robots gone; from the successor's first step
+  // on, the successor's rows are the run's.
+  for (std::size_t i = 0; realtime && i + 1 < periods.size(); ++i) {
+    Period& p = periods[i];
+    const long cut = std::max(periods[i + 1].first, p.first);
+    if (p.end <= cut) continue;
+    p.end = cut;
+    for (auto& rows : p.rows) {
+      rows.erase(
+          std::remove_if(rows.begin(), rows.end(), [&](const TraceRow& r) { return r.k >= cut; }),
+          rows.end());
+    }
+    json& l = p.summary["leadership"];
+    l["end_step"] = p.end;
+    l["period"]["to"] = scenario.time(std::max(p.first, p.end - 1));
+    l["period"]["steps"] = p.end - p.first;
+    l["period"]["cut_at_successor"] = true;
+    p.killed = true;  // its robots' rows may end at different steps
+  }
   long next = 0;
   for (const Period& p : periods) {
     // Realtime: a gap between two masters is the time the handover took.

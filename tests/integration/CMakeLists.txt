@@ -60,7 +60,7 @@ piconet_integration_test(leadership_local leadership_local)  # leadership that m
 foreach(variant scheduled_lost silent_paged)
   piconet_integration_test(leadership_lockstep.${variant} leadership_lockstep ${variant})
 endforeach()
-foreach(variant leader successor)
+foreach(variant leader successor stopped)
   piconet_integration_test(leadership_killed_realtime.${variant} leadership_killed_realtime
                            ${variant})
 endforeach()

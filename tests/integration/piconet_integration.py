@@ -2227,7 +2227,10 @@ def test_leadership_killed_realtime(variant):
     summary.json records the handover (from the leader to f1, lost), its gap
     and who led when, and the traces carry on after it to the last step.
     Variant `successor`: f1 too is killed 1 s after it took over, and f2,
-    the next in line, leads alone to the end."""
+    the next in line, leads alone to the end. Variant `stopped`: the leader
+    is not killed but stopped (SIGSTOP) for 1 s: its robots take the role
+    over as from a dead one; continued, it runs on alone beside f1, and the
+    merge takes f1's rows from f1's first step on."""
     work = work_dir(f"leadership_killed_realtime_{variant}")
     s = load_json(Path(ARGS.source) / "scenarios" / "examples" / "handover_three_robots.json")
     s["name"] = "handover_killed_realtime"
@@ -2247,8 +2250,11 @@ def test_leadership_killed_realtime(variant):
                  "the realtime run to start")
         time.sleep(2.0)
         pid = load_json(network / "processes.json")["leader"]["pid"]
-        os.kill(pid, signal.SIGKILL)
+        os.kill(pid, signal.SIGSTOP if variant == "stopped" else signal.SIGKILL)
         killed = time.monotonic()
+        if variant == "stopped":
+            time.sleep(1.0)
+            os.kill(pid, signal.SIGCONT)
         if variant == "successor":
             f1_log = network / "logs" / "f1.log"
             wait_for(lambda: "leads from step" in f1_log.read_text(errors="replace"), 60,
@@ -2282,7 +2288,7 @@ def test_leadership_killed_realtime(variant):
     check(periods[-1]["end_step"] == steps + 1,
           f"f1's period ends at step {periods[-1]['end_step'] - 1}, the run at {steps}")
     records = load_json(network / "processes.json")
-    for name in ("f1", "f2") if variant == "leader" else ("f2",):
+    for name in ("f1", "f2") if variant != "successor" else ("f2",):
         check(records[name]["exit_code"] == 0,
               f"{name} exited {records[name]['exit_code']}:\n{logs_of(network)}")
     f2_log = (network / "logs" / "f2.log").read_text(errors="replace")
