@@ -232,6 +232,17 @@ int main(int argc, char** argv) {
       if (scenario.leadership) {
         // The master's role moves (leader/succession_run.hpp): this process
         // is the master of the first period and may follow the next.
+        const auto& spec = *scenario.leadership;
+        if (!network.keys.empty() && !network.keys.find(scenario.leader.name) &&
+            !spec.changes.empty() &&
+            spec.old_master == piconet::LeadershipSpec::OldMaster::kFollow) {
+          std::fprintf(stderr,
+                       "leader: the key file has no key for '%s' and no piconet key: after its "
+                       "handover (leadership.changes, old_master: follow) the leader joins its "
+                       "successor as a follower and must authenticate as '%s'; give it a line\n",
+                       scenario.leader.name.c_str(), scenario.leader.name.c_str());
+          return 2;
+        }
         piconet::leader::SuccessionOptions succession;
         succession.scenario = scenario;
         std::ifstream file(scenario_file);

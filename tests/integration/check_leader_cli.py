@@ -77,6 +77,19 @@ def main():
               f"a missing transport.key_file exits 2 naming it (got {run.returncode}: "
               f"{run.stderr.strip()})")
 
+        # A leader that follows its successor after a handover authenticates
+        # as itself: a key file without its line (or a piconet key) is named.
+        handover = os.path.join(os.path.dirname(example), "handover_three_robots.json")
+        robot_keys = os.path.join(tmp, "robots.key")
+        with open(robot_keys, "w") as f:
+            f.write("f1 " + os.urandom(32).hex() + "\nf2 " + os.urandom(32).hex() + "\n")
+        run = subprocess.run([leader, "--scenario", handover, "--key", robot_keys, "--out",
+                              os.path.join(tmp, "handover")], capture_output=True, text=True,
+                             timeout=60)
+        check(run.returncode == 2 and "no key for 'leader' and no piconet key" in run.stderr,
+              f"a leadership run's key file without the leader's key exits 2 (got "
+              f"{run.returncode}: {run.stderr.strip()})")
+
         # A realtime piconet takes a link model (net/realtime_link.hpp): it
         # listens and waits for its followers (here: none come).
         linked = json.load(open(example))
