@@ -73,6 +73,7 @@ piconet_integration_test(realtime_link.faults_keyed realtime_link faults keyed)
 piconet_integration_test(piconet_limit piconet_limit)                      # 4.
 piconet_integration_test(join_timeout join_timeout)
 piconet_integration_test(netns netns)                                      # 5.
+piconet_integration_test(netns_leadership netns leadership)
 piconet_integration_test(follower_killed_lockstep follower_killed_lockstep) # 6.
 piconet_integration_test(follower_killed_realtime follower_killed_realtime)
 piconet_integration_test(follower_silent_realtime follower_silent_realtime)

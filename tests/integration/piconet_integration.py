@@ -732,10 +732,14 @@ def test_join_timeout():
     log(f"leader: {last[0].split('leader: ', 1)[1]}")
 
 
-def test_netns():
+def test_netns(variant="formation"):
     """5. Three network namespaces joined by veth links (198.51.100.0/24): the
     leader in one, followers in the other two through --hosts; the run equals
-    simulate(). The namespaces are removed whatever happens."""
+    simulate(). Variant `leadership`: the three-robot handover run
+    (scheduled_lost) with f1 on h2 and f2 on h3, each a candidate listening
+    on its namespace's address (the hosts file's "candidates"), h1 routing
+    between h2 and h3: the handovers cross hosts and the merged run equals
+    simulate() byte for byte. The namespaces are removed whatever happens."""
     if os.geteuid() != 0:
         print("SKIP: network namespaces need root (run as root to include this test)")
         return SKIP
@@ -781,6 +785,49 @@ def test_netns():
             ip("-n", peer, "link", "set", right, "up")
         for n in ns:
             ip("-n", n, "link", "set", "lo", "up")
+        if variant == "leadership":
+            # After a handover the robots on h3 go to the master on h2: h1 routes.
+            r = subprocess.run(["ip", "netns", "exec", ns[0], "sysctl", "-qw",
+                                "net.ipv4.ip_forward=1"], stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT)
+            if r.returncode != 0:
+                raise TestFailure(f"ip_forward in {ns[0]}: {r.stdout.decode().strip()}")
+            ip("-n", ns[1], "route", "add", "198.51.100.4/30", "via", links[0][1])
+            ip("-n", ns[2], "route", "add", "198.51.100.0/30", "via", links[1][1])
+            scenario = leadership_scenario(work, "scheduled_lost")
+            hosts = {
+                "leader": {"host": "h1", "listen": "tcp://0.0.0.0:0"},
+                "hosts": {
+                    "h1": {"prefix": ["ip", "netns", "exec", ns[0]],
+                           "leader_address": "127.0.0.1"},
+                    "h2": {"prefix": ["ip", "netns", "exec", ns[1]],
+                           "leader_address": links[0][1]},
+                    "h3": {"prefix": ["ip", "netns", "exec", ns[2]],
+                           "leader_address": links[1][1]},
+                },
+                "robots": {"f1": "h2", "f2": "h3"},
+                "candidates": {"f1": f"tcp://{links[0][2]}:0", "f2": f"tcp://{links[1][2]}:0"},
+            }
+            hosts_file = work / "hosts.json"
+            hosts_file.write_text(json.dumps(hosts, indent=1))
+            key = work / "piconet.key"
+            key.write_text(os.urandom(32).hex() + "\n")
+            local, network = work / "local", work / "network"
+            run_local(scenario, local)
+            launcher(scenario, network, "--hosts", str(hosts_file), "--key", str(key))
+            compare_traces(local, network, ["leader", "f1", "f2"], what="leadership across hosts")
+            summary = compare_summaries(local, network)
+            periods = load_json(network / "summary.json")["network"]["periods"]
+            endpoints = [p["network"].get("listen") for p in periods]
+            check([p["master"] for p in periods] == ["leader", "f1", "f2"],
+                  f"periods {periods}")
+            check(endpoints[1].startswith(f"tcp://{links[0][2]}:") and
+                  endpoints[2].startswith(f"tcp://{links[1][2]}:"),
+                  f"the masters listened on {endpoints}")
+            got = [(h["from"], h["to"], h["why"]) for h in summary["leadership"]["handovers"]]
+            log(f"handovers {got} across namespaces, masters listening on {endpoints}; equal to "
+                "simulate() bit for bit")
+            return 0
         scenario = scenario_file("integration", "deep_formation.json")
         short = shortened(scenario, ARGS.steps, work)
         names = follower_names(short)
