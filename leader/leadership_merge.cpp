@@ -344,9 +344,10 @@ json merge_leadership_run(const Scenario& scenario, const fs::path& run_dir) {
       const bool whole =
           static_cast<long>(part.size()) == p.end - p.first &&
           (part.empty() || (part.front().k == p.first && part.back().k == p.end - 1));
-      // A killed master's robots may have rows up to different steps.
-      const bool cut =
-          p.killed && (part.empty() || (part.front().k >= p.first && part.back().k < p.end));
+      // A killed master's robots may have rows up to different steps, and a
+      // realtime follower has no row of a step whose reply never came.
+      const bool cut = (p.killed || realtime) &&
+                       (part.empty() || (part.front().k >= p.first && part.back().k < p.end));
       if (!whole && !cut) {
         fail(trace, std::to_string(part.size()) + " rows, expected steps " +
                         std::to_string(p.first) + " to " + std::to_string(p.end - 1));
