@@ -17,9 +17,6 @@ using nlohmann::json;
 
 namespace {
 
-/// No successor.
-constexpr std::size_t kNone = static_cast<std::size_t>(-1);
-
 LeaderModel first_leader(const RunContext& context) {
   if (context.period) {
     return LeaderModel(context.scenario.leader, context.scenario.dt, context.period->first);
@@ -58,28 +55,11 @@ LockstepClock::LockstepClock(const RunContext& context)
   for (std::size_t i = 0; i < observers_.size(); ++i) {
     observers_[i].restart(first, scenario.followers[i].initial_pose);
   }
-  const LeadershipSpec& spec = *period_->run.leadership;
-  schedule_ = period_->schedule;
-  const double t0 = scenario.time(first);
-  const std::size_t n = scenario.followers.size();
-  connected_.assign(n, t0);
-  if (period_->after_handover) {
-    // The new master pages its robots one after the other.
-    for (std::size_t i = 0; i < n; ++i) {
-      connected_[i] += static_cast<double>(i + 1) * spec.page_time;
-      if (spec.page_time > 0.0) links_->connect_from(i, connected_[i]);
-    }
-  }
-  heard_ = connected_;
-  held_before_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    held_before_[i].assign(leaders_of(scenario.followers[i]).size(), -1);
-  }
-  wait_ = period_->after_handover ? leadership::wait_of(spec, scenario) : 0.0;
-  moves_from_ = t0 + wait_;
-  if (wait_ > 0.0) leader_.halt();
-  formation_.insert(scenario.leader.name);
-  for (const auto& f : scenario.followers) formation_.insert(f.name);
+  std::set<std::string> out;
+  for (const auto& [name, pose] : period_->out) out.insert(name);
+  watch_.emplace(period_->run, scenario, first, period_->after_handover, period_->schedule,
+                 std::move(out));
+  watch_->page(*links_);
   context.recorder.set_master(scenario.leader.name);
 }
 
@@ -92,122 +72,48 @@ void LockstepClock::summarize(nlohmann::json& extra) const {
   // and what it recorded, for the merge of the run's periods.
   const long end = period_->first + static_cast<long>(context_.recorder.leader_rows());
   json handovers = json::array();
-  for (const auto& h : orphan_records_) handovers.push_back(h.to_json());
+  for (const auto& h : watch_->orphaned()) handovers.push_back(h.to_json());
   if (handover_) handovers.push_back(handover_->record.to_json());
   extra["leadership"] =
       period_section(*period_, context_.scenario, end,
                      link::has_link_model(context_.scenario) ? links_->summary() : json(nullptr),
-                     handovers, skipped_);
+                     handovers, watch_->skipped());
 }
 
 std::vector<TraceRow> LockstepClock::standing_rows(const std::string& robot) const {
   if (!period_) return {};
-  return leader::standing_rows(*period_, robot, context_.scenario.leader.name,
-                               period_->first + static_cast<long>(context_.recorder.leader_rows()),
-                               lost_from_);
+  return leadership::standing_rows(
+      period_->run, period_->out.at(robot), period_->first,
+      period_->first + static_cast<long>(context_.recorder.leader_rows()), watch_->master(),
+      watch_->lost_from());
 }
 
 bool LockstepClock::leadership_before_step() {
-  const LeadershipSpec& spec = *period_->run.leadership;
-  const std::string& master = context_.scenario.leader.name;
   const long k = static_cast<long>(k_);
-  const double t = context_.scenario.time(k);
-  for (; schedule_.next_loss < spec.losses.size() && spec.losses[schedule_.next_loss] <= t;
-       ++schedule_.next_loss) {
-    if (lost_from_) continue;  // a loss while the master is lost already finds no master
-    lost_from_ = k;
-    lost_at_ = spec.losses[schedule_.next_loss];
-    leader_.halt();
-    context_.recorder.set_master(leadership::kNoMaster);
-    spdlog::warn(
-        "leader: {} is lost at t = {} s (leadership.losses): it stands still and sends nothing",
-        master, format_number(t));
-  }
-  for (; schedule_.next_change < spec.changes.size() && spec.changes[schedule_.next_change].t <= t;
-       ++schedule_.next_change) {
-    const LeadershipChange& change = spec.changes[schedule_.next_change];
-    const bool already = change.to == master;
-    const std::size_t j =
-        lost_from_ || already
-            ? kNone
-            : leadership::next_in_line(spec, master, change.to, formation_).value_or(kNone);
-    if (j == kNone) {
-      skipped_.push_back({{"t", change.t},
-                          {"to", change.to.empty() ? json(nullptr) : json(change.to)},
-                          {"why", lost_from_ ? "the master is lost"
-                                  : already  ? "already the master"
-                                             : "no one left in line"}});
-      continue;
-    }
-    Due due;
-    due.successor = j;
-    due.old_master_follows = spec.old_master == LeadershipSpec::OldMaster::kFollow;
-    for (const auto& [name, pose] : period_->out) due.out.insert(name);
-    if (!due.old_master_follows) due.out.insert(master);
-    due.record = {t, k, master, spec.succession[j].robot, "scheduled", {}, {}};
-    due_ = std::move(due);
-    ++schedule_.next_change;
+  const bool was_lost = watch_->lost_from().has_value();
+  due_ = watch_->before_step(k);
+  if (due_) {
     hand_over();
     return true;
   }
-  if (wait_ > 0.0 && !lost_from_ && t >= moves_from_) leader_.resume();
+  if (!was_lost && watch_->lost_from()) {
+    spdlog::warn(
+        "leader: {} is lost at t = {} s (leadership.losses): it stands still and sends nothing",
+        watch_->master(), format_number(context_.scenario.time(k)));
+  }
+  watch_->halted(k) ? leader_.halt() : leader_.resume();
+  context_.recorder.set_master(watch_->master_at(k));
   return false;
 }
 
 void LockstepClock::leadership_after_step() {
-  // The silence check: no follower has received anything new from the
-  // master (a newer state of some robot it follows) for longer than
-  // lost_after, counted from when it arrived, not from its age. A robot the
-  // new master has not paged yet does not count.
-  const LeadershipSpec& spec = *period_->run.leadership;
-  const Scenario& scenario = context_.scenario;
-  const std::string& master = scenario.leader.name;
   const long k = static_cast<long>(k_);
-  const double t = scenario.time(k);
-  bool silent = !orphaned_;
-  bool anyone = false;
-  double last_heard = scenario.time(period_->first);
-  for (std::size_t i = 0; i < followers_.size(); ++i) {
-    const auto& now = links_->use(i).held;
-    if (!std::equal(now.begin(), now.end(), held_before_[i].begin(), held_before_[i].end())) {
-      heard_[i] = t;
-    }
-    held_before_[i].assign(now.begin(), now.end());
-    if (t < connected_[i]) continue;
-    anyone = true;
-    last_heard = std::max(last_heard, heard_[i]);
-    if (!(t - heard_[i] > spec.lost_after)) silent = false;
+  const std::size_t orphaned = watch_->orphaned().size();
+  due_ = watch_->after_step(k, *links_);
+  if (watch_->orphaned().size() > orphaned) {
+    spdlog::warn("leader: {} counts as {} after step {} and no one is left in line to take over",
+                 watch_->master(), watch_->orphaned().back().why, k);
   }
-  if (!(silent && anyone)) return;
-  const std::string why = lost_from_ ? "lost" : "silent";
-  std::set<std::string> remaining = formation_;
-  remaining.erase(master);
-  const std::size_t j = k < scenario.steps()
-                            ? leadership::next_in_line(spec, master, "", remaining).value_or(kNone)
-                            : kNone;
-  leadership::HandoverRecord lost{
-      scenario.time(k + 1), k + 1, master, "", why, lost_at_, last_heard};
-  if (j != kNone) {
-    Due due;
-    due.successor = j;
-    for (const auto& [name, pose] : period_->out) due.out.insert(name);
-    due.out.insert(master);
-    lost.to = spec.succession[j].robot;
-    due.record = lost;
-    due_ = std::move(due);
-    return;
-  }
-  // No one left to take over (or the run ends): the formation goes on
-  // without a master.
-  orphaned_ = true;
-  if (!lost_from_) {
-    lost_from_ = k + 1;
-    leader_.halt();
-    context_.recorder.set_master(leadership::kNoMaster);
-  }
-  orphan_records_.push_back(lost);
-  spdlog::warn("leader: {} counts as {} after step {} and no one is left in line to take over",
-               master, why, k);
 }
 
 void LockstepClock::hand_over() {
@@ -215,6 +121,8 @@ void LockstepClock::hand_over() {
   const Scenario& scenario = context_.scenario;
   const std::string& master = scenario.leader.name;
   const long k = static_cast<long>(k_);
+  const leadership::Handover& due = due_->handover;
+  const leadership::HandoverRecord& record = due_->record;
   // Every robot's state at t_k: the pose after step k - 1 with the input it
   // held, the same doubles as its own process has (a follower's observer
   // advanced as the follower advanced itself); a period that has run no
@@ -222,9 +130,9 @@ void LockstepClock::hand_over() {
   const bool stepped = k > period_->first;
   ont::Handover h;
   h.k = k;
-  h.to = spec.succession[due_->successor].robot;
-  h.why = reason_of(due_->record.why);
-  h.out.assign(due_->out.begin(), due_->out.end());
+  h.to = spec.succession[due.successor].robot;
+  h.why = reason_of(record.why);
+  h.out.assign(due.out.begin(), due.out.end());
   h.robots.push_back({master, leader_.pose(), stepped ? state_[0].twist : Twist{}});
   for (std::size_t i = 0; i < observers_.size(); ++i) {
     FollowerModel at = observers_[i];
@@ -237,7 +145,7 @@ void LockstepClock::hand_over() {
   }
   if (h.endpoint.empty()) {
     context_.end(kExitRunFailed, ont::CancelReason::kError,
-                 h.to + " is to lead from step " + std::to_string(k) + " (" + due_->record.why +
+                 h.to + " is to lead from step " + std::to_string(k) + " (" + record.why +
                      ") but joined without :listen: no one can take over (a robot of the line "
                      "of succession is started with follower --scenario FILE --listen URI)");
     return;
@@ -247,9 +155,9 @@ void LockstepClock::hand_over() {
   for (std::size_t i = 0; i < followers_.size(); ++i) {
     context_.roster.send(i, acl::Performative::kInform, text, reply_with);
   }
-  spdlog::info("leader: handover ({}) to {} at step {} (t = {} s): {} listens on {}",
-               due_->record.why, h.to, k, format_number(scenario.time(k)), h.to, h.endpoint);
-  handover_ = HandoverOutcome{std::move(h), due_->record, due_->old_master_follows};
+  spdlog::info("leader: handover ({}) to {} at step {} (t = {} s): {} listens on {}", record.why,
+               h.to, k, format_number(scenario.time(k)), h.to, h.endpoint);
+  handover_ = HandoverOutcome{std::move(h), record, due.old_master_follows};
   context_.end(kExitOk, ont::CancelReason::kHandover,
                handover_->message.to + " leads from step " + std::to_string(k));
 }
@@ -329,7 +237,7 @@ void LockstepClock::start_step() {
     const auto placeholder = [](std::size_t, const link::LinkUse&) {
       return formation::RobotState{};
     };
-    if (lost_from_) {
+    if (period_ && watch_->lost_from() && static_cast<long>(k_) >= *watch_->lost_from()) {
       links_->starve(static_cast<long>(k_), placeholder);  // a lost master sends nothing
     } else {
       links_->step(static_cast<long>(k_), state_[0], placeholder);

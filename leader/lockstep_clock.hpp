@@ -37,6 +37,7 @@
 #include <string>
 #include <vector>
 
+#include "common/leadership/master_watch.hpp"
 #include "common/link/lockstep_links.hpp"
 #include "common/robot_model.hpp"
 #include "leader/clock_policy.hpp"
@@ -114,27 +115,10 @@ class LockstepClock final : public ClockPolicy {
   std::string step_text_;   ///< the content of the step being sent
   bool stopped_ = false;
 
-  // A master's period (context_.period).
-  struct Due {
-    std::size_t successor = 0;  ///< index into leadership.succession
-    bool old_master_follows = false;
-    std::set<std::string> out;
-    leadership::HandoverRecord record;
-  };
+  // A master's period (context_.period): what it decides step by step.
   const MasterPeriod* period_ = nullptr;
-  leadership::ScheduleIndex schedule_;
-  std::set<std::string> formation_;  ///< the master and its followers
-  std::vector<double> connected_;    ///< when each follower is paged [s]
-  std::vector<double> heard_;        ///< when each last received something new [s]
-  std::vector<std::vector<std::int64_t>> held_before_;
-  double wait_ = 0.0;
-  double moves_from_ = 0.0;
-  std::optional<long> lost_from_;
-  std::optional<double> lost_at_;
-  bool orphaned_ = false;
-  std::optional<Due> due_;
-  std::vector<leadership::HandoverRecord> orphan_records_;  ///< lost with no one to take over
-  nlohmann::json skipped_ = nlohmann::json::array();
+  std::optional<leadership::MasterWatch> watch_;
+  std::optional<leadership::Due> due_;  ///< the handover to make
   std::optional<HandoverOutcome> handover_;
 };
 

@@ -68,12 +68,6 @@ nlohmann::json period_section(const MasterPeriod& period, const Scenario& format
                               const nlohmann::json& links, const nlohmann::json& handovers,
                               const nlohmann::json& skipped);
 
-/// The rows of `robot`, out of the formation, over steps first .. end - 1:
-/// its pose and the master column (`master` before `lost_from`, "-" from it).
-std::vector<TraceRow> standing_rows(const MasterPeriod& period, const std::string& robot,
-                                    const std::string& master, long end,
-                                    std::optional<long> lost_from);
-
 /// What a period ended with when it handed over: the message every robot
 /// of its formation was sent, and the record of summary.json.
 struct HandoverOutcome {

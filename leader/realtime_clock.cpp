@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "common/error_stats.hpp"
+#include "common/leadership/master_watch.hpp"
 #include "common/trace.hpp"
 #include "common/unicycle.hpp"
 #include "net/timestamp.hpp"
@@ -68,9 +69,10 @@ RealtimeClock::RealtimeClock(const RunContext& context)
 
 std::vector<TraceRow> RealtimeClock::standing_rows(const std::string& robot) const {
   if (!leadership_) return {};
-  return leader::standing_rows(
-      *leadership_, robot, context_.scenario.leader.name,
-      leadership_->first + static_cast<long>(context_.recorder.leader_rows()), std::nullopt);
+  return leadership::standing_rows(
+      leadership_->run, leadership_->out.at(robot), leadership_->first,
+      leadership_->first + static_cast<long>(context_.recorder.leader_rows()),
+      context_.scenario.leader.name, std::nullopt);
 }
 
 void RealtimeClock::start() {

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/leadership/handover.hpp"
+#include "common/leadership/master_watch.hpp"
 #include "common/link/lockstep_links.hpp"
 #include "common/recorder.hpp"
 #include "common/robot_model.hpp"
@@ -19,9 +20,6 @@ namespace piconet::leadership {
 namespace {
 
 using nlohmann::json;
-
-/// No successor.
-constexpr std::size_t kNone = static_cast<std::size_t>(-1);
 
 /// Mean and max of the formation errors of every row with t in [from, to).
 json window_stats(const std::vector<std::vector<TraceRow>>& rows, double from, double to) {
@@ -43,7 +41,6 @@ json window_stats(const std::vector<std::vector<TraceRow>>& rows, double from, d
 }  // namespace
 
 SimulationResult simulate_leadership(const Scenario& scenario, const link::MessageSizer& sizer) {
-  const LeadershipSpec& spec = *scenario.leadership;
   const long n = scenario.steps();
   const double dt = scenario.dt;
 
@@ -63,10 +60,9 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
   std::vector<HandoverRecord> handovers;
   json masters = json::array();
   json skipped = json::array();
-  std::size_t next_change = 0;
-  std::size_t next_loss = 0;
 
   Scenario current = scenario;
+  ScheduleIndex schedule;
   long k = 0;
   while (k <= n) {
     const long first = k;
@@ -80,68 +76,18 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
     }
     Recorder recorder(current, first);
     link::LockstepLinks links(current, sizer);
-    // After a handover the new master pages its robots one after the other.
-    std::vector<double> connected(current.followers.size(), scenario.time(first));
-    if (first > 0 || !handovers.empty()) {
-      for (std::size_t i = 0; i < connected.size(); ++i) {
-        connected[i] += static_cast<double>(i + 1) * spec.page_time;
-        if (spec.page_time > 0.0) links.connect_from(i, connected[i]);
-      }
-    }
-    std::set<std::string> formation{master};
-    for (const auto& f : current.followers) formation.insert(f.name);
-
-    std::optional<long> lost_from;          // the step the master was lost (scheduled)
-    std::optional<double> lost_at;          // that loss's time
-    bool orphaned = false;                  // lost with no one to take over
-    std::vector<double> heard = connected;  // a robot not yet paged has not heard
-    // With wait_for_robots the new master stands still until it has paged
-    // its last robot.
-    const double wait = first > 0 || !handovers.empty() ? wait_of(spec, current) : 0.0;
-    const double moves_from = scenario.time(first) + wait;
-    if (wait > 0.0) leader.halt();
-    std::vector<std::vector<long>> held_before(count);  // the held steps after the step before
-    for (std::size_t i = 0; i < count; ++i) {
-      held_before[i].assign(leaders_of(current.followers[i]).size(), -1);
-    }
-    std::optional<Handover> due;
-    HandoverRecord record;
+    MasterWatch watch(scenario, current, first, first > 0 || !handovers.empty(), schedule, out);
+    watch.page(links);
+    std::optional<Due> due;
     std::vector<formation::RobotState> state(1 + count);
     std::vector<formation::RobotState> used;
     std::vector<formation::RobotState> truth;
     long end = first;  // one past the last step recorded
     for (long kk = first; kk <= n; ++kk) {
       const double t = scenario.time(kk);
-      for (; next_loss < spec.losses.size() && spec.losses[next_loss] <= t; ++next_loss) {
-        if (!lost_from) {  // a loss while the master is lost already finds no master
-          lost_from = kk;
-          lost_at = spec.losses[next_loss];
-          leader.halt();
-        }
-      }
-      for (; next_change < spec.changes.size() && spec.changes[next_change].t <= t; ++next_change) {
-        const LeadershipChange& change = spec.changes[next_change];
-        const bool already = change.to == master;
-        const std::size_t j =
-            lost_from || already ? kNone
-                                 : next_in_line(spec, master, change.to, formation).value_or(kNone);
-        if (j == kNone) {
-          skipped.push_back({{"t", change.t},
-                             {"to", change.to.empty() ? json(nullptr) : json(change.to)},
-                             {"why", lost_from ? "the master is lost"
-                                     : already ? "already the master"
-                                               : "no one left in line"}});
-          continue;
-        }
-        due = Handover{j, spec.old_master == LeadershipSpec::OldMaster::kFollow, out, kk};
-        if (!due->old_master_follows) due->out.insert(master);
-        record = {t, kk, master, spec.succession[j].robot, "scheduled", {}, {}};
-        ++next_change;
-        break;
-      }
+      due = watch.before_step(kk);
       if (due) break;
-
-      if (wait > 0.0 && !lost_from && t >= moves_from) leader.resume();
+      watch.halted(kk) ? leader.halt() : leader.resume();
       leader.compute(kk);
       state[0] = leader.state();
       recorder.record_leader(leader);
@@ -155,60 +101,22 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
         state[1 + i] = f.state();
         return state[1 + i];
       };
-      if (lost_from) {
+      if (watch.lost_from() && kk >= *watch.lost_from()) {
         links.starve(kk, act);
       } else {
         links.step(kk, state[0], act);
       }
       end = kk + 1;
-
-      // The silence check: no follower has received anything new from the
-      // master (a newer state of some robot it follows: the master's own or
-      // one it relayed) for longer than lost_after. What counts is when it
-      // arrived (t_k), not how old it is: a slow link is not a silent one.
-      // A robot the new master has not paged yet does not count.
-      bool silent = !orphaned;
-      bool anyone = false;
-      double last_heard = scenario.time(first);
-      for (std::size_t i = 0; i < count; ++i) {
-        const auto& now = links.use(i).held;
-        if (now != held_before[i]) heard[i] = t;
-        held_before[i] = now;
-        if (t < connected[i]) continue;
-        anyone = true;
-        last_heard = std::max(last_heard, heard[i]);
-        if (!(t - heard[i] > spec.lost_after)) silent = false;
-      }
-      silent = silent && anyone;
-      if (silent) {
-        const std::string why = lost_from ? "lost" : "silent";
-        std::set<std::string> remaining = formation;
-        remaining.erase(master);
-        const std::size_t j =
-            kk < n ? next_in_line(spec, master, "", remaining).value_or(kNone) : kNone;
-        HandoverRecord lost{scenario.time(kk + 1), kk + 1, master, "", why, lost_at, last_heard};
-        if (j != kNone) {
-          due = Handover{j, false, out, kk + 1};
-          due->out.insert(master);
-          lost.to = spec.succession[j].robot;
-          record = lost;
-        } else {
-          // No one left to take over (or the run ends): the formation goes
-          // on without a master.
-          orphaned = true;
-          if (!lost_from) {
-            lost_from = kk + 1;
-            leader.halt();
-          }
-          handovers.push_back(lost);
-        }
-      }
+      due = watch.after_step(kk, links);
       if (kk < n) {
         leader.advance();
         for (auto& f : followers) f.advance();
       }
       if (due) break;
     }
+    handovers.insert(handovers.end(), watch.orphaned().begin(), watch.orphaned().end());
+    skipped.insert(skipped.end(), watch.skipped().begin(), watch.skipped().end());
+    schedule = watch.schedule();
 
     // This formation's rows, with the master column; the rows of the robots
     // that are out, standing still.
@@ -216,38 +124,32 @@ SimulationResult simulate_leadership(const Scenario& scenario, const link::Messa
     for (auto& run : runs) {
       auto& to = rows[index.at(run.name)];
       for (auto& row : run.rows) {
-        row.master = lost_from && row.k >= *lost_from ? kNoMaster : master;
+        row.master = watch.master_at(row.k);
         to.push_back(std::move(row));
       }
     }
     for (const auto& name : out) {
-      for (long kk = first; kk < end; ++kk) {
-        TraceRow row;
-        row.k = kk;
-        row.t = scenario.time(kk);
-        row.pose = poses.at(name);
-        row.master = lost_from && kk >= *lost_from ? kNoMaster : master;
-        rows[index.at(name)].push_back(std::move(row));
-      }
+      auto standing =
+          standing_rows(scenario, poses.at(name), first, end, master, watch.lost_from());
+      auto& to = rows[index.at(name)];
+      to.insert(to.end(), std::make_move_iterator(standing.begin()),
+                std::make_move_iterator(standing.end()));
     }
     {
       const RunSummary s = recorder.summary("lockstep");
       collisions.insert(collisions.end(), s.collisions.begin(), s.collisions.end());
     }
-    json period = {{"robot", master},
-                   {"from", scenario.time(first)},
-                   {"to", scenario.time(std::max(first, end - 1))},
-                   {"steps", end - first}};
-    if (link::has_link_model(current)) period["links"] = links.summary();
-    masters.push_back(std::move(period));
+    masters.push_back(
+        period_entry(scenario, master, first, end,
+                     link::has_link_model(current) ? links.summary() : json(nullptr)));
 
     poses[master] = leader.pose();
     for (const auto& f : followers) poses[f.name()] = f.pose();
     if (!due) break;
-    handovers.push_back(record);
-    current = handover_formation(scenario, current, *due, poses);
-    out = due->out;
-    k = due->k;
+    handovers.push_back(due->record);
+    current = handover_formation(scenario, current, due->handover, poses);
+    out = due->handover.out;
+    k = due->handover.k;
   }
 
   return leadership_result(scenario, std::move(rows), std::move(masters), handovers,
@@ -348,9 +250,7 @@ ScheduleIndex resume_schedule(const Scenario& scenario, long k, bool scheduled,
   // then makes the handover of the first it can.
   const double t = scenario.time(k);
   for (std::size_t c = index.next_change; c < spec.changes.size() && spec.changes[c].t <= t; ++c) {
-    const LeadershipChange& change = spec.changes[c];
-    if (change.to == old_master) continue;
-    if (next_in_line(spec, old_master, change.to, old_formation)) {
+    if (change_successor(spec, spec.changes[c], old_master, old_formation, false)) {
       index.next_change = c + 1;
       return index;
     }

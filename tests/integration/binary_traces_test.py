@@ -41,6 +41,9 @@ import subprocess
 import sys
 import time
 
+# deep_links.json's followers with every sensing mode, as sensing_lockstep has them.
+from piconet_integration import SENSING  # noqa: E402
+
 failures = []
 
 
@@ -55,18 +58,6 @@ def run(cmd, timeout=600, **kw):
     print("+ " + " ".join(str(c) for c in cmd), flush=True)
     return subprocess.run([str(c) for c in cmd], capture_output=True, text=True,
                           timeout=timeout, **kw)
-
-
-# deep_links.json's followers with every sensing mode (as sensing_lockstep).
-SENSING = [
-    {"mode": "observed"},
-    {"mode": "fused", "rate_hz": 20, "heading_sigma": 0.05, "seed": 5},
-    {"mode": "observed", "seed": 9},
-    {"mode": "communicated"},
-    {"mode": "fused"},
-    {"mode": "observed", "rate_hz": 50, "range_sigma": 0.05},
-    {"mode": "fused", "seed": 2},
-]
 
 
 def bits(x):
