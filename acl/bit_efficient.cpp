@@ -88,14 +88,14 @@ std::string hex_byte(unsigned char b) {
   return std::string("0x") + kHex[b >> 4] + kHex[b & 0xF];
 }
 
-bool is_user_parameter_name(std::string_view name) {
+bool is_user_parameter_word(std::string_view name) {
   return name.size() > 2 && to_lower(name[0]) == 'x' && name[1] == '-' && is_word_token(name);
 }
 
 // ---------------------------------------------------------------- encoding
 
-[[noreturn]] void encode_fail(std::string_view what, std::string_view value,
-                              std::string_view rule) {
+[[noreturn]] void bit_encode_fail(std::string_view what, std::string_view value,
+                                  std::string_view rule) {
   throw EncodeError(std::string(what) + " = " + quote(value) + ": " + std::string(rule));
 }
 
@@ -117,7 +117,7 @@ void put_string(std::string_view s, std::string& out) {
     put(static_cast<unsigned char>(n >> 8), out);
     put(static_cast<unsigned char>(n), out);
   } else {
-    if (n > 0xFFFFFFFFu) encode_fail("string", s.substr(0, 16), "longer than 2^32 - 1 bytes");
+    if (n > 0xFFFFFFFFu) bit_encode_fail("string", s.substr(0, 16), "longer than 2^32 - 1 bytes");
     put(kLen32, out);
     for (int shift = 24; shift >= 0; shift -= 8) put(static_cast<unsigned char>(n >> shift), out);
   }
@@ -157,7 +157,7 @@ void put_list(const Expression& e, std::string& out) {
   std::size_t first = 0;
   if (!e.items.empty() && e.items.front().kind == Expression::Kind::kWord) {
     const std::string& w = e.items.front().text;
-    if (!is_word_token(w)) encode_fail("word", w, "not a Word");
+    if (!is_word_token(w)) bit_encode_fail("word", w, "not a Word");
     put(kLevelDown | kWord, out);  // 0x70: '(' and a word
     out.append(w);
     put(0x00, out);
@@ -173,9 +173,9 @@ void put_expression(const Expression& e, std::string& out) {
   switch (e.kind) {
     case Expression::Kind::kWord:
       if (!is_word_token(e.text)) {
-        encode_fail("word", e.text,
-                    "not a Word (first byte not # 0-9 - @ \", no bytes 0x00-0x20 ( ), valid "
-                    "UTF-8, not a number)");
+        bit_encode_fail("word", e.text,
+                        "not a Word (first byte not # 0-9 - @ \", no bytes 0x00-0x20 ( ), valid "
+                        "UTF-8, not a number)");
       }
       put_word(e.text, out);
       break;
@@ -183,7 +183,7 @@ void put_expression(const Expression& e, std::string& out) {
       put_string(e.text, out);
       break;
     case Expression::Kind::kNumber:
-      if (!is_number_token(e.text)) encode_fail("number", e.text, "not an Integer or Float");
+      if (!is_number_token(e.text)) bit_encode_fail("number", e.text, "not an Integer or Float");
       put(kDecimal, out);
       put_digits(e.text, out);
       break;
@@ -192,7 +192,7 @@ void put_expression(const Expression& e, std::string& out) {
       // of its text, which a decoder reads back as a DateTime (the token
       // rules of the string form, where DateTime wins over Word).
       if (!is_date_time_token(e.text)) {
-        encode_fail("DateTime", e.text, "not of the form [+|-]YYYYMMDDThhmmssmmm[letter]");
+        bit_encode_fail("DateTime", e.text, "not of the form [+|-]YYYYMMDDThhmmssmmm[letter]");
       }
       put_word(e.text, out);
       break;
@@ -206,10 +206,10 @@ void put_user_parameters(const std::vector<UserParameter>& params, unsigned char
                          std::string& out) {
   text::CaseFoldedNames seen;
   for (const auto& [name, value] : params) {
-    if (!is_user_parameter_name(name)) {
-      encode_fail("user parameter name", name, "must be X-<word characters>");
+    if (!is_user_parameter_word(name)) {
+      bit_encode_fail("user parameter name", name, "must be X-<word characters>");
     }
-    if (!seen.insert(name)) encode_fail("user parameter", name, "given twice");
+    if (!seen.insert(name)) bit_encode_fail("user parameter", name, "given twice");
     put(code, out);
     put_word(name, out);
     put_expression(value, out);
@@ -217,7 +217,7 @@ void put_user_parameters(const std::vector<UserParameter>& params, unsigned char
 }
 
 void put_aid(const AgentIdentifier& aid, std::string& out) {
-  if (!is_word_token(aid.name)) encode_fail("agent-identifier :name", aid.name, "not a Word");
+  if (!is_word_token(aid.name)) bit_encode_fail("agent-identifier :name", aid.name, "not a Word");
   put(kAid, out);
   put_word(aid.name, out);
   if (!aid.addresses.empty()) {
@@ -714,7 +714,7 @@ class Decoder {
                       std::size_t at) {
     const std::size_t name_at = pos_;
     std::string name = bin_word_text("a user-defined parameter's name");
-    if (!is_user_parameter_name(name)) {
+    if (!is_user_parameter_word(name)) {
       fail(name_at, "user-defined parameter name " + quote(name) + " must be X-<word characters>");
     }
     if (!seen.insert(name)) fail(at, "parameter " + quote(":" + name) + " given twice");
@@ -824,7 +824,7 @@ void encode_bit_efficient(const Message& m, std::string& out) {
   put_parameter(kOntology, m.ontology, body);
   if (m.protocol) {
     if (m.protocol->kind != Expression::Kind::kWord || !is_word_token(m.protocol->text)) {
-      encode_fail(":protocol", m.protocol->text, "must be a Word");
+      bit_encode_fail(":protocol", m.protocol->text, "must be a Word");
     }
     put(kProtocol, body);
     put_word(m.protocol->text, body);
@@ -834,7 +834,7 @@ void encode_bit_efficient(const Message& m, std::string& out) {
   put_parameter(kInReplyTo, m.in_reply_to, body);
   if (m.reply_by) {
     if (m.reply_by->kind != Expression::Kind::kDateTime || !is_date_time_token(m.reply_by->text)) {
-      encode_fail(":reply-by", m.reply_by->text, "must be a DateTime");
+      bit_encode_fail(":reply-by", m.reply_by->text, "must be a DateTime");
     }
     put(kReplyBy, body);
     put_date_time(m.reply_by->text, body);

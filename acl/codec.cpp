@@ -39,9 +39,9 @@ namespace {
 constexpr bool is_space(unsigned char c) {
   return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
 }
-constexpr bool is_delimiter(unsigned char c) { return c <= 0x20 || c == '(' || c == ')'; }
-constexpr bool is_digit(char c) { return c >= '0' && c <= '9'; }
 using text::iequals;
+using text::is_delimiter;
+using text::is_digit;
 using text::quote;
 using text::to_lower;
 

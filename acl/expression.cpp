@@ -2,6 +2,8 @@
 
 #include <utility>
 
+#include "acl/text.hpp"
+
 namespace piconet::acl {
 
 Expression Expression::word(std::string w) {
@@ -45,8 +47,8 @@ bool operator==(const Expression& a, const Expression& b) {
 
 namespace {
 
-constexpr bool is_digit(char c) { return c >= '0' && c <= '9'; }
-constexpr bool is_delimiter(unsigned char c) { return c <= 0x20 || c == '(' || c == ')'; }
+using text::is_delimiter;
+using text::is_digit;
 
 std::size_t count_digits(std::string_view s, std::size_t i) {
   std::size_t n = 0;

@@ -2,6 +2,8 @@
 
 #include <array>
 
+#include "acl/text.hpp"
+
 namespace piconet::acl {
 
 namespace {
@@ -16,7 +18,7 @@ constexpr std::array<std::string_view, 22> kNames{
 };
 static_assert(static_cast<std::size_t>(Performative::kSubscribe) + 1 == kNames.size());
 
-constexpr char to_lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c + 32) : c; }
+using text::to_lower;
 
 }  // namespace
 

@@ -4,10 +4,12 @@
 #include <cmath>
 #include <system_error>
 
+#include "acl/text.hpp"
+
 namespace piconet::acl {
 namespace {
 
-bool is_digit(char c) { return c >= '0' && c <= '9'; }
+using text::is_digit;
 
 std::string quoted(std::string_view text) {
   constexpr std::size_t kShown = 40;

@@ -14,6 +14,13 @@ namespace piconet::acl::text {
 /// ASCII lower case; every other byte unchanged.
 constexpr char to_lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c + 32) : c; }
 
+/// An ASCII decimal digit.
+constexpr bool is_digit(char c) { return c >= '0' && c <= '9'; }
+
+/// A byte that ends a word or number of the string representation (FIPA
+/// SC00070): white space, a control character or a parenthesis.
+constexpr bool is_delimiter(unsigned char c) { return c <= 0x20 || c == '(' || c == ')'; }
+
 /// ASCII case-insensitive equality (FIPA's parameter names and keywords).
 inline bool iequals(std::string_view a, std::string_view b) {
   if (a.size() != b.size()) return false;

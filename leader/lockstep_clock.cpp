@@ -17,13 +17,6 @@ using nlohmann::json;
 
 namespace {
 
-LeaderModel first_leader(const RunContext& context) {
-  if (context.period) {
-    return LeaderModel(context.scenario.leader, context.scenario.dt, context.period->first);
-  }
-  return LeaderModel(context.scenario.leader, context.scenario.dt);
-}
-
 ont::HandoverReason reason_of(const std::string& why) {
   if (why == "lost") return ont::HandoverReason::kLost;
   if (why == "silent") return ont::HandoverReason::kSilent;
@@ -34,7 +27,7 @@ ont::HandoverReason reason_of(const std::string& why) {
 
 LockstepClock::LockstepClock(const RunContext& context)
     : context_(context),
-      leader_(first_leader(context)),
+      leader_(first_leader(context.scenario, context.period)),
       followers_(context.scenario.followers.size()),
       state_(1 + context.scenario.followers.size()),
       reply_timer_(context.executor),

@@ -4,6 +4,11 @@
 
 namespace piconet::leader {
 
+LeaderModel first_leader(const Scenario& formation, const MasterPeriod* period) {
+  if (period) return LeaderModel(formation.leader, formation.dt, period->first);
+  return LeaderModel(formation.leader, formation.dt);
+}
+
 nlohmann::json period_section(const MasterPeriod& period, const Scenario& formation, long end,
                               const nlohmann::json& links, const nlohmann::json& handovers,
                               const nlohmann::json& skipped) {

@@ -32,6 +32,7 @@
 #include "common/leadership/handover.hpp"
 #include "common/leadership/leadership_run.hpp"
 #include "common/pose.hpp"
+#include "common/robot_model.hpp"
 #include "common/scenario.hpp"
 #include "common/trace.hpp"
 
@@ -58,6 +59,10 @@ struct MasterPeriod {
   /// The handover that started this period (none for the first).
   std::optional<leadership::HandoverRecord> started_by;
 };
+
+/// The leader's model a master starts from: at the period's first step, or
+/// at step 0 when the run's leadership does not move (`period` null).
+LeaderModel first_leader(const Scenario& formation, const MasterPeriod* period);
 
 /// summary.json's "leadership" of a period that ran steps first .. end - 1
 /// of `formation` (its leader the master): the period as simulate_leadership()

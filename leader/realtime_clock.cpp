@@ -32,20 +32,9 @@ constexpr std::int64_t kSentWindow = 256;
 
 }  // namespace
 
-namespace {
-
-LeaderModel first_leader(const RunContext& context) {
-  if (context.period) {
-    return LeaderModel(context.scenario.leader, context.scenario.dt, context.period->first);
-  }
-  return LeaderModel(context.scenario.leader, context.scenario.dt);
-}
-
-}  // namespace
-
 RealtimeClock::RealtimeClock(const RunContext& context)
     : context_(context),
-      leader_(first_leader(context)),
+      leader_(first_leader(context.scenario, context.period)),
       followers_(context.scenario.followers.size()),
       tick_timer_(context.executor),
       leadership_(context.period),

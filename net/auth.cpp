@@ -16,6 +16,15 @@
 #include <nlohmann/json.hpp>
 
 namespace piconet::net {
+
+// Named, not anonymous: FrameMac::Impl holds one.
+namespace auth_detail {
+struct CtxFree {
+  void operator()(EVP_MAC_CTX* c) const { EVP_MAC_CTX_free(c); }
+};
+}  // namespace auth_detail
+using CtxPtr = std::unique_ptr<EVP_MAC_CTX, auth_detail::CtxFree>;
+
 namespace {
 
 constexpr std::string_view kFollowerHelloPrefix = "piconet-auth 1 follower ";
@@ -35,11 +44,6 @@ EVP_MAC* hmac_algorithm() {
   if (!mac) throw AuthError(openssl_error("EVP_MAC_fetch(HMAC)"));
   return mac;
 }
-
-struct CtxFree {
-  void operator()(EVP_MAC_CTX* c) const { EVP_MAC_CTX_free(c); }
-};
-using CtxPtr = std::unique_ptr<EVP_MAC_CTX, CtxFree>;
 
 CtxPtr keyed_context(const unsigned char* key, std::size_t size) {
   CtxPtr ctx(EVP_MAC_CTX_new(hmac_algorithm()));

@@ -29,7 +29,7 @@ constexpr std::string_view kRfcommScheme = "rfcomm://";
   throw EndpointError(std::string(uri) + ": " + what);
 }
 
-std::string quoted(std::string_view s) { return "'" + std::string(s) + "'"; }
+std::string in_quotes(std::string_view s) { return "'" + std::string(s) + "'"; }
 
 bool parse_uint(std::string_view text, unsigned long max, unsigned long& out) {
   if (text.empty() || text.size() > 10) return false;
@@ -81,7 +81,7 @@ Endpoint parse_tcp(std::string_view uri, std::string_view rest) {
     host = std::string(rest.substr(1, close - 1));
     boost::system::error_code ec;
     boost::asio::ip::make_address_v6(host, ec);
-    if (host.empty() || ec) bad(uri, "IPv6 address " + quoted(host) + " is not valid");
+    if (host.empty() || ec) bad(uri, "IPv6 address " + in_quotes(host) + " is not valid");
     const auto after = rest.substr(close + 1);
     if (after.empty() || after.front() != ':') bad(uri, "missing ':PORT' after ']'");
     port_text = after.substr(1);
@@ -92,20 +92,20 @@ Endpoint parse_tcp(std::string_view uri, std::string_view rest) {
     port_text = rest.substr(colon + 1);
     if (host.empty()) bad(uri, "missing host before ':PORT'");
     if (host.find(':') != std::string::npos)
-      bad(uri, "IPv6 address " + quoted(host) + " must be in brackets, as in tcp://[::1]:5555");
+      bad(uri, "IPv6 address " + in_quotes(host) + " must be in brackets, as in tcp://[::1]:5555");
     if (looks_like_ipv4(host)) {
       boost::system::error_code ec;
       boost::asio::ip::make_address_v4(host, ec);
-      if (ec) bad(uri, "IPv4 address " + quoted(host) + " is not valid");
+      if (ec) bad(uri, "IPv4 address " + in_quotes(host) + " is not valid");
     } else if (!valid_hostname(host)) {
       bad(uri,
-          "host " + quoted(host) +
+          "host " + in_quotes(host) +
               " is not a valid hostname (labels of letters, digits and '-', separated by '.')");
     }
   }
   unsigned long port = 0;
   if (!parse_uint(port_text, 65535, port))
-    bad(uri, "port " + quoted(port_text) + " must be a number 0..65535");
+    bad(uri, "port " + in_quotes(port_text) + " must be a number 0..65535");
   return Endpoint(TcpEndpoint{std::move(host), static_cast<std::uint16_t>(port)});
 }
 
@@ -122,7 +122,7 @@ Endpoint parse_rfcomm(std::string_view uri, std::string_view rest) {
   } else if (device.substr(0, 3) == "hci") {
     unsigned long n = 0;
     if (!parse_uint(device.substr(3), 65535, n))
-      bad(uri, "adapter " + quoted(device) + " must be hciN with N a number");
+      bad(uri, "adapter " + in_quotes(device) + " must be hciN with N a number");
     ep.kind = RfcommEndpoint::Kind::kAdapter;
     ep.adapter = static_cast<int>(n);
   } else {
@@ -134,7 +134,7 @@ Endpoint parse_rfcomm(std::string_view uri, std::string_view rest) {
   }
   unsigned long channel = 0;
   if (!parse_uint(channel_text, kMaxRfcommChannel, channel) || channel < kMinRfcommChannel)
-    bad(uri, "channel " + quoted(channel_text) + " must be a number 1..30");
+    bad(uri, "channel " + in_quotes(channel_text) + " must be a number 1..30");
   ep.channel = static_cast<std::uint8_t>(channel);
   return Endpoint(ep);
 }
@@ -158,7 +158,7 @@ Protocol::endpoint rfcomm_socket_endpoint(const BdAddr& address, std::uint8_t ch
 BdAddr parse_bdaddr(std::string_view text) {
   BdAddr out;
   const auto fail = [&]() -> BdAddr {
-    throw EndpointError("Bluetooth address " + quoted(text) +
+    throw EndpointError("Bluetooth address " + in_quotes(text) +
                         " must be six hex bytes XX:XX:XX:XX:XX:XX");
   };
   if (text.size() != 17) return fail();
@@ -190,7 +190,7 @@ Endpoint Endpoint::parse(std::string_view uri) {
   const auto sep = uri.find("://");
   if (sep == std::string_view::npos)
     bad(uri, "not an endpoint URI; expected tcp://HOST:PORT or rfcomm://BDADDR/CHANNEL");
-  bad(uri, "unknown scheme " + quoted(uri.substr(0, sep)) + " (expected tcp or rfcomm)");
+  bad(uri, "unknown scheme " + in_quotes(uri.substr(0, sep)) + " (expected tcp or rfcomm)");
 }
 
 std::string Endpoint::to_string() const {

@@ -20,6 +20,7 @@
 #include "acl/number.hpp"
 #include "acl/ontology.hpp"
 #include "common/value_bounds.hpp"
+#include "ontology_test_support.hpp"
 #include "random_count.hpp"
 
 namespace piconet::acl::ontology {
@@ -27,7 +28,7 @@ namespace {
 
 using test::random_count;
 
-std::uint64_t bits(double d) { return std::bit_cast<std::uint64_t>(d); }
+using test::bits;
 
 /// Finite doubles within +-bound of every kind: zeros of both signs,
 /// subnormals, the bound itself, random bit patterns within it, ordinary values.
@@ -114,7 +115,7 @@ Envelope envelope(const std::string& from, const std::string& to) {
 /// Content -> text -> content, and the same through a whole message; the
 /// text of what comes back is the text sent (encode -> decode -> encode).
 template <typename T>
-T round_trip(const T& content) {
+T handover_round_trip(const T& content) {
   const std::string text = encode_content(content);
   EXPECT_EQ(encode_expression(parse_expression(text)), text);  // the canonical form
   const T via_text = std::get<T>(decode_content(text));
@@ -130,16 +131,7 @@ T round_trip(const T& content) {
   return via_message;
 }
 
-void expect_content_error(std::string_view text, const std::string& message) {
-  try {
-    (void)decode_content(text);
-    ADD_FAILURE() << "decoded " << text;
-  } catch (const OntologyError& e) {
-    EXPECT_EQ(e.kind(), OntologyError::Kind::kContent);
-    EXPECT_EQ(std::string(e.what()), message) << text;
-    EXPECT_EQ(std::string(e.what()).substr(0, e.path().size() + 2), e.path() + ": ");
-  }
-}
+using test::expect_content_error;
 
 // The three robots of PROTOCOL.md section 4 at t_12: leader and f1 as the
 // step example has them, f2 as its state example.
@@ -225,10 +217,10 @@ TEST(Handover, TheCandidatesEndpointsRoundTripAndNameRobotsOfTheLine) {
 
 TEST(Handover, JoinListenRoundTrips) {
   const Join j{"f1", 1, std::nullopt, "tcp://10.0.0.11:5601"};
-  EXPECT_EQ(round_trip(j), j);
+  EXPECT_EQ(handover_round_trip(j), j);
   EXPECT_EQ(encode_content(j), "(join :robot f1 :version 1 :listen \"tcp://10.0.0.11:5601\")");
   const Join both{"f1", 1, Pose{-1.8125617458318004, 0.1, -0.0}, "rfcomm://hci0/3"};
-  const Join back = round_trip(both);
+  const Join back = handover_round_trip(both);
   EXPECT_EQ(back, both);
   EXPECT_EQ(bits(back.pose->theta), bits(-0.0));
   EXPECT_EQ(encode_content(both),
@@ -238,7 +230,7 @@ TEST(Handover, JoinListenRoundTrips) {
   std::string printable;
   for (char c = '!'; c <= '~'; ++c) printable += c;
   for (const std::string& uri : {std::string(256, 'x'), printable}) {
-    EXPECT_EQ(round_trip(Join{"f1", 1, std::nullopt, uri}).listen, uri);
+    EXPECT_EQ(handover_round_trip(Join{"f1", 1, std::nullopt, uri}).listen, uri);
   }
   // A word is read as well as a string (as :via and :text are).
   EXPECT_EQ(std::get<Join>(decode_content("(join :robot f1 :version 1 :listen tcp:x)")).listen,
@@ -294,14 +286,14 @@ TEST(Handover, AgreeSuccessionRoundTripsBitIdentical) {
     s.deadline = positive();
     s.line = distinct_names(rng, 1 + rng() % kNames.size());
     a.succession = s;
-    const Assignment back = round_trip(a);
+    const Assignment back = handover_round_trip(a);
     ASSERT_TRUE(back.succession.has_value());
     expect_same(*back.succession, s);
   }
   // Without one, there is none.
   Assignment plain = document_agree();
   plain.succession.reset();
-  EXPECT_FALSE(round_trip(plain).succession.has_value());
+  EXPECT_FALSE(handover_round_trip(plain).succession.has_value());
   EXPECT_EQ(encode_content(plain).find("succession"), std::string::npos);
 }
 
@@ -320,7 +312,7 @@ TEST(Handover, AgreeSuccessionComesAfterSensing) {
   EXPECT_THAT(text, ::testing::EndsWith(
                         ":angular-accel-sigma 0.25) :succession (succession :digest \"" + kDigest +
                         "\" :lost-after 0.25 :deadline 2.5 :line (f1 \"with space\" leader)))"));
-  const Assignment back = round_trip(a);
+  const Assignment back = handover_round_trip(a);
   ASSERT_TRUE(back.follower.sensing.has_value());
   EXPECT_EQ(back.follower.sensing->seed, 7u);
   expect_same(*back.succession, *a.succession);
@@ -416,7 +408,7 @@ TEST(Handover, HandoverRoundTripsBitIdentical) {
   std::mt19937_64 rng(62);
   for (int i = 0, n = random_count(300); i < n; ++i) {
     const Handover h = random_handover(rng);
-    const Handover back = round_trip(h);
+    const Handover back = handover_round_trip(h);
     expect_same(back, h);
     EXPECT_EQ(back, h);
   }
@@ -452,7 +444,7 @@ TEST(Handover, HandoverWireTextIsPinned) {
     o.out = {"leader", "a b"};
     EXPECT_THAT(encode_content(o), ::testing::HasSubstr(" :why " + std::string(to_string(why)) +
                                                         " :out (leader \"a b\") :robots ("));
-    EXPECT_EQ(round_trip(o), o);
+    EXPECT_EQ(handover_round_trip(o), o);
   }
   EXPECT_EQ(to_string(HandoverReason::kScheduled), "scheduled");
   EXPECT_EQ(to_string(HandoverReason::kLost), "lost");
@@ -575,7 +567,7 @@ TEST(Handover, HandoverErrorsNameThePath) {
 TEST(Handover, CancelReasonHandover) {
   EXPECT_EQ(to_string(CancelReason::kHandover), "handover");
   const Cancellation c{CancelReason::kHandover, "f1 leads from step 12"};
-  EXPECT_EQ(round_trip(c), c);
+  EXPECT_EQ(handover_round_trip(c), c);
   EXPECT_EQ(encode_content(c), "(end :reason handover :text \"f1 leads from step 12\")");
   EXPECT_EQ(std::get<Cancellation>(decode_content("(end :reason HANDOVER)")).reason,
             CancelReason::kHandover);

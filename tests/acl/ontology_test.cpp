@@ -21,6 +21,7 @@
 #include "acl/codec.hpp"
 #include "acl/number.hpp"
 #include "common/unicycle.hpp"
+#include "ontology_test_support.hpp"
 #include "random_count.hpp"
 
 namespace piconet::acl::ontology {
@@ -30,7 +31,7 @@ using ::testing::HasSubstr;
 
 using test::random_count;
 
-std::uint64_t bits(double d) { return std::bit_cast<std::uint64_t>(d); }
+using test::bits;
 
 /// Finite doubles of every kind: random bit patterns, subnormals, zeros of
 /// both signs, the extremes and ordinary metre-sized values.
@@ -378,16 +379,7 @@ TEST(Ontology, RefusesNanAndInfinity) {
   EXPECT_EQ(out, "kept");  // nothing half-written
 }
 
-void expect_content_error(std::string_view text, const std::string& message) {
-  try {
-    (void)decode_content(text);
-    ADD_FAILURE() << "decoded " << text;
-  } catch (const OntologyError& e) {
-    EXPECT_EQ(e.kind(), OntologyError::Kind::kContent);
-    EXPECT_EQ(std::string(e.what()), message) << text;
-    EXPECT_EQ(std::string(e.what()).substr(0, e.path().size() + 2), e.path() + ": ");
-  }
-}
+using test::expect_content_error;
 
 const char* kRobot = "(robot :name a :x 1 :y 2 :theta 3 :v 4 :omega 5)";
 

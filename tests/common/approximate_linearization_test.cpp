@@ -26,7 +26,7 @@ Eigen::Vector3d error_rate(const Reference& ref, const Eigen::Vector3d& e,
                                 approximate_linearization(pose_with_error(ref, e), ref, gains));
 }
 
-Reference constant_reference(double v_d, double omega_d) {
+Reference linearization_reference(double v_d, double omega_d) {
   Reference ref;
   ref.x_d = 1.0;
   ref.y_d = -2.0;
@@ -37,14 +37,14 @@ Reference constant_reference(double v_d, double omega_d) {
 }
 
 TEST(ApproximateLinearization, ZeroErrorGivesTheFeedforward) {
-  const Reference ref = constant_reference(0.7, -0.3);
+  const Reference ref = linearization_reference(0.7, -0.3);
   const Twist u = approximate_linearization(Pose{ref.x_d, ref.y_d, ref.theta_d}, ref, {});
   EXPECT_NEAR(u.v, 0.7, 1e-15);
   EXPECT_NEAR(u.omega, -0.3, 1e-15);
 }
 
 TEST(ApproximateLinearization, RecomputedFromTheErrorAndTheGainsOfEq15) {
-  const Reference ref = constant_reference(-0.9, 0.4);
+  const Reference ref = linearization_reference(-0.9, 0.4);
   const ApproximateLinearizationGains gains{.zeta = 0.7, .b = 3.0};
   const Pose robot{0.5, -1.2, 1.4};
   const TrackingError e = tracking_error(robot, ref);
@@ -61,7 +61,7 @@ TEST(ApproximateLinearization, RecomputedFromTheErrorAndTheGainsOfEq15) {
 // (lambda + 2 zeta a)(lambda^2 + 2 zeta a lambda + a^2).
 void expect_designed_eigenvalues(double v_d, double omega_d) {
   const ApproximateLinearizationGains gains{.zeta = 0.5, .b = 2.0};
-  const Reference ref = constant_reference(v_d, omega_d);
+  const Reference ref = linearization_reference(v_d, omega_d);
   const std::vector<std::complex<double>> got = test::linearized_eigenvalues(
       [&](const Eigen::Vector3d& e) { return error_rate(ref, e, gains); });
   const double a = std::sqrt(omega_d * omega_d + gains.b * v_d * v_d);
@@ -115,14 +115,14 @@ TEST(ApproximateLinearization, ReferenceAtRestGivesFiniteInputs) {
   EXPECT_NEAR(turn.omega, 0.2, 1e-15);
 }
 
-std::string message_of(const ApproximateLinearizationGains& g) {
+std::string linearization_message(const ApproximateLinearizationGains& g) {
   return piconet::test::validate_message(g);
 }
 
 TEST(ApproximateLinearizationGains, ValidateNamesTheField) {
-  EXPECT_EQ(message_of({}), "valid");
-  EXPECT_EQ(message_of({.zeta = 0.0}), "zeta = 0: must be > 0");
-  EXPECT_EQ(message_of({.b = -2.0}), "b = -2: must be > 0");
+  EXPECT_EQ(linearization_message({}), "valid");
+  EXPECT_EQ(linearization_message({.zeta = 0.0}), "zeta = 0: must be > 0");
+  EXPECT_EQ(linearization_message({.b = -2.0}), "b = -2: must be > 0");
 }
 
 }  // namespace

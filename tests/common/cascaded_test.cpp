@@ -25,7 +25,7 @@ Eigen::Vector3d error_rate(const Reference& ref, const Eigen::Vector3d& e,
   return test::error_kinematics(ref, e, cascaded(pose_with_error(ref, e), ref, gains));
 }
 
-Reference constant_reference(double v_d, double omega_d) {
+Reference cascaded_reference(double v_d, double omega_d) {
   Reference ref;
   ref.x_d = -1.0;
   ref.y_d = 3.0;
@@ -36,7 +36,7 @@ Reference constant_reference(double v_d, double omega_d) {
 }
 
 TEST(Cascaded, ZeroErrorGivesTheFeedforward) {
-  const Reference ref = constant_reference(0.5, 0.05);
+  const Reference ref = cascaded_reference(0.5, 0.05);
   for (bool use_sin : {false, true}) {
     const Twist u =
         cascaded(Pose{ref.x_d, ref.y_d, ref.theta_d}, ref, CascadedGains{.use_sin_e3 = use_sin});
@@ -46,7 +46,7 @@ TEST(Cascaded, ZeroErrorGivesTheFeedforward) {
 }
 
 TEST(Cascaded, Eq22UsesTheHeadingErrorAndEq23ItsSine) {
-  const Reference ref = constant_reference(0.8, -0.3);
+  const Reference ref = cascaded_reference(0.8, -0.3);
   const Pose robot{-0.2, 2.1, -1.1};
   const TrackingError e = tracking_error(robot, ref);
   const CascadedGains g22{};
@@ -64,7 +64,7 @@ TEST(Cascaded, Eq22UsesTheHeadingErrorAndEq23ItsSine) {
 // (the cascade argument of Lefeber et al.).
 TEST(Cascaded, LyapunovFunctionOfThePositionErrorDecreases) {
   const CascadedGains gains{};
-  const Reference ref = constant_reference(0.6, 0.4);
+  const Reference ref = cascaded_reference(0.6, 0.4);
   for (const Eigen::Vector3d& e :
        {Eigen::Vector3d{0.3, -0.2, 0.0}, Eigen::Vector3d{-1.0, 2.0, 0.0}}) {
     const Eigen::Vector3d rate = error_rate(ref, e, gains);
@@ -82,7 +82,7 @@ TEST(Cascaded, LinearizedEigenvaluesShowTheSlowLateralModeOfEq46) {
   const CascadedGains gains{};
   const double v_d = 0.5;
   const double omega_d = 0.05;
-  const Reference ref = constant_reference(v_d, omega_d);
+  const Reference ref = cascaded_reference(v_d, omega_d);
   std::vector<double> got;
   for (const std::complex<double>& lambda : test::linearized_eigenvalues(
            [&](const Eigen::Vector3d& e) { return error_rate(ref, e, gains); })) {
@@ -132,14 +132,14 @@ TEST(Cascaded, ClosedLoopErrorDecaysOnAPersistentlyExcitingCircle) {
   }
 }
 
-std::string message_of(const CascadedGains& g) { return piconet::test::validate_message(g); }
+std::string cascaded_message(const CascadedGains& g) { return piconet::test::validate_message(g); }
 
 TEST(CascadedGains, ValidateNamesTheField) {
-  EXPECT_EQ(message_of({}), "valid");
-  EXPECT_EQ(message_of({.c_1 = 0.0}), "c_1 = 0: must be > 0");
-  EXPECT_EQ(message_of({.c_2 = -1.355}), "c_2 = -1.355: must be > 0");
-  EXPECT_EQ(message_of({.c_3 = -1.0}), "c_3 = -1: must be > -1");
-  EXPECT_EQ(message_of({.c_3 = -0.999}), "valid");
+  EXPECT_EQ(cascaded_message({}), "valid");
+  EXPECT_EQ(cascaded_message({.c_1 = 0.0}), "c_1 = 0: must be > 0");
+  EXPECT_EQ(cascaded_message({.c_2 = -1.355}), "c_2 = -1.355: must be > 0");
+  EXPECT_EQ(cascaded_message({.c_3 = -1.0}), "c_3 = -1: must be > -1");
+  EXPECT_EQ(cascaded_message({.c_3 = -0.999}), "valid");
 }
 
 }  // namespace

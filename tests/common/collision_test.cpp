@@ -10,8 +10,6 @@
 namespace piconet::formation {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 // A follower heading theta_f whose castor point (d ahead) is at (cx, cy).
 Pose with_castor(double cx, double cy, double theta_f, double d) {
   return {cx - d * std::cos(theta_f), cy - d * std::sin(theta_f), theta_f};
@@ -35,7 +33,7 @@ TEST(CheckCollision, ReportsSeparationLimitAndMargin) {
 // an axle 2.5 m away whose castor point comes within 1.5 m violates it.
 TEST(CheckCollision, MeasuresToTheCastorPoint) {
   const Pose leader{0.0, 0.0, 0.0};
-  const Pose follower{2.5, 0.0, kPi};  // castor at (1.5, 0)
+  const Pose follower{2.5, 0.0, std::numbers::pi};  // castor at (1.5, 0)
   const auto v = check_collision("a", leader, "b", follower, 1.0);
   ASSERT_TRUE(v.has_value());
   EXPECT_NEAR(v->l, 1.5, 1e-12);

@@ -13,9 +13,7 @@
 namespace piconet::posture {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
-double run_to_goal(Pose p, const Pose& goal, double duration) {
+double posture_run_to_goal(Pose p, const Pose& goal, double duration) {
   const DynamicFeedbackPostureGains gains{};
   const double dt = 0.01;
   tracking::DynamicFeedbackState state = initial_state(p, goal, gains);
@@ -29,33 +27,35 @@ double run_to_goal(Pose p, const Pose& goal, double duration) {
 }
 
 TEST(DynamicFeedbackPosture, ReachesTheOriginFromMinusTenMinusTen) {
-  EXPECT_LT(run_to_goal(Pose{-10, -10, 0}, Pose{0, 0, 0}, 15.0), 1e-2);
+  EXPECT_LT(posture_run_to_goal(Pose{-10, -10, 0}, Pose{0, 0, 0}, 15.0), 1e-2);
 }
 
 TEST(DynamicFeedbackPosture, ReachesMinusTenTenFromMinusTenMinusTen) {
-  EXPECT_LT(run_to_goal(Pose{-10, -10, 0}, Pose{-10, 10, 0}, 15.0), 1e-2);
+  EXPECT_LT(posture_run_to_goal(Pose{-10, -10, 0}, Pose{-10, 10, 0}, 15.0), 1e-2);
 }
 
 TEST(DynamicFeedbackPosture, ReachesAGoalBehindTheRobot) {
-  EXPECT_LT(run_to_goal(Pose{3, 1, 0.3}, Pose{-2, 0, 1.0}, 15.0), 1e-2);
+  EXPECT_LT(posture_run_to_goal(Pose{3, 1, 0.3}, Pose{-2, 0, 1.0}, 15.0), 1e-2);
 }
 
 TEST(DynamicFeedbackPosture, InitialStatePointsTowardsTheGoal) {
   const DynamicFeedbackPostureGains gains{};
   EXPECT_NEAR(initial_state(Pose{-10, -10, 0}, Pose{0, 0, 0}, gains).xi, gains.xi_0, 0.0);
-  EXPECT_NEAR(initial_state(Pose{-10, -10, kPi}, Pose{0, 0, 0}, gains).xi, -gains.xi_0, 0.0);
+  EXPECT_NEAR(initial_state(Pose{-10, -10, std::numbers::pi}, Pose{0, 0, 0}, gains).xi, -gains.xi_0,
+              0.0);
   // Goal frame rotated by pi: what is ahead stays ahead.
-  EXPECT_NEAR(initial_state(Pose{-10, 0, 0}, Pose{0, 0, kPi}, gains).xi, gains.xi_0, 0.0);
+  EXPECT_NEAR(initial_state(Pose{-10, 0, 0}, Pose{0, 0, std::numbers::pi}, gains).xi, gains.xi_0,
+              0.0);
 }
 
 // In goal coordinates x'' + k_d1 x' + k_p1 x = 0 and y'' + k_d2 y' + k_p2 y = 0
 // (Eq. 20 with Eq. 32-34). Start with xi = 1 along x, so x'(0) = 1, y'(0) = 0.
 TEST(DynamicFeedbackPosture, GoalCoordinatesObeyTheDesignedSecondOrderEquations) {
-  const DynamicFeedbackPostureGains gains{};  // roots -1, -2 and -3, -4
-  const Pose goal{1.0, 2.0, kPi / 2};         // goal x axis = world y axis
+  const DynamicFeedbackPostureGains gains{};        // roots -1, -2 and -3, -4
+  const Pose goal{1.0, 2.0, std::numbers::pi / 2};  // goal x axis = world y axis
   const double dt = 1e-4;
   // Goal-frame start (x, y) = (-2, 0.5), heading 0 in the goal frame.
-  Pose p{goal.x - 0.5, goal.y - 2.0, kPi / 2};
+  Pose p{goal.x - 0.5, goal.y - 2.0, std::numbers::pi / 2};
   tracking::DynamicFeedbackState state{1.0};
   // Overdamped roots l1, l2: z(t) = A e^{l1 t} + B e^{l2 t}.
   auto analytic = [](double l1, double l2, double z0, double dz0, double t) {
@@ -117,18 +117,18 @@ TEST(DynamicFeedbackPosture, InsideTheGuardBandTheRobotStopsAtTheGoal) {
   }
 }
 
-std::string message_of(const DynamicFeedbackPostureGains& g) {
+std::string posture_message(const DynamicFeedbackPostureGains& g) {
   return piconet::test::validate_message(g);
 }
 
 TEST(DynamicFeedbackPostureGains, ValidateNamesTheField) {
-  EXPECT_EQ(message_of({}), "valid");
-  EXPECT_EQ(message_of({.k_p1 = -1.0}), "k_p1 = -1: must be > 0");
-  EXPECT_EQ(message_of({.k_d1 = 0.0}), "k_d1 = 0: must be > 0");
-  EXPECT_EQ(message_of({.k_p2 = -12.0}), "k_p2 = -12: must be > 0");
-  EXPECT_EQ(message_of({.k_d2 = -7.0}), "k_d2 = -7: must be > 0");
-  EXPECT_EQ(message_of({.xi_min = -1e-3}), "xi_min = -0.001: must be > 0");
-  EXPECT_EQ(message_of({.xi_0 = 0.0}), "xi_0 = 0: must be > 0");
+  EXPECT_EQ(posture_message({}), "valid");
+  EXPECT_EQ(posture_message({.k_p1 = -1.0}), "k_p1 = -1: must be > 0");
+  EXPECT_EQ(posture_message({.k_d1 = 0.0}), "k_d1 = 0: must be > 0");
+  EXPECT_EQ(posture_message({.k_p2 = -12.0}), "k_p2 = -12: must be > 0");
+  EXPECT_EQ(posture_message({.k_d2 = -7.0}), "k_d2 = -7: must be > 0");
+  EXPECT_EQ(posture_message({.xi_min = -1e-3}), "xi_min = -0.001: must be > 0");
+  EXPECT_EQ(posture_message({.xi_0 = 0.0}), "xi_0 = 0: must be > 0");
 }
 
 }  // namespace

@@ -146,15 +146,17 @@ TEST(DynamicFeedback, StepIntegratesTheCompensator) {
   EXPECT_NEAR(next.xi, 0.52, 1e-15);
 }
 
-std::string message_of(const DynamicFeedbackGains& g) { return piconet::test::validate_message(g); }
+std::string dynamic_feedback_message(const DynamicFeedbackGains& g) {
+  return piconet::test::validate_message(g);
+}
 
 TEST(DynamicFeedbackGains, ValidateNamesTheField) {
-  EXPECT_EQ(message_of({}), "valid");
-  EXPECT_EQ(message_of({.k_p1 = -1.0}), "k_p1 = -1: must be > 0");
-  EXPECT_EQ(message_of({.k_p2 = 0.0}), "k_p2 = 0: must be > 0");
-  EXPECT_EQ(message_of({.k_d1 = -0.7}), "k_d1 = -0.7: must be > 0");
-  EXPECT_EQ(message_of({.k_d2 = -2.0}), "k_d2 = -2: must be > 0");
-  EXPECT_EQ(message_of({.xi_min = 0.0}), "xi_min = 0: must be > 0");
+  EXPECT_EQ(dynamic_feedback_message({}), "valid");
+  EXPECT_EQ(dynamic_feedback_message({.k_p1 = -1.0}), "k_p1 = -1: must be > 0");
+  EXPECT_EQ(dynamic_feedback_message({.k_p2 = 0.0}), "k_p2 = 0: must be > 0");
+  EXPECT_EQ(dynamic_feedback_message({.k_d1 = -0.7}), "k_d1 = -0.7: must be > 0");
+  EXPECT_EQ(dynamic_feedback_message({.k_d2 = -2.0}), "k_d2 = -2: must be > 0");
+  EXPECT_EQ(dynamic_feedback_message({.xi_min = 0.0}), "xi_min = 0: must be > 0");
 }
 
 }  // namespace

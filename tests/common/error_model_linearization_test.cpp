@@ -86,13 +86,15 @@ TEST(ErrorModelLinearization, ClosedLoopErrorDecaysOnALine) {
   EXPECT_LT(error, 1e-3);
 }
 
-std::string message_of(const ErrorModelGains& g) { return piconet::test::validate_message(g); }
+std::string error_model_message(const ErrorModelGains& g) {
+  return piconet::test::validate_message(g);
+}
 
 TEST(ErrorModelGains, ValidateNamesTheField) {
-  EXPECT_EQ(message_of({}), "valid");
-  EXPECT_EQ(message_of({.K_x = -10.0}), "K_x = -10: must be > 0");
-  EXPECT_EQ(message_of({.K_y = 0.0}), "K_y = 0: must be > 0");
-  EXPECT_EQ(message_of({.K_theta = -0.16}), "K_theta = -0.16: must be > 0");
+  EXPECT_EQ(error_model_message({}), "valid");
+  EXPECT_EQ(error_model_message({.K_x = -10.0}), "K_x = -10: must be > 0");
+  EXPECT_EQ(error_model_message({.K_y = 0.0}), "K_y = 0: must be > 0");
+  EXPECT_EQ(error_model_message({.K_theta = -0.16}), "K_theta = -0.16: must be > 0");
 }
 
 }  // namespace

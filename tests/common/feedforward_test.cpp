@@ -10,8 +10,6 @@
 namespace piconet {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 // Integrates the unicycle with the feedforward alone from the exact start and
 // returns the largest distance from the path over [0, duration].
 double open_loop_deviation(const Trajectory& tr, Direction direction, double dt, double duration) {
@@ -70,7 +68,7 @@ TEST(Feedforward, BackwardFlipsHeadingAndSpeedSignButNotTurnRate) {
   for (double t : {0.0, 0.4, 2.0}) {
     const Reference fwd = feedforward(t, tr, Direction::kForward);
     const Reference bwd = feedforward(t, tr, Direction::kBackward);
-    EXPECT_NEAR(wrap_angle(bwd.theta_d - fwd.theta_d), kPi, 1e-12);
+    EXPECT_NEAR(wrap_angle(bwd.theta_d - fwd.theta_d), std::numbers::pi, 1e-12);
     EXPECT_NEAR(bwd.v_d, -fwd.v_d, 1e-15);
     EXPECT_NEAR(bwd.omega_d, fwd.omega_d, 1e-15);
   }

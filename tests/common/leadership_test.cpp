@@ -19,12 +19,12 @@
 #include "common/scenario_json.hpp"
 #include "common/simulate.hpp"
 #include "property_test_support.hpp"
+#include "scenario_test_support.hpp"
 
 namespace piconet {
 namespace {
 
 using nlohmann::json;
-constexpr double kPi = std::numbers::pi;
 
 json example() {
   std::ifstream in(std::string(PICONET_SCENARIO_DIR) + "/examples/handover_three_robots.json");
@@ -59,15 +59,6 @@ double max_over(const std::vector<TraceRow>& rows, double from, double to, F val
     if (row.t >= from && row.t <= to) m = std::max(m, value(row));
   }
   return m;
-}
-
-std::string error_of(const json& j) {
-  try {
-    scenario_from_json(j);
-  } catch (const ScenarioError& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TEST(Leadership, EveryRobotHasEveryRowAndTheMasterColumnSaysWhoLed) {
@@ -171,7 +162,7 @@ TEST(Leadership, KeepingTargetsTheOldMastersFollowersTakeTheirOwnTargetsToTheNew
   EXPECT_GT(*f2[8000].formation_error, 1.0);  // its targets are now from f1
   EXPECT_LT(*f2.back().formation_error, 1e-3);
   EXPECT_NEAR(*f2.back().sep_1, 2.5, 1e-3);
-  EXPECT_NEAR(*f2.back().bearing_1, -2.0 * kPi / 3.0, 1e-3);
+  EXPECT_NEAR(*f2.back().bearing_1, -2.0 * std::numbers::pi / 3.0, 1e-3);
 }
 
 TEST(Leadership, ASuccessorThatIsItselfLostPassesToTheNextInLine) {
@@ -658,14 +649,15 @@ TEST(Leadership, EveryRuleNamesItsPath) {
     SCOPED_TRACE(c.what);
     json j = base;
     j["leadership"] = c.leadership;
-    const std::string error = error_of(j);
+    const std::string error = test::scenario_error(j);
     EXPECT_EQ(error.rfind(c.error, 0), 0u) << error;
   }
   json j = base;
   j["followers"][1]["sensing"] = {{"mode", "observed"}};
-  EXPECT_EQ(error_of(j).rfind("followers[1].sensing.mode = \"observed\": a run with leadership", 0),
+  EXPECT_EQ(test::scenario_error(j).rfind(
+                "followers[1].sensing.mode = \"observed\": a run with leadership", 0),
             0u)
-      << error_of(j);
+      << test::scenario_error(j);
 }
 
 }  // namespace

@@ -13,9 +13,7 @@
 namespace piconet::posture {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
-double run_to_goal(Pose p, const Pose& goal, double duration) {
+double polar_run_to_goal(Pose p, const Pose& goal, double duration) {
   const double dt = 0.01;
   const long steps = std::lround(duration / dt);
   for (long k = 0; k < steps; ++k) p = integrate(p, polar(p, goal, {}), dt);
@@ -23,11 +21,11 @@ double run_to_goal(Pose p, const Pose& goal, double duration) {
 }
 
 TEST(Polar, ReachesTheOriginFromMinusTenMinusTen) {
-  EXPECT_LT(run_to_goal(Pose{-10, -10, 0}, Pose{0, 0, 0}, 20.0), 1e-2);
+  EXPECT_LT(polar_run_to_goal(Pose{-10, -10, 0}, Pose{0, 0, 0}, 20.0), 1e-2);
 }
 
 TEST(Polar, ReachesMinusTenTenFromMinusTenMinusTen) {
-  EXPECT_LT(run_to_goal(Pose{-10, -10, 0}, Pose{-10, 10, 0}, 20.0), 1e-2);
+  EXPECT_LT(polar_run_to_goal(Pose{-10, -10, 0}, Pose{-10, 10, 0}, 20.0), 1e-2);
 }
 
 // Eq. (17) as printed: mu = atan(y/x) - theta + pi, phi = mu + theta, with
@@ -39,7 +37,7 @@ Twist polar_as_printed(const Pose& p, const Pose& goal, const PolarGains& g) {
   const double x = p.x - goal.x;
   const double y = p.y - goal.y;
   const double psi = std::hypot(x, y);
-  const double mu = std::atan(y / x) - p.theta + kPi;
+  const double mu = std::atan(y / x) - p.theta + std::numbers::pi;
   const double phi = mu + p.theta;
   const double sinc_mu = std::abs(mu) < 1e-9 ? 1.0 : std::sin(mu) / mu;
   return {g.k_1 * psi * std::cos(mu),
@@ -51,7 +49,7 @@ TEST(Polar, TheLiteralEq17MissesBothGoalsWhereTheCorrectedLawReachesThem) {
     Pose p{-10, -10, 0};
     for (long k = 0; k < 6000; ++k) p = integrate(p, polar_as_printed(p, goal, {}), 0.01);
     EXPECT_GT(std::hypot(p.x - goal.x, p.y - goal.y), 1.0) << goal.x << "," << goal.y;
-    EXPECT_LT(run_to_goal(Pose{-10, -10, 0}, goal, 60.0), 1e-6);
+    EXPECT_LT(polar_run_to_goal(Pose{-10, -10, 0}, goal, 60.0), 1e-6);
   }
 }
 
@@ -67,12 +65,12 @@ TEST(Polar, ReachesAGoalWithAHeadingAlsoInThatHeading) {
 TEST(Polar, CoordinatesOfEq17) {
   // Goal at (1, 1) heading pi/2; the robot 2 m to the goal's right, heading
   // along the goal's x axis: the goal lies on its left (mu = pi/2).
-  const Pose goal{1.0, 1.0, kPi / 2};
-  const Pose robot{3.0, 1.0, kPi / 2};
+  const Pose goal{1.0, 1.0, std::numbers::pi / 2};
+  const Pose robot{3.0, 1.0, std::numbers::pi / 2};
   const PolarCoordinates c = polar_coordinates(robot, goal);
   EXPECT_NEAR(c.psi, 2.0, 1e-12);
-  EXPECT_NEAR(c.phi, kPi / 2, 1e-12);
-  EXPECT_NEAR(c.mu, kPi / 2, 1e-12);
+  EXPECT_NEAR(c.phi, std::numbers::pi / 2, 1e-12);
+  EXPECT_NEAR(c.mu, std::numbers::pi / 2, 1e-12);
 }
 
 // The polar kinematics of Eq. (18), checked by finite differences along a
@@ -118,13 +116,13 @@ TEST(Polar, AtTheGoalPositionTurnsInPlaceToTheGoalHeading) {
   EXPECT_LT(u.omega, 0.0);  // towards heading 0
 }
 
-std::string message_of(const PolarGains& g) { return piconet::test::validate_message(g); }
+std::string polar_message(const PolarGains& g) { return piconet::test::validate_message(g); }
 
 TEST(PolarGains, ValidateNamesTheField) {
-  EXPECT_EQ(message_of({}), "valid");
-  EXPECT_EQ(message_of({.k_1 = 0.0}), "k_1 = 0: must be > 0");
-  EXPECT_EQ(message_of({.k_2 = -3.0}), "k_2 = -3: must be > 0");
-  EXPECT_EQ(message_of({.k_3 = -2.0}), "k_3 = -2: must be > 0");
+  EXPECT_EQ(polar_message({}), "valid");
+  EXPECT_EQ(polar_message({.k_1 = 0.0}), "k_1 = 0: must be > 0");
+  EXPECT_EQ(polar_message({.k_2 = -3.0}), "k_2 = -3: must be > 0");
+  EXPECT_EQ(polar_message({.k_3 = -2.0}), "k_3 = -2: must be > 0");
 }
 
 }  // namespace

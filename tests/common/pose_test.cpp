@@ -8,20 +8,20 @@
 namespace piconet {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 TEST(WrapAngle, KeepsAnglesInsideTheHalfOpenInterval) {
   EXPECT_NEAR(wrap_angle(0.3), 0.3, 0.0);
   EXPECT_NEAR(wrap_angle(-3.0), -3.0, 0.0);
-  EXPECT_NEAR(wrap_angle(kPi), kPi, 0.0);
+  EXPECT_NEAR(wrap_angle(std::numbers::pi), std::numbers::pi, 0.0);
 }
 
-TEST(WrapAngle, MapsMinusPiToPi) { EXPECT_NEAR(wrap_angle(-kPi), kPi, 1e-15); }
+TEST(WrapAngle, MapsMinusPiToPi) {
+  EXPECT_NEAR(wrap_angle(-std::numbers::pi), std::numbers::pi, 1e-15);
+}
 
 TEST(WrapAngle, RemovesWholeTurns) {
   for (int turns = -5; turns <= 5; ++turns) {
     for (double a = -3.1; a <= 3.1; a += 0.37) {
-      const double wrapped = wrap_angle(a + 2.0 * kPi * turns);
+      const double wrapped = wrap_angle(a + 2.0 * std::numbers::pi * turns);
       EXPECT_NEAR(wrapped, a, 1e-12) << "turns " << turns << " a " << a;
     }
   }
@@ -30,8 +30,8 @@ TEST(WrapAngle, RemovesWholeTurns) {
 TEST(WrapAngle, ResultIsInRangeAndHasTheSameSineAndCosine) {
   for (double a = -50.0; a <= 50.0; a += 0.731) {
     const double w = wrap_angle(a);
-    EXPECT_GT(w, -kPi);
-    EXPECT_LE(w, kPi);
+    EXPECT_GT(w, -std::numbers::pi);
+    EXPECT_LE(w, std::numbers::pi);
     EXPECT_NEAR(std::sin(w), std::sin(a), 1e-12);
     EXPECT_NEAR(std::cos(w), std::cos(a), 1e-12);
   }

@@ -13,19 +13,13 @@
 namespace piconet::formation {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 using test::cases;
-
-Pose random_pose(std::mt19937_64& rng, double extent = 10.0) {
-  return test::random_pose(rng, extent);
-}
 
 TEST(CastorPoint, IsDAheadAlongTheHeading) {
   std::mt19937_64 rng(1);
   std::uniform_real_distribution<double> d_dist(0.1, 2.0);
   for (int i = 0; i < cases(200); ++i) {
-    const Pose p = random_pose(rng);
+    const Pose p = test::random_pose(rng, 10.0);
     const double d = d_dist(rng);
     const Point c = castor_point(p, d);
     EXPECT_NEAR(std::hypot(c.x - p.x, c.y - p.y), d, 1e-12);
@@ -38,29 +32,29 @@ TEST(CastorPoint, IsDAheadAlongTheHeading) {
 TEST(SeparationBearing, MatchesEquation6AsPrinted) {
   std::mt19937_64 rng(2);
   for (int i = 0; i < cases(500); ++i) {
-    const Pose leader = random_pose(rng);
-    const Pose follower = random_pose(rng);
+    const Pose leader = test::random_pose(rng, 10.0);
+    const Pose follower = test::random_pose(rng, 10.0);
     const double d = 1.0;
     const double l_paper =
         std::sqrt(std::pow(leader.x - follower.x - d * std::cos(follower.theta), 2) +
                   std::pow(leader.y - follower.y - d * std::sin(follower.theta), 2));
-    const double phi_paper = kPi -
+    const double phi_paper = std::numbers::pi -
                              std::atan2(follower.y + d * std::sin(follower.theta) - leader.y,
                                         leader.x - follower.x - d * std::cos(follower.theta)) -
                              leader.theta;
     const SeparationBearing sb = separation_bearing(leader, follower, d);
     EXPECT_NEAR(sb.l, l_paper, 1e-9);
     EXPECT_NEAR(wrap_angle(sb.phi - phi_paper), 0.0, 1e-9);
-    EXPECT_GT(sb.phi, -kPi);
-    EXPECT_LE(sb.phi, kPi);
+    EXPECT_GT(sb.phi, -std::numbers::pi);
+    EXPECT_LE(sb.phi, std::numbers::pi);
   }
 }
 
 TEST(SeparationBearing, DesiredCastorPointInvertsIt) {
   std::mt19937_64 rng(3);
   for (int i = 0; i < cases(500); ++i) {
-    const Pose leader = random_pose(rng);
-    const Pose follower = random_pose(rng);
+    const Pose leader = test::random_pose(rng, 10.0);
+    const Pose follower = test::random_pose(rng, 10.0);
     const SeparationBearing sb = separation_bearing(leader, follower, 0.7);
     const Point back = desired_castor_point(leader, sb.l, sb.phi);
     const Point c = castor_point(follower, 0.7);
@@ -71,10 +65,10 @@ TEST(SeparationBearing, DesiredCastorPointInvertsIt) {
 
 TEST(DesiredCastorPoint, BearingIsCountedFromTheLeadersHeading) {
   // Leader at (1, 2) heading +y: bearing pi/3 is 60 degrees to its left.
-  const Pose leader{1.0, 2.0, kPi / 2};
-  const Point p = desired_castor_point(leader, 2.0, kPi / 3);
-  EXPECT_NEAR(p.x, 1.0 + 2.0 * std::cos(kPi / 2 + kPi / 3), 1e-12);
-  EXPECT_NEAR(p.y, 2.0 + 2.0 * std::sin(kPi / 2 + kPi / 3), 1e-12);
+  const Pose leader{1.0, 2.0, std::numbers::pi / 2};
+  const Point p = desired_castor_point(leader, 2.0, std::numbers::pi / 3);
+  EXPECT_NEAR(p.x, 1.0 + 2.0 * std::cos(std::numbers::pi / 2 + std::numbers::pi / 3), 1e-12);
+  EXPECT_NEAR(p.y, 2.0 + 2.0 * std::sin(std::numbers::pi / 2 + std::numbers::pi / 3), 1e-12);
   EXPECT_LT(p.x, 1.0);  // to the left of a robot heading +y is -x
 }
 
@@ -82,24 +76,24 @@ TEST(DesiredCastorPoint, BearingIsCountedFromTheLeadersHeading) {
 TEST(RelativeHeading, IsTheLeaderToCastorDirectionInTheFollowersFrame) {
   std::mt19937_64 rng(4);
   for (int i = 0; i < cases(300); ++i) {
-    const Pose leader = random_pose(rng);
-    const Pose follower = random_pose(rng);
+    const Pose leader = test::random_pose(rng, 10.0);
+    const Pose follower = test::random_pose(rng, 10.0);
     const SeparationBearing sb = separation_bearing(leader, follower, 1.0);
     const Point c = castor_point(follower, 1.0);
     const double direct = std::atan2(c.y - leader.y, c.x - leader.x) - follower.theta;
     const double gamma = relative_heading(leader, follower, sb.phi);
     EXPECT_NEAR(wrap_angle(gamma - direct), 0.0, 1e-9);
-    EXPECT_GT(gamma, -kPi);
-    EXPECT_LE(gamma, kPi);
+    EXPECT_GT(gamma, -std::numbers::pi);
+    EXPECT_LE(gamma, std::numbers::pi);
   }
 }
 
 TEST(SscRelative, IsSeparationBearingToEachRobot) {
   std::mt19937_64 rng(5);
   for (int i = 0; i < cases(200); ++i) {
-    const Pose r1 = random_pose(rng);
-    const Pose r2 = random_pose(rng);
-    const Pose f = random_pose(rng);
+    const Pose r1 = test::random_pose(rng, 10.0);
+    const Pose r2 = test::random_pose(rng, 10.0);
+    const Pose f = test::random_pose(rng, 10.0);
     const SscRelative z = ssc_relative(r1, r2, f, 0.5);
     const SeparationBearing s1 = separation_bearing(r1, f, 0.5);
     const SeparationBearing s2 = separation_bearing(r2, f, 0.5);
@@ -125,10 +119,10 @@ TEST(SscFormationPoint, FindsTheIntersectionOnTheRequestedSide) {
   std::uniform_real_distribution<double> noise(-0.05, 0.05);
   int checked = 0;
   for (int i = 0; i < cases(500); ++i) {
-    const Pose r1 = random_pose(rng, 5.0);
-    const Pose r2 = random_pose(rng, 5.0);
+    const Pose r1 = test::random_pose(rng, 5.0);
+    const Pose r2 = test::random_pose(rng, 5.0);
     const Point p1{r1.x, r1.y}, p2{r2.x, r2.y};
-    const Pose q = random_pose(rng, 5.0);
+    const Pose q = test::random_pose(rng, 5.0);
     const Point p0{q.x, q.y};
     if (distance(p1, p2) < 0.5 || std::abs(side_of(p1, p2, p0)) < 0.5) continue;
     ++checked;
@@ -159,8 +153,8 @@ TEST(SscFormationPoint, WithoutIntersectionTakesTheMiddleOfTheGapOnTheLine) {
   std::uniform_real_distribution<double> radius(0.5, 4.0);
   int apart = 0, nested = 0;
   for (int i = 0; i < cases(500); ++i) {
-    const Pose r1 = random_pose(rng, 5.0);
-    const Pose r2 = random_pose(rng, 5.0);
+    const Pose r1 = test::random_pose(rng, 5.0);
+    const Pose r2 = test::random_pose(rng, 5.0);
     const Point p1{r1.x, r1.y}, p2{r2.x, r2.y};
     const double D = distance(p1, p2);
     const double l_1d = radius(rng), l_2d = radius(rng);
@@ -197,8 +191,8 @@ TEST(SscFormationPoint, IsContinuousThroughTangency) {
 }
 
 TEST(SscFormationPoint, CoincidentRobotsUseTheBearingOrTheCastorDirection) {
-  const Pose r{1.0, 1.0, kPi / 2};
-  const Point by_bearing = ssc_formation_point(r, r, 2.0, 2.0, Point{}, kPi / 2);
+  const Pose r{1.0, 1.0, std::numbers::pi / 2};
+  const Point by_bearing = ssc_formation_point(r, r, 2.0, 2.0, Point{}, std::numbers::pi / 2);
   EXPECT_NEAR(by_bearing.x, -1.0, 1e-12);  // heading +y, bearing +90 deg: -x
   EXPECT_NEAR(by_bearing.y, 1.0, 1e-12);
   const Point by_castor = ssc_formation_point(r, r, 2.0, 2.0, Point{1.0, -5.0}, std::nullopt);
@@ -214,10 +208,11 @@ TEST(SscFormationPoint, CoincidentRobotsUseTheBearingOrTheCastorDirection) {
 TEST(SscFormationPoint, Equation49LayoutWith240Degrees) {
   const Pose r1{0.0, 0.0, 0.0};
   const Pose r2{0.0, -2.0 * std::sqrt(3.0), 0.0};
-  const Point p = ssc_formation_point(r1, r2, 2.0, 2.0, Point{}, 4.0 * kPi / 3.0);
+  const Point p = ssc_formation_point(r1, r2, 2.0, 2.0, Point{}, 4.0 * std::numbers::pi / 3.0);
   EXPECT_NEAR(p.x, -1.0, 1e-12);
   EXPECT_NEAR(p.y, -std::sqrt(3.0), 1e-12);
-  EXPECT_NEAR(wrap_angle(std::atan2(p.y - r2.y, p.x - r2.x) - 2.0 * kPi / 3.0), 0.0, 1e-12);
+  EXPECT_NEAR(wrap_angle(std::atan2(p.y - r2.y, p.x - r2.x) - 2.0 * std::numbers::pi / 3.0), 0.0,
+              1e-12);
 }
 
 }  // namespace

@@ -15,8 +15,6 @@
 namespace piconet {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 LeaderSpec line_leader(const TrackingController& controller) {
   LeaderSpec spec;
   spec.initial_pose = {0.0, 0.0, 0.0};
@@ -142,36 +140,39 @@ TEST(LeaderModel, StaticLawsHaveNoCompensatorState) {
 }
 
 TEST(FollowerModel, ScheduleSwitchesTheBearingAtItsTime) {
-  FollowerSpec spec = sbc_follower({0, 2.5, 0}, kPi / 3);
-  spec.schedule = {ScheduleEntry{100.0, std::nullopt, kPi + kPi / 3, std::nullopt, std::nullopt},
+  FollowerSpec spec = sbc_follower({0, 2.5, 0}, std::numbers::pi / 3);
+  spec.schedule = {ScheduleEntry{100.0, std::nullopt, std::numbers::pi + std::numbers::pi / 3,
+                                 std::nullopt, std::nullopt},
                    ScheduleEntry{150.0, 3.0, std::nullopt, std::nullopt, std::nullopt}};
   const FollowerModel f(spec, 0.01);
-  EXPECT_NEAR(f.sbc_target_at(99.99).phi_d, kPi / 3, 0.0);
-  EXPECT_NEAR(f.sbc_target_at(100.0).phi_d, kPi + kPi / 3, 0.0);  // Eq. (48): t >= 100
+  EXPECT_NEAR(f.sbc_target_at(99.99).phi_d, std::numbers::pi / 3, 0.0);
+  EXPECT_NEAR(f.sbc_target_at(100.0).phi_d, std::numbers::pi + std::numbers::pi / 3,
+              0.0);  // Eq. (48): t >= 100
   EXPECT_NEAR(f.sbc_target_at(120.0).l_d, 2.0, 0.0);
   EXPECT_NEAR(f.sbc_target_at(150.0).l_d, 3.0, 0.0);
-  EXPECT_NEAR(f.sbc_target_at(150.0).phi_d, kPi + kPi / 3, 0.0);  // earlier changes persist
+  EXPECT_NEAR(f.sbc_target_at(150.0).phi_d, std::numbers::pi + std::numbers::pi / 3,
+              0.0);  // earlier changes persist
 }
 
 TEST(FollowerModel, RowValuesRecomputedIndependently) {
   const Pose leader{1.0, 2.0, 0.3};
   const Pose start{0.0, 4.0, -0.2};
-  FollowerModel f(sbc_follower(start, kPi / 3), 0.01);
+  FollowerModel f(sbc_follower(start, std::numbers::pi / 3), 0.01);
   const std::vector<formation::RobotState> given = {{leader, {1.0, 0.1}}};
   f.compute(0, given);
   const Pose ideal_leader{1.5, 2.0, 0.0};
   const std::vector<Pose> ideal = {ideal_leader};
   const TraceRow row = f.row(ideal);
   // Formation point: p_l + l_d (cos(theta_l + phi_d), sin(theta_l + phi_d)).
-  const double fx = leader.x + 2.0 * std::cos(leader.theta + kPi / 3);
-  const double fy = leader.y + 2.0 * std::sin(leader.theta + kPi / 3);
+  const double fx = leader.x + 2.0 * std::cos(leader.theta + std::numbers::pi / 3);
+  const double fy = leader.y + 2.0 * std::sin(leader.theta + std::numbers::pi / 3);
   EXPECT_NEAR(row.ref->x, fx, 1e-15);
   EXPECT_NEAR(row.ref->y, fy, 1e-15);
   const double cx = start.x + std::cos(start.theta);  // castor point, d = 1
   const double cy = start.y + std::sin(start.theta);
   EXPECT_NEAR(*row.formation_error, std::hypot(cx - fx, cy - fy), 1e-15);
-  const double ix = ideal_leader.x + 2.0 * std::cos(kPi / 3);
-  const double iy = ideal_leader.y + 2.0 * std::sin(kPi / 3);
+  const double ix = ideal_leader.x + 2.0 * std::cos(std::numbers::pi / 3);
+  const double iy = ideal_leader.y + 2.0 * std::sin(std::numbers::pi / 3);
   EXPECT_NEAR(*row.position_error, std::hypot(cx - ix, cy - iy), 1e-15);
   EXPECT_NEAR(*row.sep_1, std::hypot(cx - leader.x, cy - leader.y), 1e-15);
   EXPECT_NEAR(*row.bearing_1, wrap_angle(std::atan2(cy - leader.y, cx - leader.x) - leader.theta),
@@ -180,7 +181,7 @@ TEST(FollowerModel, RowValuesRecomputedIndependently) {
   EXPECT_FALSE(row.xi.has_value());
   // A mirror fed the reported state (as the leader process records a remote
   // follower) gives the same row, bit for bit.
-  FollowerModel mirror(sbc_follower({9.0, 9.0, 9.0}, kPi / 3), 0.01);
+  FollowerModel mirror(sbc_follower({9.0, 9.0, 9.0}, std::numbers::pi / 3), 0.01);
   const std::vector<formation::RobotState> leader_states = {{leader, Twist{}}};
   mirror.observe(0, f.state().pose, f.state().twist, leader_states);
   EXPECT_EQ(mirror.row(ideal), row);
@@ -197,8 +198,8 @@ TEST(FollowerModel, HoldsAFormationItStartsIn) {
   const double dt = 0.01;
   Pose leader{0.0, 0.0, 0.0};
   const Twist u_l{1.0, 0.0};
-  const Point p = formation::desired_castor_point(leader, 2.0, 2 * kPi / 3);
-  FollowerModel f(sbc_follower({p.x - 1.0, p.y, 0.0}, 2 * kPi / 3), dt);
+  const Point p = formation::desired_castor_point(leader, 2.0, 2 * std::numbers::pi / 3);
+  FollowerModel f(sbc_follower({p.x - 1.0, p.y, 0.0}, 2 * std::numbers::pi / 3), dt);
   for (long k = 0; k < 500; ++k) {
     const std::vector<formation::RobotState> given = {{leader, u_l}};
     f.compute(k, given);
@@ -213,7 +214,8 @@ TEST(FollowerModel, SscFormationPointIsAtBothSeparations) {
   FollowerSpec spec;
   spec.name = "f2";
   spec.initial_pose = {-3.0, 0.5, 0.0};
-  spec.law = SscLaw{"leader", "f1", {2.0, 2.5, 1.0, 1e-3}, {}, 4 * kPi / 3, std::nullopt};
+  spec.law =
+      SscLaw{"leader", "f1", {2.0, 2.5, 1.0, 1e-3}, {}, 4 * std::numbers::pi / 3, std::nullopt};
   FollowerModel f(spec, 0.01);
   EXPECT_EQ(f.leaders(), (std::vector<std::string>{"leader", "f1"}));
   const Pose r1{0.0, 0.0, 0.0};
@@ -238,7 +240,8 @@ TEST(FollowerModel, RecordIsRowIdealPoseAndCastorPointAtOnce) {
   FollowerSpec ssc_phi;
   ssc_phi.name = "f2";
   ssc_phi.initial_pose = {-3.0, 0.5, 0.3};
-  ssc_phi.law = SscLaw{"leader", "f1", {2.0, 2.5, 1.0, 1e-3}, {}, 4 * kPi / 3, std::nullopt};
+  ssc_phi.law =
+      SscLaw{"leader", "f1", {2.0, 2.5, 1.0, 1e-3}, {}, 4 * std::numbers::pi / 3, std::nullopt};
   FollowerSpec ssc_nearest = ssc_phi;
   std::get<SscLaw>(ssc_nearest.law).phi_1d = std::nullopt;
   std::mt19937_64 rng(12);

@@ -21,11 +21,7 @@
 namespace piconet::formation {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 using test::cases;
-
-Pose random_pose(std::mt19937_64& rng) { return test::random_pose(rng, 5.0); }
 
 // A follower whose castor point is at separation l and bearing phi.
 Pose follower_at(const Pose& leader, double l, double phi, double theta_f, double d) {
@@ -37,11 +33,11 @@ Pose follower_at(const Pose& leader, double l, double phi, double theta_f, doubl
 // of the states at 0 and 2h.
 TEST(SbcRelativeDynamics, Equation7MatchesFiniteDifferencesOfEquation6) {
   std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> sep(0.5, 5.0), ang(-kPi, kPi), v(-2.0, 2.0), w(-2.0, 2.0),
-      d_dist(0.2, 1.5);
+  std::uniform_real_distribution<double> sep(0.5, 5.0), ang(-std::numbers::pi, std::numbers::pi),
+      v(-2.0, 2.0), w(-2.0, 2.0), d_dist(0.2, 1.5);
   const double h = 1e-5;
   for (int i = 0; i < cases(300); ++i) {
-    const Pose leader0 = random_pose(rng);
+    const Pose leader0 = test::random_pose(rng, 5.0);
     const double d = d_dist(rng);
     const Pose follower0 = follower_at(leader0, sep(rng), ang(rng), ang(rng), d);
     const Twist u_l{v(rng), w(rng)};
@@ -62,12 +58,12 @@ TEST(SbcRelativeDynamics, Equation7MatchesFiniteDifferencesOfEquation6) {
 // as l' = k_1 (l_d - l), phi' = k_2 wrap(phi_d - phi), for any gamma.
 TEST(Sbc, LinearisesTheOutputsExactly) {
   std::mt19937_64 rng(12);
-  std::uniform_real_distribution<double> sep(0.5, 5.0), ang(-kPi, kPi), v(-2.0, 2.0), w(-2.0, 2.0),
-      k(0.2, 3.0);
+  std::uniform_real_distribution<double> sep(0.5, 5.0), ang(-std::numbers::pi, std::numbers::pi),
+      v(-2.0, 2.0), w(-2.0, 2.0), k(0.2, 3.0);
   for (int i = 0; i < cases(500); ++i) {
     const SbcTarget target{2.0 + sep(rng), ang(rng), 1.0};
     const SbcGains gains{k(rng), k(rng)};
-    const RobotState leader{random_pose(rng), {v(rng), w(rng)}};
+    const RobotState leader{test::random_pose(rng, 5.0), {v(rng), w(rng)}};
     const Pose follower = follower_at(leader.pose, sep(rng), ang(rng), ang(rng), target.d);
     const Twist u_f = sbc(leader, follower, target, gains);
     const SeparationBearingRate rate = sbc_relative_dynamics(leader, follower, u_f, target.d);
@@ -77,18 +73,18 @@ TEST(Sbc, LinearisesTheOutputsExactly) {
   }
 }
 
-struct ClosedLoopResult {
+struct SbcClosedLoop {
   double e_l_0, e_phi_0, e_l_T, e_phi_T;
 };
 
 // Leader on held inputs (re-drawn every 0.25 s), follower on the SBC law,
 // both held over each step of dt; errors at 0 and at T.
-ClosedLoopResult run_closed_loop(std::uint64_t seed, double dt, double T, const SbcGains& gains) {
+SbcClosedLoop run_sbc_closed_loop(std::uint64_t seed, double dt, double T, const SbcGains& gains) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> v(0.3, 1.5), w(-0.5, 0.5), off(-0.5, 0.5), ang(-0.4, 0.4),
-      side(-kPi, kPi);
+      side(-std::numbers::pi, std::numbers::pi);
   const SbcTarget target{2.0, side(rng), 1.0};
-  RobotState leader{random_pose(rng), {v(rng), w(rng)}};
+  RobotState leader{test::random_pose(rng, 5.0), {v(rng), w(rng)}};
   Pose follower = follower_at(leader.pose, target.l_d + off(rng), target.phi_d + ang(rng),
                               leader.pose.theta + ang(rng), target.d);
   auto errors = [&] {
@@ -118,7 +114,7 @@ TEST(Sbc, ClosedLoopErrorsDecayExponentially) {
   const double dt = 1e-3, T = 1.0;
   for (int i = 0; i < cases(20); ++i) {
     const SbcGains gains{k(rng), k(rng)};
-    const ClosedLoopResult r = run_closed_loop(100 + i, dt, T, gains);
+    const SbcClosedLoop r = run_sbc_closed_loop(100 + i, dt, T, gains);
     EXPECT_NEAR(r.e_l_T, r.e_l_0 * std::exp(-gains.k_1 * T), 5e-3 * (std::abs(r.e_l_0) + 0.1));
     EXPECT_NEAR(r.e_phi_T, r.e_phi_0 * std::exp(-gains.k_2 * T),
                 5e-3 * (std::abs(r.e_phi_0) + 0.1));
@@ -131,7 +127,7 @@ TEST(Sbc, ClosedLoopDeviationIsFirstOrderInDt) {
   const SbcGains gains{1.0, 1.0};
   const double T = 1.0;
   auto deviation = [&](double dt) {
-    const ClosedLoopResult r = run_closed_loop(7, dt, T, gains);
+    const SbcClosedLoop r = run_sbc_closed_loop(7, dt, T, gains);
     return std::hypot(r.e_l_T - r.e_l_0 * std::exp(-T), r.e_phi_T - r.e_phi_0 * std::exp(-T));
   };
   const double coarse = deviation(2e-3);
@@ -142,7 +138,7 @@ TEST(Sbc, ClosedLoopDeviationIsFirstOrderInDt) {
 
 // Eq. (6) as printed (the bearing not wrapped).
 double paper_phi(const Pose& leader, const Pose& follower, double d) {
-  return kPi -
+  return std::numbers::pi -
          std::atan2(follower.y + d * std::sin(follower.theta) - leader.y,
                     leader.x - follower.x - d * std::cos(follower.theta)) -
          leader.theta;
@@ -169,11 +165,11 @@ Twist paper_eq42(const RobotState& leader, const Pose& follower, const SbcTarget
 
 TEST(Sbc, EqualsPrintedEquation42AwayFromCosGammaZero) {
   std::mt19937_64 rng(14);
-  std::uniform_real_distribution<double> sep(0.5, 5.0), ang(-kPi, kPi), v(-2.0, 2.0), w(-2.0, 2.0),
-      k(0.2, 3.0), small(-1.0, 1.0);
+  std::uniform_real_distribution<double> sep(0.5, 5.0), ang(-std::numbers::pi, std::numbers::pi),
+      v(-2.0, 2.0), w(-2.0, 2.0), k(0.2, 3.0), small(-1.0, 1.0);
   int compared = 0;
   for (int i = 0; i < cases(500); ++i) {
-    const RobotState leader{random_pose(rng), {v(rng), w(rng)}};
+    const RobotState leader{test::random_pose(rng, 5.0), {v(rng), w(rng)}};
     const Pose follower = follower_at(leader.pose, sep(rng), ang(rng), ang(rng), 1.0);
     // phi_d within 1 rad of the printed (unwrapped) phi, so that the raw
     // error of Eq. (42) and our wrapped error agree.
@@ -194,10 +190,10 @@ TEST(Sbc, EqualsPrintedEquation42AwayFromCosGammaZero) {
 // At gamma = +-pi/2 the printed form divides by cos(gamma) ~ 1e-16; ours is
 // finite, continuous there, and still linearises the outputs.
 TEST(Sbc, StaysFiniteAndExactAtCosGammaZero) {
-  const SbcTarget target{2.0, kPi / 3, 1.0};
+  const SbcTarget target{2.0, std::numbers::pi / 3, 1.0};
   const SbcGains gains{1.0, 1.0};
   const RobotState leader{{0.5, -1.0, 0.3}, {1.0, 0.2}};
-  for (double g : {kPi / 2, -kPi / 2}) {
+  for (double g : {std::numbers::pi / 2, -std::numbers::pi / 2}) {
     const double phi = 1.2;
     auto at = [&](double gamma) {
       return follower_at(leader.pose, 2.5, phi, leader.pose.theta + phi - gamma, target.d);
@@ -226,10 +222,10 @@ TEST(Sbc, StaysFiniteAndExactAtCosGammaZero) {
 // pi exp(-k_2 t) in magnitude and the formation settles on the new side.
 TEST(Sbc, BearingSwitchOfEquation48ConvergesThroughTheWrap) {
   const SbcGains gains{1.0, 1.0};
-  SbcTarget target{2.0, kPi / 3, 1.0};
+  SbcTarget target{2.0, std::numbers::pi / 3, 1.0};
   RobotState leader{{0.0, 0.0, 0.0}, {1.0, 0.1}};
   Pose follower = follower_at(leader.pose, target.l_d, target.phi_d, 0.0, target.d);
-  target.phi_d = kPi + kPi / 3;
+  target.phi_d = std::numbers::pi + std::numbers::pi / 3;
   const double dt = 1e-3;
   double e_phi_at_2 = 0.0;
   double min_l = 1e9;
@@ -243,7 +239,7 @@ TEST(Sbc, BearingSwitchOfEquation48ConvergesThroughTheWrap) {
     leader.pose = integrate(leader.pose, leader.twist, dt);
   }
   const SeparationBearing z = separation_bearing(leader.pose, follower, target.d);
-  EXPECT_NEAR(std::abs(e_phi_at_2), kPi * std::exp(-2.0), 1e-2);
+  EXPECT_NEAR(std::abs(e_phi_at_2), std::numbers::pi * std::exp(-2.0), 1e-2);
   EXPECT_NEAR(z.l, target.l_d, 1e-3);
   EXPECT_NEAR(wrap_angle(target.phi_d - z.phi), 0.0, 1e-3);
   EXPECT_GT(min_l, target.l_d - 1e-2);  // the castor point swings round at l ~ l_d
@@ -253,27 +249,28 @@ TEST(Sbc, BearingSwitchOfEquation48ConvergesThroughTheWrap) {
 // taken positive, whichever side of pi the rounding residual falls on.
 TEST(Sbc, BearingErrorOfAHalfTurnIsAlwaysPositive) {
   EXPECT_NEAR(kHalfTurnThreshold, -3.141592652589793, 0.0);
-  const double phi = kPi / 3;
+  const double phi = std::numbers::pi / 3;
   for (double residual : {0.0, 1e-14, -1e-14, 4e-10, -4e-10, 9.9e-10, -9.9e-10}) {
-    const double e = bearing_error(phi + kPi + residual, phi);
-    EXPECT_GT(e, kPi - 1e-9) << residual;
-    EXPECT_LE(e, kPi + 1e-9) << residual;
-    EXPECT_NEAR(e, kPi + residual, 1e-14) << residual;
+    const double e = bearing_error(phi + std::numbers::pi + residual, phi);
+    EXPECT_GT(e, std::numbers::pi - 1e-9) << residual;
+    EXPECT_LE(e, std::numbers::pi + 1e-9) << residual;
+    EXPECT_NEAR(e, std::numbers::pi + residual, 1e-14) << residual;
     // The same turn from the other side of the wrap: phi_d - phi near -pi.
-    const double e_minus = bearing_error(phi - kPi + residual, phi);
-    EXPECT_NEAR(e_minus, kPi + residual, 1e-14) << residual;
+    const double e_minus = bearing_error(phi - std::numbers::pi + residual, phi);
+    EXPECT_NEAR(e_minus, std::numbers::pi + residual, 1e-14) << residual;
   }
   // Exactly pi stays pi (wrap_angle's (-pi, pi]); -pi + 1e-9 exactly is
   // within the tolerance, the next double above it is not.
-  EXPECT_NEAR(bearing_error(kPi, 0.0), kPi, 0.0);
-  EXPECT_NEAR(bearing_error(kHalfTurnThreshold, 0.0), kHalfTurnThreshold + 2 * kPi, 0.0);
+  EXPECT_NEAR(bearing_error(std::numbers::pi, 0.0), std::numbers::pi, 0.0);
+  EXPECT_NEAR(bearing_error(kHalfTurnThreshold, 0.0), kHalfTurnThreshold + 2 * std::numbers::pi,
+              0.0);
   const double outside = std::nextafter(kHalfTurnThreshold, 0.0);
   EXPECT_NEAR(bearing_error(outside, 0.0), outside, 0.0);
-  EXPECT_NEAR(bearing_error(-kPi + 2e-9, 0.0), -kPi + 2e-9, 1e-15);
-  EXPECT_NEAR(bearing_error(kPi - 2e-9, 0.0), kPi - 2e-9, 1e-15);
+  EXPECT_NEAR(bearing_error(-std::numbers::pi + 2e-9, 0.0), -std::numbers::pi + 2e-9, 1e-15);
+  EXPECT_NEAR(bearing_error(std::numbers::pi - 2e-9, 0.0), std::numbers::pi - 2e-9, 1e-15);
   // Away from +-pi it is the wrapped difference.
   EXPECT_NEAR(bearing_error(0.5, -0.25), 0.75, 1e-15);
-  EXPECT_NEAR(bearing_error(3.0, -3.0), 6.0 - 2 * kPi, 1e-15);
+  EXPECT_NEAR(bearing_error(3.0, -3.0), 6.0 - 2 * std::numbers::pi, 1e-15);
 }
 
 // Eq. (48) from a converged formation: phi_d = phi + pi +- 1e-14 gives the
@@ -282,16 +279,16 @@ TEST(Sbc, BearingErrorOfAHalfTurnIsAlwaysPositive) {
 TEST(Sbc, BearingSwitchByPiTurnsThePositiveWayWhicheverTheResidual) {
   const SbcGains gains{1.0, 1.0};
   const RobotState leader0{{0.0, 0.0, 0.0}, {1.0, 0.1}};
-  const Pose follower0 = follower_at(leader0.pose, 2.0, kPi / 3, 0.0, 1.0);
+  const Pose follower0 = follower_at(leader0.pose, 2.0, std::numbers::pi / 3, 0.0, 1.0);
   const double phi0 = separation_bearing(leader0.pose, follower0, 1.0).phi;
-  const Twist plus = sbc(leader0, follower0, {2.0, phi0 + kPi + 1e-14, 1.0}, gains);
-  const Twist minus = sbc(leader0, follower0, {2.0, phi0 + kPi - 1e-14, 1.0}, gains);
+  const Twist plus = sbc(leader0, follower0, {2.0, phi0 + std::numbers::pi + 1e-14, 1.0}, gains);
+  const Twist minus = sbc(leader0, follower0, {2.0, phi0 + std::numbers::pi - 1e-14, 1.0}, gains);
   EXPECT_NEAR(plus.v, minus.v, 1e-12);
   EXPECT_NEAR(plus.omega, minus.omega, 1e-12);
   for (double residual : {1e-14, -1e-14}) {
     RobotState leader = leader0;
     Pose follower = follower0;
-    const SbcTarget target{2.0, phi0 + kPi + residual, 1.0};
+    const SbcTarget target{2.0, phi0 + std::numbers::pi + residual, 1.0};
     const double dt = 1e-3;
     // Unwrapped bearing change: it rises by pi in the positive direction.
     double swept = 0.0;
@@ -305,36 +302,52 @@ TEST(Sbc, BearingSwitchByPiTurnsThePositiveWayWhicheverTheResidual) {
       swept += step;
       previous = phi;
     }
-    EXPECT_NEAR(swept, kPi, 1e-3) << residual;
+    EXPECT_NEAR(swept, std::numbers::pi, 1e-3) << residual;
   }
-}
-
-template <typename F>
-std::string message_of(F&& f) {
-  return piconet::test::error_message(f);
 }
 
 TEST(SbcGains, ValidateNamesFieldValueAndRule) {
   EXPECT_NO_THROW((SbcGains{1.0, 2.0}.validate()));
-  EXPECT_EQ(message_of([] { SbcGains{-1.0, 1.0}.validate(); }), "k_1 = -1: must be > 0");
-  EXPECT_EQ(message_of([] { SbcGains{1.0, 0.0}.validate(); }), "k_2 = 0: must be > 0");
-  EXPECT_EQ(message_of([] { SbcGains{1.0, NAN}.validate(); }), "k_2 = nan: must be > 0");
-  EXPECT_EQ(message_of([] { SbcGains{INFINITY, 1.0}.validate(); }), "k_1 = inf: must be finite");
+  EXPECT_EQ(piconet::test::error_message([] {
+              SbcGains{-1.0, 1.0}.validate();
+            }),
+            "k_1 = -1: must be > 0");
+  EXPECT_EQ(piconet::test::error_message([] {
+              SbcGains{1.0, 0.0}.validate();
+            }),
+            "k_2 = 0: must be > 0");
+  EXPECT_EQ(piconet::test::error_message([] {
+              SbcGains{1.0, NAN}.validate();
+            }),
+            "k_2 = nan: must be > 0");
+  EXPECT_EQ(piconet::test::error_message([] {
+              SbcGains{INFINITY, 1.0}.validate();
+            }),
+            "k_1 = inf: must be finite");
 }
 
 TEST(SbcTarget, ValidateNamesFieldValueAndRule) {
-  EXPECT_NO_THROW((SbcTarget{2.0, kPi / 3, 1.0}.validate()));  // Eq. (47): l_d = 2d
-  EXPECT_EQ(message_of([] {
+  EXPECT_NO_THROW((SbcTarget{2.0, std::numbers::pi / 3, 1.0}.validate()));  // Eq. (47): l_d = 2d
+  EXPECT_EQ(piconet::test::error_message([] {
               SbcTarget{1.5, 0.0, 1.0}.validate();
             }),
             "l_d = 1.5: must be >= 2 d = 2 (collision limit of paper section 2)");
-  EXPECT_EQ(message_of([] { SbcTarget{2.0, 0.0, 0.0}.validate(); }), "d = 0: must be > 0");
-  EXPECT_EQ(message_of([] { SbcTarget{2.0, 0.0, -0.5}.validate(); }), "d = -0.5: must be > 0");
-  EXPECT_EQ(message_of([] {
+  EXPECT_EQ(piconet::test::error_message([] {
+              SbcTarget{2.0, 0.0, 0.0}.validate();
+            }),
+            "d = 0: must be > 0");
+  EXPECT_EQ(piconet::test::error_message([] {
+              SbcTarget{2.0, 0.0, -0.5}.validate();
+            }),
+            "d = -0.5: must be > 0");
+  EXPECT_EQ(piconet::test::error_message([] {
               SbcTarget{INFINITY, 0.0, 1.0}.validate();
             }),
             "l_d = inf: must be finite");
-  EXPECT_EQ(message_of([] { SbcTarget{2.0, NAN, 1.0}.validate(); }), "phi_d = nan: must be finite");
+  EXPECT_EQ(piconet::test::error_message([] {
+              SbcTarget{2.0, NAN, 1.0}.validate();
+            }),
+            "phi_d = nan: must be finite");
 }
 
 }  // namespace

@@ -8,21 +8,17 @@
 
 #include "common/scenario_json.hpp"
 #include "common/simulate.hpp"
+#include "scenario_test_support.hpp"
 
 namespace piconet {
 namespace {
-
-nlohmann::json scenario_json(const std::string& file) {
-  std::ifstream in(std::string(PICONET_SCENARIO_DIR) + "/" + file);
-  return nlohmann::json::parse(in);
-}
 
 const TraceRow& last(const SimulationResult& r, std::size_t robot) {
   return r.robots[robot].rows.back();
 }
 
 TEST(SimulateLinks, ExplicitIdealIsTodayBitForBit) {
-  nlohmann::json j = scenario_json("integration/deep_formation.json");
+  nlohmann::json j = test::scenario_file_json("integration/deep_formation.json");
   const SimulationResult today = simulate(scenario_from_json(j));
   j["link"] = {{"model", "ideal"}};
   j["followers"][2]["link"] = {{"model", "ideal"}};
@@ -35,7 +31,7 @@ TEST(SimulateLinks, ExplicitIdealIsTodayBitForBit) {
 }
 
 TEST(SimulateLinks, DelayBelowDtUsesTheStateOneStepOldAndConverges) {
-  nlohmann::json j = scenario_json("paper/fig13_ssc_eq46.json");
+  nlohmann::json j = test::scenario_file_json("paper/fig13_ssc_eq46.json");
   j["duration"] = 60.0;
   const SimulationResult ideal = simulate(scenario_from_json(j));
   const double dt = j["dt"].get<double>();
@@ -58,7 +54,7 @@ TEST(SimulateLinks, DelayBelowDtUsesTheStateOneStepOldAndConverges) {
 }
 
 SimulationResult with_disconnect(const std::string& policy) {
-  nlohmann::json j = scenario_json("paper/fig10_sbc_eq46.json");
+  nlohmann::json j = test::scenario_file_json("paper/fig10_sbc_eq46.json");
   j["duration"] = 4.0;
   j["link"] = {{"model", "faults"}, {"disconnects", {{{"from", 1.0}, {"to", 2.0}}}}};
   j["stale_policy"] = policy;
@@ -98,7 +94,7 @@ TEST(SimulateLinks, StalePoliciesDoWhatTheySay) {
 }
 
 nlohmann::json deep_under(const std::string& model, int seed) {
-  nlohmann::json j = scenario_json("integration/deep_formation.json");
+  nlohmann::json j = test::scenario_file_json("integration/deep_formation.json");
   j["duration"] = 3.0;
   if (model == "faults") {
     j["link"] = {{"model", "faults"}, {"seed", seed},    {"loss_down", 0.1},     {"loss_up", 0.1},
@@ -135,7 +131,7 @@ TEST(SimulateLinks, DeepFormationUnderEachModelIsReproducibleFromItsSeed) {
 }
 
 TEST(SimulateLinks, SchemaErrorsNameThePath) {
-  nlohmann::json j = scenario_json("paper/fig10_sbc_eq46.json");
+  nlohmann::json j = test::scenario_file_json("paper/fig10_sbc_eq46.json");
   j["link"] = {{"model", "faults"}, {"loss_down", 1.5}};
   EXPECT_THROW(
       {

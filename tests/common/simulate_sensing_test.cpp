@@ -11,28 +11,15 @@
 
 #include "common/scenario_json.hpp"
 #include "common/simulate.hpp"
+#include "scenario_test_support.hpp"
 
 namespace piconet {
 namespace {
 
 using nlohmann::json;
 
-json scenario_json(const std::string& file) {
-  std::ifstream in(std::string(PICONET_SCENARIO_DIR) + "/" + file);
-  return json::parse(in);
-}
-
-std::string error_of(const json& j) {
-  try {
-    scenario_from_json(j);
-  } catch (const ScenarioError& e) {
-    return e.what();
-  }
-  return "";
-}
-
 TEST(SensingScenario, ReadsEveryFieldWithDefaults) {
-  json j = scenario_json("paper/fig12_ssc_eq44.json");
+  json j = test::scenario_file_json("paper/fig12_ssc_eq44.json");
   j["followers"][0]["sensing"] = {{"mode", "observed"}};
   j["followers"][1]["sensing"] = {
       {"mode", "fused"},      {"rate_hz", 20}, {"range_sigma", 0.05}, {"bearing_sigma", 0.02},
@@ -57,24 +44,28 @@ TEST(SensingScenario, ReadsEveryFieldWithDefaults) {
 }
 
 TEST(SensingScenario, ErrorsNameTheField) {
-  json j = scenario_json("paper/fig09_sbc_eq44.json");
+  json j = test::scenario_file_json("paper/fig09_sbc_eq44.json");
   j["followers"][0]["sensing"] = {{"mode", "guessed"}};
-  EXPECT_NE(error_of(j).find("followers[0].sensing.mode"), std::string::npos) << error_of(j);
+  EXPECT_NE(test::scenario_error(j).find("followers[0].sensing.mode"), std::string::npos)
+      << test::scenario_error(j);
   j["followers"][0]["sensing"] = {{"mode", "observed"}, {"range_sigma", 0}};
-  EXPECT_EQ(error_of(j), "followers[0].sensing.range_sigma = 0: must be > 0");
+  EXPECT_EQ(test::scenario_error(j), "followers[0].sensing.range_sigma = 0: must be > 0");
   j["followers"][0]["sensing"] = {{"mode", "observed"}, {"bearing_sigma", -1}};
-  EXPECT_EQ(error_of(j), "followers[0].sensing.bearing_sigma = -1: must be > 0");
+  EXPECT_EQ(test::scenario_error(j), "followers[0].sensing.bearing_sigma = -1: must be > 0");
   j["followers"][0]["sensing"] = {{"mode", "observed"}, {"rate_hz", 30}};
-  EXPECT_EQ(error_of(j),
+  EXPECT_EQ(test::scenario_error(j),
             "followers[0].sensing.rate_hz = 30: 1 / (rate_hz dt) must be a whole number of steps "
             ">= 1 (dt = 0.005 s)");
   j["followers"][0]["sensing"] = {{"mode", "observed"}, {"seed", -3}};
-  EXPECT_NE(error_of(j).find("followers[0].sensing.seed"), std::string::npos) << error_of(j);
+  EXPECT_NE(test::scenario_error(j).find("followers[0].sensing.seed"), std::string::npos)
+      << test::scenario_error(j);
   j["followers"][0]["sensing"] = {{"mode", "observed"}, {"noise", 1}};
-  EXPECT_NE(error_of(j).find("followers[0].sensing.noise"), std::string::npos) << error_of(j);
+  EXPECT_NE(test::scenario_error(j).find("followers[0].sensing.noise"), std::string::npos)
+      << test::scenario_error(j);
   j["followers"][0]["sensing"] = {{"mode", "observed"}};
   j["clock"] = {{"mode", "realtime"}};
-  EXPECT_NE(error_of(j).find("followers[0].sensing.mode"), std::string::npos) << error_of(j);
+  EXPECT_NE(test::scenario_error(j).find("followers[0].sensing.mode"), std::string::npos)
+      << test::scenario_error(j);
 }
 
 SimulationResult run(json j, double duration) {
@@ -83,7 +74,7 @@ SimulationResult run(json j, double duration) {
 }
 
 TEST(SimulateSensing, CommunicatedIsTodayBitForBit) {
-  json j = scenario_json("integration/deep_links.json");
+  json j = test::scenario_file_json("integration/deep_links.json");
   const SimulationResult today = run(j, 2.0);
   for (auto& f : j["followers"]) f["sensing"] = {{"mode", "communicated"}};
   const SimulationResult same = run(j, 2.0);
@@ -93,7 +84,7 @@ TEST(SimulateSensing, CommunicatedIsTodayBitForBit) {
 }
 
 TEST(SimulateSensing, ReproducibleFromTheSeedAndChangedByIt) {
-  json j = scenario_json("paper/fig12_ssc_eq44.json");
+  json j = test::scenario_file_json("paper/fig12_ssc_eq44.json");
   j["followers"][0]["sensing"] = {{"mode", "observed"}, {"seed", 3}};
   j["followers"][1]["sensing"] = {{"mode", "observed"}, {"seed", 3}};
   const SimulationResult a = run(j, 5.0), b = run(j, 5.0);
@@ -109,7 +100,7 @@ TEST(SimulateSensing, ReproducibleFromTheSeedAndChangedByIt) {
 // about the communicated run's (below 1 cm) plus the estimate's error.
 TEST(SimulateSensing, ObservedFormationsConverge) {
   for (const char* file : {"paper/fig09_sbc_eq44.json", "paper/fig12_ssc_eq44.json"}) {
-    json j = scenario_json(file);
+    json j = test::scenario_file_json(file);
     const SimulationResult told = run(j, 60.0);
     for (auto& f : j["followers"]) f["sensing"] = {{"mode", "observed"}, {"seed", 1}};
     const SimulationResult seen = run(j, 60.0);
@@ -129,7 +120,7 @@ TEST(SimulateSensing, ObservedFormationsConverge) {
 // below 0.1 m (range and bearing only: the heading, seen only through the
 // path's direction, costs a few centimetres at l_d = 2 m).
 TEST(SimulateSensing, FusedKeepsTheFormationThroughADisconnect) {
-  json j = scenario_json("paper/fig09_sbc_eq44.json");
+  json j = test::scenario_file_json("paper/fig09_sbc_eq44.json");
   j["link"] = {{"model", "faults"}, {"disconnects", {{{"from", 20.0}, {"to", 22.0}}}}};
   j["stale_policy"] = "brake";
   auto max_error_in = [](const SimulationResult& r, double from, double to) {

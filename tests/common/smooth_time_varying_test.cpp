@@ -15,8 +15,6 @@
 namespace piconet::posture {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 // Largest distance from the goal in each window of `window` seconds.
 std::vector<double> window_maxima(Pose p, const Pose& goal, double duration, double window) {
   const SmoothTimeVaryingGains gains{};
@@ -68,9 +66,9 @@ TEST(SmoothTimeVarying, RestsAtTheGoal) {
 // Recomputed from Eq. (13), (16), (50) in the goal frame.
 TEST(SmoothTimeVarying, RecomputedFromTheEquations) {
   const SmoothTimeVaryingGains g{};
-  const Pose goal{1.0, -1.0, kPi / 2};
+  const Pose goal{1.0, -1.0, std::numbers::pi / 2};
   // Goal frame: (x, y, theta) = (-1.5, 0.02, 0.3).
-  const Pose robot{goal.x - 0.02, goal.y - 1.5, kPi / 2 + 0.3};
+  const Pose robot{goal.x - 0.02, goal.y - 1.5, std::numbers::pi / 2 + 0.3};
   const double x = -1.5, y = 0.02, th = 0.3, t = 2.0, x_d = -1.2;
   const double e_1 = std::cos(th) * (x_d - x) - std::sin(th) * y;
   const double e_2 = -std::sin(th) * (x_d - x) - std::cos(th) * y;
@@ -96,24 +94,25 @@ TEST(SmoothTimeVarying, HeadingErrorZeroGuardIsFiniteAndContinuous) {
 
 TEST(SmoothTimeVarying, InitialStateIsTheRobotCoordinateAlongTheGoalAxis) {
   EXPECT_NEAR(initial_state(Pose{-10, -10, 0}, Pose{0, 0, 0}).x_d, -10.0, 1e-12);
-  EXPECT_NEAR(initial_state(Pose{-10, -10, 0}, Pose{-10, 10, kPi / 2}).x_d, -20.0, 1e-12);
+  EXPECT_NEAR(initial_state(Pose{-10, -10, 0}, Pose{-10, 10, std::numbers::pi / 2}).x_d, -20.0,
+              1e-12);
 }
 
 TEST(SmoothTimeVarying, StepIntegratesTheVirtualReference) {
   EXPECT_NEAR(step({1.0}, SmoothTimeVaryingOutput{{}, -2.0}, 0.01).x_d, 0.98, 1e-15);
 }
 
-std::string message_of(const SmoothTimeVaryingGains& g) {
+std::string smooth_message(const SmoothTimeVaryingGains& g) {
   return piconet::test::validate_message(g);
 }
 
 TEST(SmoothTimeVaryingGains, ValidateNamesTheField) {
-  EXPECT_EQ(message_of({}), "valid");
-  EXPECT_EQ(message_of({.k_1 = -0.5}), "k_1 = -0.5: must be > 0");
-  EXPECT_EQ(message_of({.k_3 = 0.0}), "k_3 = 0: must be > 0");
-  EXPECT_EQ(message_of({.k_4 = -2.0}), "k_4 = -2: must be > 0");
-  EXPECT_EQ(message_of({.k_5 = 0.0}), "k_5 = 0: must be > 0");
-  EXPECT_EQ(message_of({.k_6 = -50.0}), "k_6 = -50: must be > 0");
+  EXPECT_EQ(smooth_message({}), "valid");
+  EXPECT_EQ(smooth_message({.k_1 = -0.5}), "k_1 = -0.5: must be > 0");
+  EXPECT_EQ(smooth_message({.k_3 = 0.0}), "k_3 = 0: must be > 0");
+  EXPECT_EQ(smooth_message({.k_4 = -2.0}), "k_4 = -2: must be > 0");
+  EXPECT_EQ(smooth_message({.k_5 = 0.0}), "k_5 = 0: must be > 0");
+  EXPECT_EQ(smooth_message({.k_6 = -50.0}), "k_6 = -50: must be > 0");
 }
 
 }  // namespace

@@ -22,12 +22,8 @@
 namespace piconet::formation {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 using test::cases;
 using test::follower_with_castor;
-
-Pose random_pose(std::mt19937_64& rng) { return test::random_pose(rng, 5.0); }
 
 // Robots 1 and 2 seen from a castor point c: robot i at distance l_i in the
 // direction a_i + pi (so the direction from robot i to c is a_i).
@@ -44,11 +40,11 @@ Layout layout(Point c, double l_1, double a_1, double l_2, double a_2, double th
 TEST(SscRelativeDynamics, Equation9MatchesFiniteDifferencesOfEquation8) {
   std::mt19937_64 rng(21);
   std::uniform_real_distribution<double> v(-2.0, 2.0), w(-2.0, 2.0), d_dist(0.2, 1.5),
-      ang(-kPi, kPi);
+      ang(-std::numbers::pi, std::numbers::pi);
   const double h = 1e-5;
   for (int i = 0; i < cases(300); ++i) {
-    const RobotState r1{random_pose(rng), {v(rng), w(rng)}};
-    const RobotState r2{random_pose(rng), {v(rng), w(rng)}};
+    const RobotState r1{test::random_pose(rng, 5.0), {v(rng), w(rng)}};
+    const RobotState r2{test::random_pose(rng, 5.0), {v(rng), w(rng)}};
     const double d = d_dist(rng);
     const Pose f = follower_with_castor({v(rng), v(rng)}, ang(rng), d);
     const Twist u_f{v(rng), w(rng)};
@@ -71,11 +67,11 @@ TEST(Ssc, LinearisesBothSeparationsExactly) {
   std::uniform_real_distribution<double> v(-2.0, 2.0), w(-2.0, 2.0), k(0.2, 3.0), sep(0.5, 4.0);
   int checked = 0;
   for (int i = 0; i < cases(500); ++i) {
-    const RobotState r1{random_pose(rng), {v(rng), w(rng)}};
-    const RobotState r2{random_pose(rng), {v(rng), w(rng)}};
+    const RobotState r1{test::random_pose(rng, 5.0), {v(rng), w(rng)}};
+    const RobotState r2{test::random_pose(rng, 5.0), {v(rng), w(rng)}};
     const SscTarget target{2.0 + sep(rng), 2.0 + sep(rng), 1.0, 1e-3};
     const SscGains gains{k(rng), k(rng)};
-    const Pose f = random_pose(rng);
+    const Pose f = test::random_pose(rng, 5.0);
     const SscRelative z = ssc_relative(r1.pose, r2.pose, f, target.d);
     if (std::abs(std::sin(z.gamma_2 - z.gamma_1)) < 0.05) continue;
     ++checked;
@@ -88,7 +84,7 @@ TEST(Ssc, LinearisesBothSeparationsExactly) {
   EXPECT_GT(checked, cases(500) / 2);
 }
 
-struct ClosedLoopResult {
+struct SscClosedLoop {
   double e_1_0, e_2_0, e_1_T, e_2_T;
 };
 
@@ -97,16 +93,16 @@ struct ClosedLoopResult {
 // nearly the distance 2 sqrt 3 of the Eq. (49) triangle (the desired
 // castor point sees them 120 deg apart, sin(gamma_2 - gamma_1) ~ 0.87);
 // the follower on the SSC law, its castor point up to 0.4 m off in x and y.
-ClosedLoopResult run_closed_loop(std::uint64_t seed, double dt, double T, const SscGains& gains) {
+SscClosedLoop run_ssc_closed_loop(std::uint64_t seed, double dt, double T, const SscGains& gains) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> v(0.3, 1.5), w(-0.5, 0.5), off(-0.4, 0.4), ang(-0.3, 0.3),
-      heading(-kPi, kPi), dv(-0.02, 0.02);
+      heading(-std::numbers::pi, std::numbers::pi), dv(-0.02, 0.02);
   const SscTarget target{2.0, 2.0, 1.0, 1e-3};
   const double th = heading(rng);
   // The desired castor point (origin) at bearing 240 deg from robot 1 and
   // 120 deg from robot 2, both robots heading th.
-  const Layout lay = layout({0.0, 0.0}, target.l_1d, th + 4 * kPi / 3, target.l_2d,
-                            th + 2 * kPi / 3, th, th, th, target.d);
+  const Layout lay = layout({0.0, 0.0}, target.l_1d, th + 4 * std::numbers::pi / 3, target.l_2d,
+                            th + 2 * std::numbers::pi / 3, th, th, th, target.d);
   RobotState r1{lay.r1, {v(rng), w(rng)}};
   RobotState r2{lay.r2, {r1.twist.v + dv(rng), r1.twist.omega + dv(rng)}};
   Pose f = follower_with_castor({off(rng), off(rng)}, th + ang(rng), target.d);
@@ -139,7 +135,7 @@ TEST(Ssc, ClosedLoopSeparationsDecayExponentially) {
   const double dt = 1e-3, T = 1.0;
   for (int i = 0; i < cases(20); ++i) {
     const SscGains gains{k(rng), k(rng)};
-    const ClosedLoopResult r = run_closed_loop(200 + i, dt, T, gains);
+    const SscClosedLoop r = run_ssc_closed_loop(200 + i, dt, T, gains);
     EXPECT_NEAR(r.e_1_T, r.e_1_0 * std::exp(-gains.k_1 * T), 5e-3 * (std::abs(r.e_1_0) + 0.1));
     EXPECT_NEAR(r.e_2_T, r.e_2_0 * std::exp(-gains.k_2 * T), 5e-3 * (std::abs(r.e_2_0) + 0.1));
   }
@@ -149,7 +145,7 @@ TEST(Ssc, ClosedLoopDeviationIsFirstOrderInDt) {
   const SscGains gains{1.0, 1.0};
   const double T = 1.0;
   auto deviation = [&](double dt) {
-    const ClosedLoopResult r = run_closed_loop(5, dt, T, gains);
+    const SscClosedLoop r = run_ssc_closed_loop(5, dt, T, gains);
     return std::hypot(r.e_1_T - r.e_1_0 * std::exp(-T), r.e_2_T - r.e_2_0 * std::exp(-T));
   };
   const double coarse = deviation(2e-3);
@@ -174,8 +170,10 @@ PaperEq43 paper_eq43(const RobotState& r1, const RobotState& r2, const Pose& f,
   const double cx = f.x + d * std::cos(f.theta), cy = f.y + d * std::sin(f.theta);
   const double l_1 = std::hypot(r1.pose.x - cx, r1.pose.y - cy);
   const double l_2 = std::hypot(r2.pose.x - cx, r2.pose.y - cy);
-  const double phi_1 = kPi - std::atan2(cy - r1.pose.y, r1.pose.x - cx) - r1.pose.theta;
-  const double phi_2 = kPi - std::atan2(cy - r2.pose.y, r2.pose.x - cx) - r2.pose.theta;
+  const double phi_1 =
+      std::numbers::pi - std::atan2(cy - r1.pose.y, r1.pose.x - cx) - r1.pose.theta;
+  const double phi_2 =
+      std::numbers::pi - std::atan2(cy - r2.pose.y, r2.pose.x - cx) - r2.pose.theta;
   const double g_1 = phi_1 + r1.pose.theta - f.theta;
   const double g_2 = phi_2 + r2.pose.theta - f.theta;
   const double v_1 = r1.twist.v, v_2 = r2.twist.v;
@@ -198,11 +196,11 @@ TEST(Ssc, DiffersFromPrintedEquation43ExactlyInTheV2Term) {
   std::uniform_real_distribution<double> v(0.2, 2.0), w(-2.0, 2.0), k(0.2, 3.0), sep(0.5, 4.0);
   int checked = 0;
   for (int i = 0; i < cases(500); ++i) {
-    const RobotState r1{random_pose(rng), {v(rng), w(rng)}};
-    const RobotState r2{random_pose(rng), {v(rng), w(rng)}};
+    const RobotState r1{test::random_pose(rng, 5.0), {v(rng), w(rng)}};
+    const RobotState r2{test::random_pose(rng, 5.0), {v(rng), w(rng)}};
     const SscTarget target{2.0 + sep(rng), 2.0 + sep(rng), 1.0, 1e-3};
     const SscGains gains{k(rng), k(rng)};
-    const Pose f = random_pose(rng);
+    const Pose f = test::random_pose(rng, 5.0);
     const SscRelative z = ssc_relative(r1.pose, r2.pose, f, target.d);
     if (std::abs(std::sin(z.gamma_2 - z.gamma_1)) < 0.05) continue;
     const Twist ours = ssc(r1, r2, f, target, gains);
@@ -231,7 +229,8 @@ TEST(Ssc, GuardSaturatesTheDenominatorWithItsSign) {
   const RobotState u1{{}, {1.0, 0.1}};
   const RobotState u2{{}, {0.8, -0.2}};
   auto at = [&](double delta) {  // directions to the castor differ by pi + delta
-    const Layout lay = layout({1.0, 2.0}, 2.3, 0.4, 1.7, 0.4 + kPi + delta, 0.1, -0.3, 0.5, 1.0);
+    const Layout lay =
+        layout({1.0, 2.0}, 2.3, 0.4, 1.7, 0.4 + std::numbers::pi + delta, 0.1, -0.3, 0.5, 1.0);
     RobotState r1 = u1, r2 = u2;
     r1.pose = lay.r1;
     r2.pose = lay.r2;
@@ -274,38 +273,42 @@ TEST(Ssc, GuardSaturatesTheDenominatorWithItsSign) {
   }
 }
 
-template <typename F>
-std::string message_of(F&& f) {
-  return piconet::test::error_message(f);
-}
-
 TEST(SscGains, ValidateNamesFieldValueAndRule) {
   EXPECT_NO_THROW((SscGains{1.0, 1.0}.validate()));
-  EXPECT_EQ(message_of([] { SscGains{-1.0, 1.0}.validate(); }), "k_1 = -1: must be > 0");
-  EXPECT_EQ(message_of([] { SscGains{1.0, 0.0}.validate(); }), "k_2 = 0: must be > 0");
+  EXPECT_EQ(piconet::test::error_message([] {
+              SscGains{-1.0, 1.0}.validate();
+            }),
+            "k_1 = -1: must be > 0");
+  EXPECT_EQ(piconet::test::error_message([] {
+              SscGains{1.0, 0.0}.validate();
+            }),
+            "k_2 = 0: must be > 0");
 }
 
 TEST(SscTarget, ValidateNamesFieldValueAndRule) {
   EXPECT_NO_THROW((SscTarget{2.0, 2.0, 1.0, 1e-3}.validate()));  // Eq. (49): l_id = 2d
-  EXPECT_EQ(message_of([] {
+  EXPECT_EQ(piconet::test::error_message([] {
               SscTarget{1.5, 2.0, 1.0, 1e-3}.validate();
             }),
             "l_1d = 1.5: must be >= 2 d = 2 (collision limit of paper section 2)");
-  EXPECT_EQ(message_of([] {
+  EXPECT_EQ(piconet::test::error_message([] {
               SscTarget{2.0, 0.5, 0.5, 1e-3}.validate();
             }),
             "l_2d = 0.5: must be >= 2 d = 1 (collision limit of paper section 2)");
-  EXPECT_EQ(message_of([] { SscTarget{2.0, 2.0, 0.0, 1e-3}.validate(); }), "d = 0: must be > 0");
-  EXPECT_EQ(message_of([] {
+  EXPECT_EQ(piconet::test::error_message([] {
+              SscTarget{2.0, 2.0, 0.0, 1e-3}.validate();
+            }),
+            "d = 0: must be > 0");
+  EXPECT_EQ(piconet::test::error_message([] {
               SscTarget{2.0, 2.0, 1.0, 0.0}.validate();
             }),
             "min_sin = 0: must be > 0 and < 1");
-  EXPECT_EQ(message_of([] {
+  EXPECT_EQ(piconet::test::error_message([] {
               SscTarget{2.0, 2.0, 1.0, 2.0}.validate();
             }),
             "min_sin = 2: must be > 0 and < 1");
   // min_sin = 1 would replace every denominator of Eq. (43).
-  EXPECT_EQ(message_of([] {
+  EXPECT_EQ(piconet::test::error_message([] {
               SscTarget{2.0, 2.0, 1.0, 1.0}.validate();
             }),
             "min_sin = 1: must be > 0 and < 1");

@@ -8,8 +8,6 @@
 namespace piconet::tracking {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 TEST(TrackingError, IsTheReferenceSeenFromTheRobot) {
   // Place the reference at e_1 ahead and e_2 to the left of the robot, then
   // recover e_1, e_2 from Eq. (13).
@@ -35,8 +33,9 @@ TEST(TrackingError, PreservesTheDistance) {
 
 TEST(TrackingError, WrapsTheHeadingError) {
   const TrackingError e = tracking_error(Pose{0, 0, 3.0}, Pose{0, 0, -3.0});
-  EXPECT_NEAR(e.e_3, 2.0 * kPi - 6.0, 1e-12);
-  const TrackingError same = tracking_error(Pose{0, 0, kPi}, Pose{0, 0, -kPi});
+  EXPECT_NEAR(e.e_3, 2.0 * std::numbers::pi - 6.0, 1e-12);
+  const TrackingError same =
+      tracking_error(Pose{0, 0, std::numbers::pi}, Pose{0, 0, -std::numbers::pi});
   EXPECT_NEAR(std::sin(same.e_3), 0.0, 1e-15);
   EXPECT_NEAR(std::cos(same.e_3), 1.0, 1e-15);
 }

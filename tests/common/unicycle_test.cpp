@@ -8,8 +8,6 @@
 namespace piconet {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 // One classical RK4 step of Eq. (3), theta left unwrapped.
 Pose rk4_step(const Pose& p, const Twist& u, double h) {
   auto f = [&](const Pose& q) {
@@ -69,16 +67,16 @@ TEST(Integrate, TwoHalfStepsEqualOneStep) {
 
 TEST(Integrate, WrapsTheHeading) {
   const Pose end = integrate(Pose{0.0, 0.0, 3.0}, Twist{0.0, 1.0}, 1.0);
-  EXPECT_NEAR(end.theta, 4.0 - 2.0 * kPi, 1e-12);
-  EXPECT_GT(end.theta, -kPi);
-  EXPECT_LE(end.theta, kPi);
+  EXPECT_NEAR(end.theta, 4.0 - 2.0 * std::numbers::pi, 1e-12);
+  EXPECT_GT(end.theta, -std::numbers::pi);
+  EXPECT_LE(end.theta, std::numbers::pi);
 }
 
 TEST(Integrate, StraightLineWhenOmegaIsZero) {
-  const Pose end = integrate(Pose{1.0, 1.0, kPi / 6}, Twist{2.0, 0.0}, 3.0);
-  EXPECT_NEAR(end.x, 1.0 + 6.0 * std::cos(kPi / 6), 1e-12);
-  EXPECT_NEAR(end.y, 1.0 + 6.0 * std::sin(kPi / 6), 1e-12);
-  EXPECT_NEAR(end.theta, kPi / 6, 1e-15);
+  const Pose end = integrate(Pose{1.0, 1.0, std::numbers::pi / 6}, Twist{2.0, 0.0}, 3.0);
+  EXPECT_NEAR(end.x, 1.0 + 6.0 * std::cos(std::numbers::pi / 6), 1e-12);
+  EXPECT_NEAR(end.y, 1.0 + 6.0 * std::sin(std::numbers::pi / 6), 1e-12);
+  EXPECT_NEAR(end.theta, std::numbers::pi / 6, 1e-15);
 }
 
 TEST(Integrate, SmallTurnRateGuardIsContinuous) {

@@ -10,7 +10,7 @@
 namespace piconet {
 namespace {
 
-std::string message_of(std::string_view name, double value, double bound) {
+std::string bound_message(std::string_view name, double value, double bound) {
   return piconet::test::error_message([&] { require_greater(name, value, bound); });
 }
 
@@ -20,17 +20,18 @@ TEST(RequireGreater, AcceptsValuesAboveTheBound) {
 }
 
 TEST(RequireGreater, NamesFieldValueAndRule) {
-  EXPECT_EQ(message_of("k_p1", -1.0, 0.0), "k_p1 = -1: must be > 0");
-  EXPECT_EQ(message_of("zeta", 0.0, 0.0), "zeta = 0: must be > 0");
-  EXPECT_EQ(message_of("c_3", -1.5, -1.0), "c_3 = -1.5: must be > -1");
-  EXPECT_EQ(message_of("b", 0.1 - 0.3, 0.0), "b = -0.19999999999999998: must be > 0");
+  EXPECT_EQ(bound_message("k_p1", -1.0, 0.0), "k_p1 = -1: must be > 0");
+  EXPECT_EQ(bound_message("zeta", 0.0, 0.0), "zeta = 0: must be > 0");
+  EXPECT_EQ(bound_message("c_3", -1.5, -1.0), "c_3 = -1.5: must be > -1");
+  EXPECT_EQ(bound_message("b", 0.1 - 0.3, 0.0), "b = -0.19999999999999998: must be > 0");
 }
 
 TEST(RequireGreater, RejectsNanAndInfinity) {
-  EXPECT_EQ(message_of("k", std::numeric_limits<double>::quiet_NaN(), 0.0), "k = nan: must be > 0");
-  EXPECT_EQ(message_of("k", std::numeric_limits<double>::infinity(), 0.0),
+  EXPECT_EQ(bound_message("k", std::numeric_limits<double>::quiet_NaN(), 0.0),
+            "k = nan: must be > 0");
+  EXPECT_EQ(bound_message("k", std::numeric_limits<double>::infinity(), 0.0),
             "k = inf: must be finite");
-  EXPECT_EQ(message_of("k", -std::numeric_limits<double>::infinity(), 0.0),
+  EXPECT_EQ(bound_message("k", -std::numeric_limits<double>::infinity(), 0.0),
             "k = -inf: must be > 0");
 }
 

@@ -8,6 +8,7 @@
 #include "common/scenario_json.hpp"
 #include "common/unicycle.hpp"
 #include "follower/follower_step.hpp"
+#include "follower_test_support.hpp"
 
 namespace piconet::follower {
 namespace {
@@ -28,15 +29,7 @@ Scenario pair(const std::string& clock = "lockstep") {
   return scenario_from_json(j);
 }
 
-ont::Assignment assignment_of(const Scenario& s) {
-  ont::Assignment a;
-  a.follower = s.followers[0];
-  a.dt = s.dt;
-  a.steps = s.steps();
-  a.duration = s.duration;
-  a.clock = s.clock;
-  return a;
-}
+using test::assignment_of;
 
 const ont::RobotReport kLeader{"leader", {0.1, 0.02, 0.05}, {1.0, 0.2}};
 

@@ -10,6 +10,7 @@
 #include "common/scenario_json.hpp"
 #include "common/unicycle.hpp"
 #include "follower/follower_step.hpp"
+#include "follower_test_support.hpp"
 
 namespace piconet::follower {
 namespace {
@@ -30,15 +31,7 @@ Scenario pair(const nlohmann::json& sensing, const std::string& clock = "lockste
   return scenario_from_json(j);
 }
 
-ont::Assignment assignment_of(const Scenario& s) {
-  ont::Assignment a;
-  a.follower = s.followers[0];
-  a.dt = s.dt;
-  a.steps = s.steps();
-  a.duration = s.duration;
-  a.clock = s.clock;
-  return a;
-}
+using test::assignment_of;
 
 /// The assignment after a round trip through the agree's text.
 ont::Assignment over_the_wire(const ont::Assignment& a) {

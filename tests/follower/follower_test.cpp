@@ -18,6 +18,7 @@
 #include "common/unicycle.hpp"
 #include "follower/follower_run.hpp"
 #include "follower/follower_step.hpp"
+#include "follower_test_support.hpp"
 
 namespace piconet::follower {
 namespace {
@@ -39,15 +40,7 @@ Scenario two_robots(const std::string& clock = "lockstep") {
   return scenario_from_json(j);
 }
 
-ont::Assignment assignment_of(const Scenario& s) {
-  ont::Assignment a;
-  a.follower = s.followers[0];
-  a.dt = s.dt;
-  a.steps = s.steps();
-  a.duration = s.duration;
-  a.clock = s.clock;
-  return a;
-}
+using test::assignment_of;
 
 /// The step the leader sends at k: the leader's state from simulate().
 ont::Step step_of(const SimulationResult& sim, std::int64_t k) {

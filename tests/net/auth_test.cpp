@@ -279,7 +279,7 @@ TEST(Nonce, IsFreshEachTime) { EXPECT_NE(random_nonce(), random_nonce()); }
 
 // --- sessions over loopback -------------------------------------------------
 
-std::string frame_bytes(const std::string& body) { return acl::make_frame(body); }
+std::string framed(const std::string& body) { return acl::make_frame(body); }
 
 class AuthSessionTest : public ::testing::Test {
  protected:
@@ -437,7 +437,7 @@ TEST_F(AuthSessionTest, ALeaderRefusesAPeerThatSendsAMessageInsteadOfAHello) {
   std::optional<SessionEnd> ended;
   leader->start([&](std::string b) { at_leader.push_back(std::move(b)); },
                 [&](const SessionEnd& e) { ended = e; });
-  boost::asio::write(*client_socket_, boost::asio::buffer(frame_bytes(kVectorSubscribe)));
+  boost::asio::write(*client_socket_, boost::asio::buffer(framed(kVectorSubscribe)));
   ASSERT_TRUE(run_until([&] { return ended.has_value(); }));
   EXPECT_TRUE(at_leader.empty());
   EXPECT_THAT(
@@ -458,9 +458,8 @@ TEST_F(AuthSessionTest, AFollowerDoesNotActOnACancelWithoutMac) {
   const auto hello = read_frames(*server_socket_, 1);
   ASSERT_EQ(hello.size(), 1u);
   EXPECT_THAT(hello[0], HasSubstr("piconet-auth 1 follower f1 "));
-  boost::asio::write(
-      *server_socket_,
-      boost::asio::buffer(frame_bytes(leader_hello(random_nonce())) + frame_bytes(kVectorCancel)));
+  boost::asio::write(*server_socket_, boost::asio::buffer(framed(leader_hello(random_nonce())) +
+                                                          framed(kVectorCancel)));
   ASSERT_TRUE(run_until([&] { return ended.has_value(); }));
   EXPECT_TRUE(at_follower.empty());
   EXPECT_THAT(ended->what, HasSubstr("not authenticated: frame 1 after the hello: wrong MAC"));
@@ -474,7 +473,7 @@ TEST_F(AuthSessionTest, AFollowerRefusesALeaderWithoutAHello) {
   std::optional<SessionEnd> ended;
   follower->start([&](std::string b) { at_follower.push_back(std::move(b)); },
                   [&](const SessionEnd& e) { ended = e; });
-  boost::asio::write(*server_socket_, boost::asio::buffer(frame_bytes(kVectorCancel)));
+  boost::asio::write(*server_socket_, boost::asio::buffer(framed(kVectorCancel)));
   ASSERT_TRUE(run_until([&] { return ended.has_value(); }));
   EXPECT_TRUE(at_follower.empty());
   EXPECT_THAT(ended->what, HasSubstr("expected the leader's hello"));

@@ -11,6 +11,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "bluetooth_probe.hpp"
+
 namespace piconet::net {
 namespace {
 
@@ -215,12 +217,7 @@ TEST(SocketAddress, UnresolvableHostSaysSo) {
   }
 }
 
-bool kernel_has_bluetooth() {
-  const int fd = ::socket(AF_BLUETOOTH, SOCK_STREAM, BTPROTO_RFCOMM);
-  if (fd < 0) return false;
-  ::close(fd);
-  return true;
-}
+using test::kernel_has_bluetooth;
 
 TEST(SocketAddress, AdapterLookupWithoutBluetoothIsClear) {
   if (kernel_has_bluetooth()) GTEST_SKIP() << "this kernel has Bluetooth sockets";

@@ -13,18 +13,15 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
 
+#include "bluetooth_probe.hpp"
+
 namespace piconet::net {
 namespace {
 
 using ::testing::HasSubstr;
 using namespace std::chrono_literals;
 
-bool kernel_has_bluetooth() {
-  const int fd = ::socket(AF_BLUETOOTH, SOCK_STREAM, BTPROTO_RFCOMM);
-  if (fd < 0) return false;
-  ::close(fd);
-  return true;
-}
+using test::kernel_has_bluetooth;
 
 const char* const kNoBluetooth =
     ": Bluetooth sockets are not supported by this kernel (AF_BLUETOOTH: Address family not "
