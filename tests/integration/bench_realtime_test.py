@@ -2,8 +2,10 @@
 """scripts/bench --realtime end to end on short runs: the paced baseline
 (raw_round_baseline --rate) and the realtime piconet at the same rate, and a
 link model at its own rate with its own paced baseline; the JSON holds every
-figure the table prints, and the table has a row per run. Asserts nothing on
-time (the machine may be loaded): only that the runs happened and were read.
+figure the table prints, and the table has a row per run. Then the lockstep
+bench with --pin 0 (both sides on one CPU): the rows, and the CPUs used in the
+JSON and the table. Asserts nothing on time (the machine may be loaded): only
+that the runs happened and were read.
 
 usage: bench_realtime_test.py --bin BUILD_DIR --source SOURCE_DIR --work DIR
 """
@@ -68,6 +70,24 @@ def main():
     check(table.count("\n| baseline") == 2 and table.count("\n| piconet") == 2,
           f"a table row per run:\n{table}")
     check("load average" in table, "the table states the load")
+    check("CPUs used: all" in table, "the table says where the processes ran")
+
+    lockstep = os.path.join(args.work, "lockstep")
+    cmd = [sys.executable, os.path.join(args.source, "scripts", "bench"), "--followers", "1,3",
+           "--steps", "200", "--repeats", "1", "--pin", "0", "--bin", args.bin, "--out", lockstep]
+    print("+ " + " ".join(cmd), flush=True)
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    print(r.stderr[-3000:], flush=True)
+    check(r.returncode == 0, f"scripts/bench --pin 0 exits 0 (got {r.returncode})")
+    if r.returncode == 0:
+        result = json.load(open(os.path.join(lockstep, "bench.json")))
+        check(result["cpus"] == "0", f"bench.json cpus {result['cpus']}")
+        check([row["followers"] for row in result["rows"]] == [1, 3], f"rows {result['rows']}")
+        for row in result["rows"]:
+            check(row["piconet"]["runs"][0]["steps"] == 201 and row["baseline"]["median"] > 0,
+                  f"N = {row['followers']}: {row}")
+        table = open(os.path.join(lockstep, "bench.md")).read()
+        check("(used: 0)" in table, f"the table says the processes ran on CPU 0:\n{table}")
     if failures:
         print(f"{len(failures)} failures", flush=True)
         return 1
