@@ -16,7 +16,19 @@ std::string bound(double value, double limit, const std::string& path, const cha
          unit;
 }
 
+// Every value of a robot within its bound: the usual answer, which builds
+// no text (the checks run on every step and state, on both sides).
+bool twist_within(const Twist& u) {
+  return within(u.v, kMaxSpeed) && within(u.omega, kMaxTurnRate);
+}
+
+bool robot_within(const RobotReport& r) {
+  return within(r.pose.x, kMaxCoordinate) && within(r.pose.y, kMaxCoordinate) &&
+         within(r.pose.theta, kMaxHeading) && twist_within(r.twist);
+}
+
 std::string twist(const Twist& u, const std::string& path) {
+  if (twist_within(u)) return "";
   if (auto text = bound(u.v, kMaxSpeed, path + ".v", "m/s"); !text.empty()) return text;
   return bound(u.omega, kMaxTurnRate, path + ".omega", "rad/s");
 }
@@ -29,6 +41,7 @@ std::string k_range(std::int64_t k, std::int64_t steps, const std::string& path)
 }  // namespace
 
 std::string check_robot(const RobotReport& robot, const std::string& path) {
+  if (robot_within(robot)) return "";
   if (auto t = bound(robot.pose.x, kMaxCoordinate, path + ".x", "m"); !t.empty()) return t;
   if (auto t = bound(robot.pose.y, kMaxCoordinate, path + ".y", "m"); !t.empty()) return t;
   if (auto t = bound(robot.pose.theta, kMaxHeading, path + ".theta", "rad"); !t.empty()) return t;
@@ -57,6 +70,7 @@ std::string check_step(const Step& step, std::int64_t steps, double dt) {
   }
   if (!std::isfinite(step.sent)) return "step.sent = " + number(step.sent) + ": must be finite";
   for (std::size_t n = 0; n < step.robots.size(); ++n) {
+    if (robot_within(step.robots[n])) continue;
     if (auto t = check_robot(step.robots[n], "step.robots[" + std::to_string(n) + "]");
         !t.empty()) {
       return t;

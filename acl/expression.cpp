@@ -153,12 +153,14 @@ bool is_word_token(std::string_view token) { return classify_atom(token) == Atom
 bool needs_byte_length_encoding(std::string_view s) {
   // No early exit: every message content passes here, and a loop without
   // branches on the data is several times faster on the usual answer (no).
-  bool needs = false;
+  // The accumulator is a byte, not a bool: g++ -O3 then vectorises the loop
+  // (16 bytes a step; with a bool it stays a byte at a time).
+  unsigned char needs = 0;
   for (const char ch : s) {
     const auto c = static_cast<unsigned char>(ch);
-    needs |= (c < 0x20) | (c >= 0x7f) | (c == '"') | (c == '\\');
+    needs |= static_cast<unsigned char>((c < 0x20) | (c >= 0x7f) | (c == '"') | (c == '\\'));
   }
-  return needs;
+  return needs != 0;
 }
 
 }  // namespace piconet::acl

@@ -5,6 +5,7 @@
 #include <system_error>
 
 #include "acl/text.hpp"
+#include "common/shortest_double.hpp"
 
 namespace piconet::acl {
 namespace {
@@ -87,11 +88,11 @@ void append_double(double value, std::string& out) {
     throw NumberError(0, std::string("cannot write ") + (value > 0 ? "+" : "-") +
                              "infinity: only finite numbers travel");
   }
+  // std::to_chars's text, from the traces' faster writer (the same
+  // characters: common/shortest_double.hpp and its tests).
+  static_assert(kMaxDoubleChars >= kShortestDoubleMaxChars);
   char buf[kMaxDoubleChars];
-  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, value);
-  // The shortest form of any finite double fits in 24 characters.
-  if (ec != std::errc()) throw NumberError(0, "to_chars failed");
-  out.append(buf, end);
+  out.append(buf, write_shortest(buf, value));
 }
 
 std::string format_double(double value) {
