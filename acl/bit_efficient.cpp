@@ -80,6 +80,7 @@ unsigned char digit_code(char c) {
   }
 }
 
+using text::encode_fail;
 using text::quote;
 using text::to_lower;
 
@@ -93,11 +94,6 @@ bool is_user_parameter_word(std::string_view name) {
 }
 
 // ---------------------------------------------------------------- encoding
-
-[[noreturn]] void bit_encode_fail(std::string_view what, std::string_view value,
-                                  std::string_view rule) {
-  throw EncodeError(std::string(what) + " = " + quote(value) + ": " + std::string(rule));
-}
 
 void put(unsigned char b, std::string& out) { out += static_cast<char>(b); }
 
@@ -117,7 +113,7 @@ void put_string(std::string_view s, std::string& out) {
     put(static_cast<unsigned char>(n >> 8), out);
     put(static_cast<unsigned char>(n), out);
   } else {
-    if (n > 0xFFFFFFFFu) bit_encode_fail("string", s.substr(0, 16), "longer than 2^32 - 1 bytes");
+    if (n > 0xFFFFFFFFu) encode_fail("string", s.substr(0, 16), "longer than 2^32 - 1 bytes");
     put(kLen32, out);
     for (int shift = 24; shift >= 0; shift -= 8) put(static_cast<unsigned char>(n >> shift), out);
   }
@@ -157,7 +153,7 @@ void put_list(const Expression& e, std::string& out) {
   std::size_t first = 0;
   if (!e.items.empty() && e.items.front().kind == Expression::Kind::kWord) {
     const std::string& w = e.items.front().text;
-    if (!is_word_token(w)) bit_encode_fail("word", w, "not a Word");
+    if (!is_word_token(w)) encode_fail("word", w, "not a Word");
     put(kLevelDown | kWord, out);  // 0x70: '(' and a word
     out.append(w);
     put(0x00, out);
@@ -173,9 +169,9 @@ void put_expression(const Expression& e, std::string& out) {
   switch (e.kind) {
     case Expression::Kind::kWord:
       if (!is_word_token(e.text)) {
-        bit_encode_fail("word", e.text,
-                        "not a Word (first byte not # 0-9 - @ \", no bytes 0x00-0x20 ( ), valid "
-                        "UTF-8, not a number)");
+        encode_fail("word", e.text,
+                    "not a Word (first byte not # 0-9 - @ \", no bytes 0x00-0x20 ( ), valid "
+                    "UTF-8, not a number)");
       }
       put_word(e.text, out);
       break;
@@ -183,7 +179,7 @@ void put_expression(const Expression& e, std::string& out) {
       put_string(e.text, out);
       break;
     case Expression::Kind::kNumber:
-      if (!is_number_token(e.text)) bit_encode_fail("number", e.text, "not an Integer or Float");
+      if (!is_number_token(e.text)) encode_fail("number", e.text, "not an Integer or Float");
       put(kDecimal, out);
       put_digits(e.text, out);
       break;
@@ -192,7 +188,7 @@ void put_expression(const Expression& e, std::string& out) {
       // of its text, which a decoder reads back as a DateTime (the token
       // rules of the string form, where DateTime wins over Word).
       if (!is_date_time_token(e.text)) {
-        bit_encode_fail("DateTime", e.text, "not of the form [+|-]YYYYMMDDThhmmssmmm[letter]");
+        encode_fail("DateTime", e.text, "not of the form [+|-]YYYYMMDDThhmmssmmm[letter]");
       }
       put_word(e.text, out);
       break;
@@ -207,9 +203,9 @@ void put_user_parameters(const std::vector<UserParameter>& params, unsigned char
   text::CaseFoldedNames seen;
   for (const auto& [name, value] : params) {
     if (!is_user_parameter_word(name)) {
-      bit_encode_fail("user parameter name", name, "must be X-<word characters>");
+      encode_fail("user parameter name", name, "must be X-<word characters>");
     }
-    if (!seen.insert(name)) bit_encode_fail("user parameter", name, "given twice");
+    if (!seen.insert(name)) encode_fail("user parameter", name, "given twice");
     put(code, out);
     put_word(name, out);
     put_expression(value, out);
@@ -217,7 +213,7 @@ void put_user_parameters(const std::vector<UserParameter>& params, unsigned char
 }
 
 void put_aid(const AgentIdentifier& aid, std::string& out) {
-  if (!is_word_token(aid.name)) bit_encode_fail("agent-identifier :name", aid.name, "not a Word");
+  if (!is_word_token(aid.name)) encode_fail("agent-identifier :name", aid.name, "not a Word");
   put(kAid, out);
   put_word(aid.name, out);
   if (!aid.addresses.empty()) {
@@ -824,7 +820,7 @@ void encode_bit_efficient(const Message& m, std::string& out) {
   put_parameter(kOntology, m.ontology, body);
   if (m.protocol) {
     if (m.protocol->kind != Expression::Kind::kWord || !is_word_token(m.protocol->text)) {
-      bit_encode_fail(":protocol", m.protocol->text, "must be a Word");
+      encode_fail(":protocol", m.protocol->text, "must be a Word");
     }
     put(kProtocol, body);
     put_word(m.protocol->text, body);
@@ -834,7 +830,7 @@ void encode_bit_efficient(const Message& m, std::string& out) {
   put_parameter(kInReplyTo, m.in_reply_to, body);
   if (m.reply_by) {
     if (m.reply_by->kind != Expression::Kind::kDateTime || !is_date_time_token(m.reply_by->text)) {
-      bit_encode_fail(":reply-by", m.reply_by->text, "must be a DateTime");
+      encode_fail(":reply-by", m.reply_by->text, "must be a DateTime");
     }
     put(kReplyBy, body);
     put_date_time(m.reply_by->text, body);

@@ -39,6 +39,7 @@ namespace {
 constexpr bool is_space(unsigned char c) {
   return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
 }
+using text::encode_fail;
 using text::iequals;
 using text::is_delimiter;
 using text::is_digit;
@@ -610,11 +611,6 @@ void encode_string(std::string_view s, bool byte_length, std::string& out) {
     out.append(s);
     out += '"';
   }
-}
-
-[[noreturn]] void encode_fail(std::string_view what, std::string_view value,
-                              std::string_view rule) {
-  throw EncodeError(std::string(what) + " = " + quote(value) + ": " + std::string(rule));
 }
 
 void encode_expression_to(const Expression& e, std::string& out) {

@@ -1,13 +1,16 @@
 #pragma once
 // Small text helpers shared by the codecs (string and bit-efficient) and the
-// representation agreement: ASCII case folding and the quoting of a token in
-// an error message. Internal to acl/.
+// representation agreement: ASCII case folding, the digit and delimiter
+// classes, the quoting of a token in an error message and the encoders'
+// error. Internal to acl/.
 
 #include <cstddef>
 #include <string>
 #include <string_view>
 #include <unordered_set>
 #include <utility>
+
+#include "acl/codec.hpp"
 
 namespace piconet::acl::text {
 
@@ -68,5 +71,12 @@ class CaseFoldedNames {
  private:
   std::unordered_set<std::string> names_;
 };
+
+/// Throws EncodeError "WHAT = VALUE: RULE" (VALUE quoted as above): what
+/// both encoders say of a value they cannot write.
+[[noreturn]] inline void encode_fail(std::string_view what, std::string_view value,
+                                     std::string_view rule) {
+  throw EncodeError(std::string(what) + " = " + quote(value) + ": " + std::string(rule));
+}
 
 }  // namespace piconet::acl::text

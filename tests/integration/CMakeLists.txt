@@ -123,8 +123,8 @@ set_tests_properties(integration.binary_traces PROPERTIES LABELS integration TIM
 
 # scripts/bench --realtime on 2 s runs (3 followers at 50 Hz, bluetooth-br at
 # 10 Hz): the paced baseline and the realtime runs happen and are read into
-# the table and the JSON; then the lockstep bench with --pin 0. Nothing on time is asserted; it keeps time, so it
-# takes the realtime lock.
+# the table and the JSON; then the lockstep bench with --pin 0. Nothing on
+# time is asserted; it keeps time, so it takes the realtime lock.
 add_test(NAME integration.bench_realtime
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_realtime_test.py
                  --bin ${PROJECT_BINARY_DIR}
