@@ -4,6 +4,7 @@
 // the reader accepts only the exact text the writer writes and says nullopt
 // to anything else, so every error, every other spelling and every other
 // content still goes through parse_message and decode_message.
+#include <array>
 #include <charconv>
 #include <cstring>
 #include <optional>
@@ -12,8 +13,8 @@
 #include <variant>
 
 #include "acl/codec.hpp"
-#include "acl/number.hpp"
 #include "acl/ontology.hpp"
+#include "acl/text.hpp"
 
 namespace piconet::acl::ontology {
 namespace {
@@ -52,14 +53,23 @@ std::string& content_scratch() {
 
 // ------------------------------------------------------------- reading
 
-constexpr bool is_number_char(char c) {
-  return (c >= '0' && c <= '9') || c == '+' || c == '-' || c == '.' || c == 'e' || c == 'E';
+constexpr bool is_word_start(char c) {
+  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_';
 }
 
-constexpr bool is_word_char(char c) {
-  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
-         c == '-' || c == '.' || c == ':';
-}
+/// The characters of a safe word after its first (is_safe_word): letters,
+/// digits and "_-.:", as a table (a load a byte instead of seven compares).
+constexpr auto kWordChars = [] {
+  std::array<bool, 256> table{};
+  for (int c = 0; c < 256; ++c) {
+    const char ch = static_cast<char>(c);
+    table[static_cast<std::size_t>(c)] =
+        is_word_start(ch) || text::is_digit(ch) || ch == '-' || ch == '.' || ch == ':';
+  }
+  return table;
+}();
+
+constexpr bool is_word_char(char c) { return kWordChars[static_cast<unsigned char>(c)]; }
 
 /// A cursor over canonical text. Every read either matches exactly what
 /// the writer writes or marks the whole read failed; tokens end only where
@@ -73,46 +83,66 @@ class Cursor {
   bool ok() const { return ok_; }
   bool at_end() const { return ok_ && pos_ == in_.size(); }
 
-  /// Consumes `s` if it comes next.
-  bool take(std::string_view s) {
-    if (!ok_ || in_.substr(pos_, s.size()) != s) return false;
+  /// Consumes `s` if it comes next. (Inlined: every `s` is a literal, so the
+  /// comparison is of a known length, a few loads rather than a call.)
+  [[gnu::always_inline]] bool take(std::string_view s) {
+    if (!ok_ || in_.size() - pos_ < s.size() ||
+        std::memcmp(in_.data() + pos_, s.data(), s.size()) != 0) {
+      return false;
+    }
     pos_ += s.size();
     return true;
   }
-  void expect(std::string_view s) {
+  [[gnu::always_inline]] void expect(std::string_view s) {
     if (!take(s)) ok_ = false;
   }
 
   /// A safe word (is_safe_word), as a view of the input.
   std::string_view word() {
-    const std::string_view tok = token(is_word_char);
-    if (ok_ && !is_safe_word(tok)) ok_ = false;
+    const std::string_view tok = token(is_word_char);  // not empty when ok_
+    if (ok_ && !is_word_start(tok.front())) ok_ = false;
     return tok;
   }
 
-  /// A number token, read as read_number reads it. parse_double checks the
-  /// grammar of is_number_token (the general parser's test for a number) and
-  /// refuses what does not follow it.
+  /// A number as the writer writes it (write_shortest: -?D+(.D+)?(e[+-]D+)?)
+  /// followed by a space or ')', read in one pass: the grammar checked as
+  /// the bytes go by, then std::from_chars over exactly those bytes (the
+  /// value parse_double gives for them: it checks a wider grammar the same
+  /// way and calls from_chars). Any other spelling of a number (a '+' sign,
+  /// "1.", ".5") fails the read, and the general parser reads it.
   double number() {
-    const std::string_view tok = token(is_number_char);
     if (!ok_) return 0.0;
-    try {
-      return parse_double(tok);
-    } catch (const NumberError&) {
-      return fail(), 0.0;
+    const char* const first = in_.data() + pos_;
+    const char* const last = in_.data() + in_.size();
+    const char* p = first;
+    if (p != last && *p == '-') ++p;
+    if (!digits(p, last)) return fail(), 0.0;
+    if (p != last && *p == '.' && (++p, !digits(p, last))) return fail(), 0.0;
+    if (p != last && (*p == 'e' || *p == 'E')) {
+      ++p;
+      if (p != last && (*p == '+' || *p == '-')) ++p;
+      if (!digits(p, last)) return fail(), 0.0;
     }
+    if (!delimited(p, last)) return fail(), 0.0;
+    double value = 0.0;
+    const auto [end, ec] = std::from_chars(first, p, value);
+    if (ec != std::errc() || end != p) return fail(), 0.0;  // out of range
+    pos_ = static_cast<std::size_t>(p - in_.data());
+    return value;
   }
 
-  /// A non-negative integer token, read as read_integer reads it.
+  /// A non-negative integer as the writer writes it (digits only), read as
+  /// read_integer reads it.
   std::int64_t count() {
-    const std::string_view tok = token(is_number_char);
     if (!ok_) return 0;
-    if (!is_number_token(tok)) return fail(), 0;
-    const char* first = tok.data() + (tok.front() == '+' ? 1 : 0);
-    const char* last = tok.data() + tok.size();
+    const char* const first = in_.data() + pos_;
+    const char* const last = in_.data() + in_.size();
+    const char* p = first;
+    if (!digits(p, last) || !delimited(p, last)) return fail(), 0;
     std::int64_t n = 0;
-    const auto [end, ec] = std::from_chars(first, last, n);
-    if (ec != std::errc() || end != last || n < 0) return fail(), 0;
+    const auto [end, ec] = std::from_chars(first, p, n);
+    if (ec != std::errc() || end != p) return fail(), 0;  // past int64
+    pos_ = static_cast<std::size_t>(p - in_.data());
     return n;
   }
 
@@ -144,6 +174,18 @@ class Cursor {
       return {};
     }
     return in_.substr(start, pos_ - start);
+  }
+
+  /// Moves p past a run of decimal digits; false when there is none.
+  static bool digits(const char*& p, const char* last) {
+    const char* const start = p;
+    while (p != last && text::is_digit(*p)) ++p;
+    return p != start;
+  }
+  /// A token ends where the general tokenizer ends it too: at a space or
+  /// ')' (the end of the text is inside a message, never a number's end).
+  static bool delimited(const char* p, const char* last) {
+    return p != last && (*p == ' ' || *p == ')');
   }
 
   std::string_view in_;

@@ -879,7 +879,9 @@ TEST(HotPath, DecodeCanonicalLeavesEverythingElseToTheGeneralPath) {
         replaced(":k 12", ":k  12"), replaced(" :t", "\t:t"), body + " ",
         replaced("(twist :v", "(twist  :v"), replaced(":t 0.12", ":t 0.12 :extra 1"),
         replaced(":conversation-id formation-f2", ":conversation-id \"formation-f2\""),
-        replaced(" :in-reply-to step-12", " :in-reply-to step-12 :X-note 1")}) {
+        replaced(" :in-reply-to step-12", " :in-reply-to step-12 :X-note 1"),
+        replaced(":v 0.5 ", ":v +0.5 "), replaced(":v 0.5 ", ":v .5 "),
+        replaced(":v 0.5 ", ":v 5.e-1 "), replaced(":k 12", ":k +12")}) {
     EXPECT_FALSE(decode_canonical(other).has_value()) << other;
     EXPECT_NO_THROW(decode_message(parse_message(other))) << other;
   }
