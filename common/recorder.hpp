@@ -44,6 +44,9 @@ class TraceSink {
   virtual ~TraceSink() = default;
   /// Robot `robot`'s row, just recorded.
   virtual void row(std::size_t robot, const TraceRow& row) = 0;
+  /// The run has sent what it could and waits for its peers: a sink that
+  /// holds rows back (TraceFiles::hold_rows) writes them now.
+  virtual void catch_up() {}
 };
 
 /// The columns a follower's row has under a link model.
@@ -78,6 +81,10 @@ class Recorder {
   /// Streams every row from now on to `sink` too (nullptr: none); `sink`
   /// outlives its use here.
   void set_sink(TraceSink* sink) { sink_ = sink; }
+  /// Tells the sink that the run waits for its peers (TraceSink::catch_up).
+  void catch_up() {
+    if (sink_) sink_->catch_up();
+  }
   /// A run with leadership (common/leadership/): every row recorded from now
   /// on has `master` in its master column ("-" while no robot is master);
   /// empty: none (the default).

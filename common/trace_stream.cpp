@@ -415,11 +415,37 @@ TraceFiles::TraceFiles(const std::filesystem::path& dir, std::span<const std::st
   }
 }
 
+void TraceFiles::row(std::size_t robot, const TraceRow& row) {
+  if (!hold_) return streams_[robot]->append(row);
+  held_.emplace_back(robot, row);
+  if (held_.size() >= kMaxHeldRows) catch_up();
+}
+
+void TraceFiles::hold_rows(bool hold) {
+  if (!hold) catch_up();
+  hold_ = hold;
+}
+
+void TraceFiles::catch_up() {
+  std::size_t done = 0;
+  try {
+    for (; done < held_.size(); ++done) streams_[held_[done].first]->append(held_[done].second);
+  } catch (...) {
+    // A write failed (append flushes a full buffer): the rows before it and
+    // the one that failed are gone with that buffer, never written twice.
+    held_.erase(held_.begin(), held_.begin() + static_cast<std::ptrdiff_t>(done + 1));
+    throw;
+  }
+  held_.clear();
+}
+
 void TraceFiles::flush() {
+  catch_up();
   for (auto& s : streams_) s->flush();
 }
 
 void TraceFiles::close() {
+  catch_up();
   for (auto& s : streams_) s->close();
 }
 

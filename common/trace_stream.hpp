@@ -47,6 +47,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "common/recorder.hpp"
@@ -139,12 +140,26 @@ class TraceFiles final : public TraceSink {
   TraceFiles(const std::filesystem::path& dir, std::span<const std::string> names,
              bool link_columns = false, TraceFormat format = TraceFormat::kCsv,
              bool master_column = false);
-  void row(std::size_t robot, const TraceRow& row) override { streams_[robot]->append(row); }
+  void row(std::size_t robot, const TraceRow& row) override;
+  /// Holding, row() keeps a copy of each row and formats it at the next
+  /// catch_up(), flush() or close() (or once kMaxHeldRows are held), in the
+  /// order recorded: the files are byte for byte what they are without it.
+  /// A lockstep leader holds its rows so that formatting a step's rows
+  /// (a CSV line of 14 numbers a robot) is done after the next step is
+  /// sent, while the followers compute, not between their replies and it.
+  void hold_rows(bool hold);
+  void catch_up() override;
+  /// Rows held, not yet formatted.
+  std::size_t held_rows() const { return held_.size(); }
   void flush();
   void close();
 
+  static constexpr std::size_t kMaxHeldRows = 4096;
+
  private:
   std::vector<std::unique_ptr<TraceStream>> streams_;
+  bool hold_ = false;
+  std::vector<std::pair<std::size_t, TraceRow>> held_;
 };
 
 }  // namespace piconet

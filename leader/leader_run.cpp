@@ -125,6 +125,10 @@ void LeaderRun::start() {
         options_.out, names,
         link::has_link_model(scenario_) || scenario_.clock.mode == ClockSpec::Mode::kRealtime,
         options_.trace_format, options_.period != nullptr);
+    // Lockstep: a step's rows are formatted once the next step is sent
+    // (LockstepClock::send_level calls catch_up), off the path from the
+    // last reply to the next step.
+    trace_files_->hold_rows(scenario_.clock.mode == ClockSpec::Mode::kLockstep);
     recorder_.set_sink(trace_files_.get());
     if (options_.period) {
       for (const auto& [name, pose] : options_.period->out) {

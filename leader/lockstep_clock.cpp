@@ -282,6 +282,9 @@ void LockstepClock::send_level() {
   }
   level_deadline_ = Clock::now() + net::steady_duration(context_.reply_timeout);
   if (!reply_timer_armed_) arm_reply_timer();
+  // The level is on its way: while its followers compute, the rows of the
+  // step before are written (TraceFiles::hold_rows).
+  context_.recorder.catch_up();
 }
 
 /// One timer for the whole run, not re-armed per level (that costs a

@@ -5,11 +5,14 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <random>
 #include <sstream>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
+
+#include "common/trace_stream.hpp"
 
 namespace piconet {
 namespace {
@@ -212,6 +215,65 @@ TEST(Trace, WritesARunDirectory) {
   std::ifstream summary(dir / "summary.json");
   EXPECT_EQ(nlohmann::json::parse(summary)["scenario"], "w");
   std::filesystem::remove_all(dir.parent_path());
+}
+
+std::string file_text(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// A lockstep leader holds its rows and writes them once the next step is
+// sent: the files are byte for byte those written row by row.
+TEST(Trace, HeldRowsAreWrittenAtCatchUpInTheOrderRecorded) {
+  const auto root =
+      std::filesystem::temp_directory_path() / ("piconet_held_rows_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(root);
+  const std::vector<std::string> names = {"leader", "f1"};
+  std::vector<TraceRow> rows;
+  for (long k = 0; k < 3000; ++k) {  // more than a 64 KiB buffer of lines
+    TraceRow r;
+    r.k = k;
+    r.t = 0.01 * static_cast<double>(k);
+    r.pose = Pose{std::sin(r.t) * 8.0, std::cos(r.t) / 3.0, r.t * 0.7};
+    r.position_error = 1e-3 / (1.0 + static_cast<double>(k));
+    rows.push_back(r);
+  }
+  const auto write = [&](const std::filesystem::path& dir, bool hold) {
+    std::filesystem::create_directories(dir);
+    TraceFiles files(dir, names);
+    files.hold_rows(hold);
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      files.row(0, rows[i]);
+      files.row(1, rows[rows.size() - 1 - i]);
+      if (hold && i == 10) {
+        files.flush();  // a flush writes what is held: the header and 11 rows
+        const std::string so_far = file_text(dir / "trace_f1.csv");
+        EXPECT_EQ(std::count(so_far.begin(), so_far.end(), '\n'), 12);
+      }
+      if (hold && i % 7 == 0) {
+        // 2 rows an i since the last catch-up (the flush at i = 10 is one)
+        EXPECT_EQ(files.held_rows(), i == 0 ? 2u : i == 14 ? 8u : 14u) << i;
+        files.catch_up();
+        EXPECT_EQ(files.held_rows(), 0u);
+      }
+    }
+    files.close();  // and so does the close
+  };
+  write(root / "direct", false);
+  {  // a sink nobody asks to catch up holds kMaxHeldRows at most
+    std::filesystem::create_directories(root / "bounded");
+    TraceFiles files(root / "bounded", names);
+    files.hold_rows(true);
+    for (std::size_t i = 0; i < TraceFiles::kMaxHeldRows + 5; ++i) files.row(0, rows[i % 10]);
+    EXPECT_EQ(files.held_rows(), 5u);
+  }
+  write(root / "held", true);
+  for (const auto& name : names) {
+    const std::string direct = file_text(trace_file(root / "direct", name, TraceFormat::kCsv));
+    EXPECT_EQ(std::count(direct.begin(), direct.end(), '\n'), 3001) << name;
+    EXPECT_EQ(file_text(trace_file(root / "held", name, TraceFormat::kCsv)), direct) << name;
+  }
+  std::filesystem::remove_all(root);
 }
 
 }  // namespace
