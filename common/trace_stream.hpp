@@ -145,7 +145,7 @@ class TraceFiles final : public TraceSink {
   /// catch_up(), flush() or close() (or once kMaxHeldRows are held), in the
   /// order recorded: the files are byte for byte what they are without it.
   /// A lockstep leader holds its rows so that formatting a step's rows
-  /// (a CSV line of 14 numbers a robot) is done after the next step is
+  /// (a CSV line of a dozen numbers a robot) is done after the next step is
   /// sent, while the followers compute, not between their replies and it.
   void hold_rows(bool hold);
   void catch_up() override;
