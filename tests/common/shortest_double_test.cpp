@@ -140,15 +140,37 @@ TEST(ShortestDouble, TraceLikeValuesAsToChars) {
 }
 
 TEST(ShortestDouble, IntegersAsToChars) {
-  for (const long v : {0L, 1L, -1L, 9L, 10L, 99L, 100L, 12345L, -50265L,
-                       std::numeric_limits<long>::max(), std::numeric_limits<long>::min()}) {
+  int mismatches = 0;
+  const auto check = [&](long v) {
     char ours[24];
     char theirs[24];
     const std::string_view a(ours, static_cast<std::size_t>(write_integer(ours, v) - ours));
     const std::string_view b(
         theirs, static_cast<std::size_t>(std::to_chars(theirs, theirs + 24, v).ptr - theirs));
-    EXPECT_EQ(a, b);
+    if (a != b && ++mismatches <= 10) ADD_FAILURE() << v << ": " << a << " against " << b;
+  };
+  for (const long v : {0L, 1L, -1L, 9L, 10L, 99L, 100L, 12345L, -50265L,
+                       std::numeric_limits<long>::max(), std::numeric_limits<long>::min()}) {
+    check(v);
   }
+  // Either side of every power of ten (each digit count, and each place
+  // where the 8-digit blocks begin).
+  for (long p = 1; p <= 1'000'000'000'000'000'000L; p *= 10) {
+    for (long d = -2; d <= 2; ++d) {
+      check(p + d);
+      check(-(p + d));
+      check(9 * p + d);
+    }
+  }
+  // The 8-digit blocks: every digit in every place, through a stride prime to
+  // 10 over [0, 10^8), and random values of every length.
+  for (long v = 0; v < 100'000'000L; v += 9973) check(v);
+  std::mt19937_64 rng(71);
+  for (int i = 0; i < test::cases(200000); ++i) {
+    const auto bits = rng();
+    check(static_cast<long>(bits >> (bits % 64)));
+  }
+  EXPECT_EQ(mismatches, 0);
 }
 
 }  // namespace
