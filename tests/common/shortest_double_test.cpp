@@ -155,12 +155,14 @@ TEST(ShortestDouble, IntegersAsToChars) {
   }
   // Either side of every power of ten (each digit count, and each place
   // where the 8-digit blocks begin).
-  for (long p = 1; p <= 1'000'000'000'000'000'000L; p *= 10) {
+  long p = 1;
+  for (int digits = 1; digits <= 19; ++digits) {  // p = 10^(digits - 1), up to 10^18
     for (long d = -2; d <= 2; ++d) {
       check(p + d);
       check(-(p + d));
       check(9 * p + d);
     }
+    if (digits < 19) p *= 10;
   }
   // The 8-digit blocks: every digit in every place, through a stride prime to
   // 10 over [0, 10^8), and random values of every length.
