@@ -11,29 +11,44 @@
 // start and, when a handover names it, runs the rest of the formation as its
 // master (leader/succession_run.hpp), writing that period in
 // MASTER-OUT/master_from_<k>/.
+//
+//   follower --spawner
+//
+// forks a follower for each request on its standard input, all of them
+// sharing its address layout (follower/spawner.hpp; scripts/piconet starts
+// the followers of this host so).
 #include <algorithm>
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include <cstdio>
 #include <exception>
 #include <fstream>
 #include <string>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
 #include "common/scenario_json.hpp"
 #include "follower/follower_run.hpp"
+#include "follower/spawner.hpp"
 #include "leader/network_run.hpp"
 #include "leader/succession_run.hpp"
 #include "net/auth.hpp"
 #include "net/endpoint.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int follower_main(int argc, char** argv) {
   CLI::App app{
       "follower: one robot of a piconet formation. Joins the leader, computes its SBC or SSC "
       "input from the states the leader relays, integrates its kinematics and answers each step."};
+  app.footer(
+      "follower --spawner (alone): fork a follower for each request on the standard input, "
+      "all sharing this process's address layout (scripts/piconet starts the followers of this "
+      "host so; README, 'Followers forked from one spawner').");
   piconet::follower::Options options;
   std::string log_level = "info";
   double connect_timeout = 10.0;
@@ -183,4 +198,21 @@ int main(int argc, char** argv) {
     spdlog::error("{}: {}", options.name, e.what());
     return piconet::follower::kExitError;
   }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    if (std::string_view(argv[i]) == "--spawner") {
+      if (argc != 2) {
+        std::fprintf(stderr,
+                     "follower: --spawner takes no other argument (each request on its "
+                     "standard input names a follower's arguments)\n");
+        return piconet::follower::kExitError;
+      }
+      return piconet::follower::run_spawner(0, 1, argv[0], follower_main);
+    }
+  }
+  return follower_main(argc, argv);
 }

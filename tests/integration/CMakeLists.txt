@@ -55,6 +55,7 @@ foreach(model ideal faults bluetooth-br)                                   # 2b.
   piconet_integration_test(link_lockstep.${model} link_lockstep ${model})
   piconet_integration_test(sensing_lockstep.${model} sensing_lockstep ${model})
 endforeach()
+piconet_integration_test(spawn_modes spawn_modes)                          # 2c.
 piconet_integration_test(bit_efficient bit_efficient)
 piconet_integration_test(leadership_local leadership_local)  # leadership that moves
 foreach(variant scheduled_lost silent_paged)

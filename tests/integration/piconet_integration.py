@@ -385,6 +385,66 @@ def test_deep_formation():
               f"{name}'s log has no CPU line at the run's end:\n{text[-2000:]}")
 
 
+def test_spawn_modes():
+    """2c. The launcher's two ways of starting the followers of its host
+    (--spawn fork: forked from one `follower --spawner`, sharing its address
+    layout; --spawn exec: each its own program), the seven-follower formation
+    in lockstep: both equal to simulate() bit for bit; with fork every
+    follower is its own process of one spawner, signalled by --kill like an
+    exec'd one and reported so; the spawner's bad requests are named."""
+    scenario = scenario_file("integration", "deep_formation.json")
+    work = work_dir("spawn_modes")
+    short = shortened(scenario, ARGS.steps, work)
+    names = follower_names(short)
+    for mode in ("fork", "exec"):
+        run, _ = lockstep_equals_local(short, f"spawn_modes_{mode}", extra=["--spawn", mode])
+        records = load_json(run / "network" / "processes.json")
+        pids = {records[n]["pid"] for n in names}
+        check(len(pids) == len(names), f"{mode}: followers share a pid: {records}")
+        spawners = {records[n].get("spawner_pid") for n in names}
+        if mode == "fork":
+            check(len(spawners) == 1 and None not in spawners,
+                  f"fork: the followers do not come from one spawner: {spawners}")
+            check(spawners.isdisjoint(pids) and records["leader"]["pid"] not in spawners,
+                  f"fork: the spawner is one of the robots: {records}")
+        else:
+            check(spawners == {None}, f"exec: followers name a spawner: {spawners}")
+        for n in names:
+            check(records[n]["exit_code"] == 0, f"{mode}: {n}: {records[n]}")
+            text = (run / "network" / "logs" / f"{n}.log").read_text(errors="replace")
+            check(re.search(r"the leader ended the run \(run-complete.* steps, CPU [0-9.]+ s",
+                            text), f"{mode}: {n}'s log has no CPU line:\n{text[-2000:]}")
+    # --kill reaches a forked follower through its own process group, and
+    # its end is reported with the signal.
+    long = shortened(scenario_file("integration", "long_lockstep.json"), 100000, work)
+    victim = follower_names(long)[-1]
+    out = work / "killed"
+    _, err, _ = launcher(long, out, "--spawn", "fork", "--kill", f"{victim}@1.5", expect=1)
+    records = load_json(out / "processes.json")
+    check(records[victim]["exit_code"] == -signal.SIGKILL,
+          f"the killed follower's end: {records[victim]}")
+    check(re.search(rf"follower +{victim} .*killed by signal 9", err),
+          f"the launcher does not report {victim} killed by signal 9:\n{err}")
+    # The spawner itself, on bad requests: named, nothing started.
+    p = subprocess.run([follower_bin(), "--spawner"], input=(
+        'not json\n{"argv": ["--name"], "log": "/nonexistent/dir/f.log"}\n'
+        '{"argv": ["--help"], "log": "' + str(work / "help.log") + '"}\n').encode(),
+                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=60)
+    lines = [json.loads(l) for l in p.stdout.decode().splitlines()]
+    check(p.returncode == 0 and lines[0] == {"error": "request 1: not a JSON object"} and
+          lines[1] == {"error": "request 2: log /nonexistent/dir/f.log: No such file or "
+                                "directory"} and "started" in lines[2] and
+          lines[3] == {"exited": lines[2]["started"], "code": 0},
+          f"spawner: exit {p.returncode}, {lines}")
+    check("follower --spawner" in (work / "help.log").read_text(),
+          "the spawned follower's --help was not written to its log")
+    p = subprocess.run([follower_bin(), "--spawner", "--name", "f1"], stdout=subprocess.PIPE,
+                       stderr=subprocess.PIPE, timeout=60)
+    check(p.returncode != 0 and b"--spawner takes no other argument" in p.stderr,
+          f"follower --spawner --name f1: exit {p.returncode}, {p.stderr!r}")
+    log(f"fork and exec equal to simulate(); {victim} forked and killed with -9 as asked")
+
+
 # The link of each model's test of scenarios/integration/deep_links.json
 # (None: the scenario's own, faults with loss, delay, jitter, a bandwidth cap
 # and a disconnect interval).
