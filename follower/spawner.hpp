@@ -38,9 +38,10 @@ using SpawnedProgram = std::function<int(int argc, char** argv)>;
 /// Runs the spawner on descriptors `in` and `out` (see above) until `in` ends
 /// and every child has been reported. Returns 0, or 1 when `in` or the
 /// child-signal descriptor fails. The caller must have no other thread (it
-/// forks). SIGCHLD is blocked and SIGPIPE ignored while it runs (a launcher
-/// that goes away does not end the spawner before its children are reaped);
-/// the children get the caller's signal mask and SIGPIPE's default back.
+/// forks) and no child of its own (it reaps every child: waitpid(-1)).
+/// SIGCHLD is blocked and SIGPIPE ignored while it runs (a launcher that goes
+/// away does not end the spawner before its children are reaped); the
+/// children get the caller's signal mask and SIGPIPE's default back.
 int run_spawner(int in, int out, const std::string& argv0, const SpawnedProgram& program);
 
 }  // namespace piconet::follower
