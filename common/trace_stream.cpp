@@ -415,6 +415,14 @@ TraceFiles::TraceFiles(const std::filesystem::path& dir, std::span<const std::st
   }
 }
 
+TraceFiles::~TraceFiles() {
+  try {
+    catch_up();
+  } catch (const std::exception&) {
+    // A destructor can not report; catch_up() and close() did, where called.
+  }
+}
+
 void TraceFiles::row(std::size_t robot, const TraceRow& row) {
   if (!hold_) return streams_[robot]->append(row);
   held_.emplace_back(robot, row);

@@ -140,6 +140,11 @@ class TraceFiles final : public TraceSink {
   TraceFiles(const std::filesystem::path& dir, std::span<const std::string> names,
              bool link_columns = false, TraceFormat format = TraceFormat::kCsv,
              bool master_column = false);
+  /// Writes what is still held (as TraceStream's destructor writes its
+  /// buffer), so that a run unwound without close() keeps its rows.
+  ~TraceFiles() override;
+  TraceFiles(const TraceFiles&) = delete;
+  TraceFiles& operator=(const TraceFiles&) = delete;
   void row(std::size_t robot, const TraceRow& row) override;
   /// Holding, row() keeps a copy of each row and formats it at the next
   /// catch_up(), flush() or close() (or once kMaxHeldRows are held), in the

@@ -30,10 +30,7 @@ struct Request {
 /// Reads one request line; returns what is wrong with it, or "" and fills `r`.
 std::string parse_request(std::string_view line, Request& r) {
   const nlohmann::json j = nlohmann::json::parse(line, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded()) {
-    return "not a JSON object";
-  }
-  if (!j.is_object()) {
+  if (j.is_discarded() || !j.is_object()) {
     return "not a JSON object";
   }
   for (const auto& [key, value] : j.items()) {

@@ -266,7 +266,10 @@ TEST(Trace, HeldRowsAreWrittenAtCatchUpInTheOrderRecorded) {
     files.hold_rows(true);
     for (std::size_t i = 0; i < TraceFiles::kMaxHeldRows + 5; ++i) files.row(0, rows[i % 10]);
     EXPECT_EQ(files.held_rows(), 5u);
-  }
+  }  // destroyed without close(): the 5 held rows are written too
+  const std::string bounded = file_text(trace_file(root / "bounded", "leader", TraceFormat::kCsv));
+  EXPECT_EQ(std::count(bounded.begin(), bounded.end(), '\n'),
+            static_cast<long>(TraceFiles::kMaxHeldRows) + 6);
   write(root / "held", true);
   for (const auto& name : names) {
     const std::string direct = file_text(trace_file(root / "direct", name, TraceFormat::kCsv));
